@@ -24,24 +24,12 @@ log() { echo "== $*"; }
   log "build: $("$B/hgp-bench" rollout --rollouts 1 | head -1)"
 } | tee "$OUT/machine.txt"
 
-# Models: sliding mass and arm D40 (the arm fit takes ~2-3 min on 2 cores).
+# Models: sliding mass and arm D40, fitted as for the README's Tables I and II (the arm with
+# scripts/arm_table.sh's --kmax 4 --inducing 32; ~30 s on 2 cores).
 [ -f "$OUT/sm/D40_train.csv" ] || "$B/hgp-sim" sliding-mass --out "$OUT/sm" --seed 1 >/dev/null
 [ -f "$OUT/sm_d40.hgp" ] || "$B/hgp-train" fit --data "$OUT/sm/D40_train.csv" --out "$OUT/sm_d40.hgp" --quiet
 [ -f "$OUT/arm/D40_train.csv" ] || "$B/hgp-sim" arm --out "$OUT/arm" --seed 1 >/dev/null
-[ -f "$OUT/arm_d40.hgp" ] || "$B/hgp-train" fit --data "$OUT/arm/D40_train.csv" --out "$OUT/arm_d40.hgp" --kmax 20 --quiet
-
-# The arm scenario's time-varying policy makes a ~120 kB request (LCM fragments) that
-# hgpd currently never answers (see BENCHMARKS.md); the daemon runs use its step-0 gains
-# as a time-invariant policy (3 kB, one datagram).
-python3 - "$OUT/arm/scenario.json" "$OUT/arm/scenario_ti.json" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1]))
-p = s["policy"]
-if isinstance(p["k"][0], list): p["k"] = p["k"][0]
-for key in ("K", "S"):
-    if isinstance(p[key][0][0], list): p[key] = p[key][0]
-json.dump(s, open(sys.argv[2], "w"))
-PY
+[ -f "$OUT/arm_d40.hgp" ] || "$B/hgp-train" fit --data "$OUT/arm/D40_train.csv" --out "$OUT/arm_d40.hgp" --kmax 4 --inducing 32 --seed 1 --quiet
 
 log "runtime (synthetic arm-size model)"
 "$B/hgp-bench" rollout --rollouts 200 | tee "$OUT/rollout.txt"
@@ -50,7 +38,12 @@ log "runtime (synthetic arm-size model)"
 "$B/hgp-bench" gp | tee "$OUT/gp.txt"
 log "runtime (trained models, their scenarios, 256 samples as hgpd)"
 "$B/hgp-bench" rollout --model "$OUT/sm_d40.hgp" --scenario "$OUT/sm/scenario.json" --samples 256 --rollouts 50 | tee "$OUT/rollout_sm.txt"
-"$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 256 --rollouts 10 | tee "$OUT/rollout_arm.txt"
+"$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 256 --rollouts 20 | tee "$OUT/rollout_arm.txt"
+log "runtime (arm D40 at hgpd's degradation rungs: 32 samples, centre-point variance, 2 and 1 components)"
+for segments in 2 1; do
+  "$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 32 \
+    --centre-variance --segments $segments --rollouts 50 | tee "$OUT/rollout_arm_degraded_$segments.txt"
+done
 
 # Daemon: N clients x R Hz, 20 ms deadline, 2 workers, pinned.
 for model in sm arm; do
@@ -62,7 +55,6 @@ for model in sm arm; do
     for n in $clients; do
       log "daemon $model: $n clients x $r Hz"
       scenario=$OUT/$model/scenario.json
-      [ $model = arm ] && scenario=$OUT/arm/scenario_ti.json
       "$B/hgp-bench" daemon --model "$OUT/${model}_d40.hgp" --scenario "$scenario" \
         --clients "$n" --rate "$r" --duration "$DURATION" --deadline-ms 20 --workers 2 --pin \
         --json "$OUT/daemon_${model}_${n}x${r}.json" | tee -a "$OUT/daemon.txt"

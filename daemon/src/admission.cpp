@@ -5,40 +5,44 @@
 
 namespace hgpd {
 
+double expected_components(const AdmissionInput& in, int cap) {
+  const double bound = double(std::min(cap, std::max(1, in.n_modes)));
+  return in.tracker ? std::min(bound, in.tracker->occupancy(cap)) : bound;
+}
+
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;
-  // Cost grows with the components actually alive: at most the cap, and in practice
-  // about one per mode (moment matching merges what lands in one mode).
-  auto predict = [&](int mc, int components) {
-    return cost.rollout_s(in.horizon, std::min(components, std::max(1, in.n_modes)), mc);
+  const double scale = in.tracker ? in.tracker->planning_scale() : 1.0;
+  auto predict = [&]() {
+    a.estimated_s = cost.rollout_s(in.horizon, expected_components(in, a.components), a.mc_samples,
+                                   a.centre_variance);
+    a.predicted_s = scale * a.estimated_s;
+    return a.predicted_s;
   };
   a.mc_samples = in.mc_samples;
   a.components = in.components;
-  a.predicted_s = predict(a.mc_samples, a.components);
-  if (a.predicted_s <= in.budget_s) return a;
+  if (predict() <= in.budget_s) return a;
 
   const int mc_floor = std::min(in.min_mc_samples, in.mc_samples);
-  while (a.predicted_s > in.budget_s && a.mc_samples > mc_floor) {
+  while (a.mc_samples > mc_floor && predict() > in.budget_s)
     a.mc_samples = std::max(mc_floor, a.mc_samples / 2);
-    a.predicted_s = predict(a.mc_samples, a.components);
-  }
-  while (a.predicted_s > in.budget_s && a.components > 1) {
-    a.components = std::max(1, a.components / 2);
-    a.predicted_s = predict(a.mc_samples, a.components);
-  }
+  if (predict() > in.budget_s) a.centre_variance = true;
+  while (a.components > 1 && predict() > in.budget_s) a.components = std::max(1, a.components / 2);
+  predict();
   if (a.predicted_s <= in.budget_s) {
     a.decision = Admission::kDegraded;
     std::snprintf(a.message, sizeof(a.message),
-                  "degraded to meet the deadline: mc_samples %d -> %d, components %d -> %d "
+                  "degraded to meet the deadline: mc_samples %d -> %d, components %d -> %d%s "
                   "(estimated %.0f us of %.0f us left)",
-                  in.mc_samples, a.mc_samples, in.components, a.components, a.predicted_s * 1e6,
-                  in.budget_s * 1e6);
+                  in.mc_samples, a.mc_samples, in.components, a.components,
+                  a.centre_variance ? ", GP variance at the centre point" : "",
+                  a.predicted_s * 1e6, in.budget_s * 1e6);
     return a;
   }
   a.decision = Admission::kRefuse;
   std::snprintf(a.message, sizeof(a.message),
-                "deadline cannot be met: estimated %.0f us at mc_samples %d, components %d; "
-                "%.0f us left",
+                "deadline cannot be met: estimated %.0f us at mc_samples %d, components %d, "
+                "centre-point variance; %.0f us left",
                 a.predicted_s * 1e6, a.mc_samples, a.components, std::max(0.0, in.budget_s) * 1e6);
   return a;
 }

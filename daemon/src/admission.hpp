@@ -1,10 +1,15 @@
 // admission.hpp - the bounded-latency decision for one request: run it as asked, run it
-// degraded (fewer guard samples first, then fewer components) so the cost model says it
-// meets its deadline, or refuse it as overloaded. The rollout still gets the deadline,
-// so a wrong estimate ends as "deadline truncated", never as a silent late reply.
+// degraded so the cost model says it meets its deadline, or refuse it as overloaded. The
+// ladder, cheapest loss of accuracy first (scripts/degradation_study.sh measures each
+// rung on the arm: 256 -> 32 samples and the centre-point variance cost 0-3 nats of NLL,
+// one component 7-30): halve the guard samples down to the floor, then take the GP
+// variance at the UT centre only (the authors' choice), then halve the components. The
+// rollout still gets the deadline, so a wrong estimate ends as "deadline truncated",
+// never as a silent late reply.
 #pragma once
 
 #include "cost_model.hpp"
+#include "cost_tracker.hpp"
 
 namespace hgpd {
 
@@ -13,18 +18,24 @@ struct AdmissionInput {
   int mc_samples = 0;        // asked for (already defaulted)
   int components = 0;        // asked for (already defaulted)
   int min_mc_samples = 1;    // degrading stops here (or at mc_samples if smaller)
-  int n_modes = 1;           // components alive per step rarely exceed the modes
+  int n_modes = 1;           // components alive per step never exceed the modes
   double budget_s = 0;       // time left until the deadline, minus publishing
+  const CostTracker* tracker = nullptr;  // learned load and occupancy; nullptr = calibration only
 };
 
 struct Admission {
   enum Decision { kRun, kDegraded, kRefuse } decision = kRun;
   int mc_samples = 0;
   int components = 0;
-  double predicted_s = 0;
-  char message[192] = {0};   // why, for kDegraded and kRefuse
+  bool centre_variance = false;
+  double predicted_s = 0;    // estimate scaled by the tracker's planning scale
+  double estimated_s = 0;    // the same, unscaled (what CostTracker::record compares with)
+  char message[224] = {0};   // why, for kDegraded and kRefuse
 };
 
 Admission admit(const CostModel& cost, const AdmissionInput& input);
+
+// Components a request with this cap keeps alive per step on average.
+double expected_components(const AdmissionInput& input, int cap);
 
 }  // namespace hgpd

@@ -40,11 +40,12 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   CalibrationRequest calibration(info.n_x, info.n_u);
   const auto start = std::chrono::steady_clock::now();
   int runs = 0;
-  auto time_rollout = [&](int horizon, int samples, double* seconds) {
+  auto time_rollout = [&](int horizon, int samples, double* seconds, bool centre = false) {
     double times[3];
     for (double& t : times) {
       calibration.request.horizon = horizon;
       calibration.request.mc_samples = samples;
+      calibration.request.variance_at_centre = centre ? 1 : 0;
       const auto t0 = std::chrono::steady_clock::now();
       const hgp_status status = hgp_rollout(model, workspace, &calibration.request, result, nullptr);
       t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -60,10 +61,11 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   };
   const int long_horizon = std::min(max_horizon, 25);
   const int few = std::max(1, mc_samples / 4), many = mc_samples;
-  double t_long_many = 0, t_long_few = 0, t_short_many = 0;
+  double t_long_many = 0, t_long_few = 0, t_short_many = 0, t_long_few_centre = 0;
   time_rollout(1, many, &t_short_many);  // warm-up: caches, page faults
   if (!time_rollout(long_horizon, many, &t_long_many) ||
-      !time_rollout(long_horizon, few, &t_long_few) || !time_rollout(1, many, &t_short_many))
+      !time_rollout(long_horizon, few, &t_long_few) || !time_rollout(1, many, &t_short_many) ||
+      !time_rollout(long_horizon, few, &t_long_few_centre, true))
     return false;
 
   const double per_step_many = long_horizon > 1
@@ -73,6 +75,9 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
       many > few ? std::max(0.0, (t_long_many - t_long_few) / long_horizon / (many - few)) : 0.0;
   cost->per_step_s = std::max(1e-9, per_step_many - cost->per_sample_s * many);
   cost->fixed_s = std::max(0.0, t_short_many - per_step_many);
+  // The centre-point variance changes the GP part only: the same sample cost.
+  const double centre_delta = (t_long_few - t_long_few_centre) / long_horizon;
+  cost->per_step_centre_s = std::max(1e-9, std::min(cost->per_step_s, cost->per_step_s - centre_delta));
   cost->calibration_rollouts = runs;
   cost->calibration_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -82,9 +87,9 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
 std::string describe_cost_model(const CostModel& c) {
   char line[256];
   std::snprintf(line, sizeof(line),
-                "cost model: %.1f us + %.2f us/step/component + %.4f us/sample/step/component "
-                "(%d timed rollouts, %.1f ms)",
-                c.fixed_s * 1e6, c.per_step_s * 1e6, c.per_sample_s * 1e6,
+                "cost model: %.1f us + %.2f us/step/component (%.2f with the centre-point "
+                "variance) + %.4f us/sample/step/component (%d timed rollouts, %.1f ms)",
+                c.fixed_s * 1e6, c.per_step_s * 1e6, c.per_step_centre_s * 1e6, c.per_sample_s * 1e6,
                 c.calibration_rollouts, c.calibration_seconds * 1e3);
   return line;
 }

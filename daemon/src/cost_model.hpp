@@ -1,8 +1,10 @@
 // cost_model.hpp - how long a rollout will take, from timed rollouts on the model at
-// start-up: time = fixed + horizon x components x (per_step + per_sample x mc_samples).
-// Work per step is linear in the components alive and in the guard samples (each sample
-// is one SVM evaluation over the support vectors); the GP and UT part does not depend
-// on the samples. Calibration runs with one component so the per-component cost is exact.
+// start-up: time = fixed + horizon x components x (per_step + per_sample x mc_samples),
+// per_step measured for both GP variance choices (over the sigma points, or at the centre
+// point only, the cheaper one hgpd degrades to). Work per step is linear in the components
+// alive and in the guard samples (each sample is one SVM evaluation over the support
+// vectors); the GP and UT part does not depend on the samples. Calibration runs with one
+// component so the per-component cost is exact; cost_tracker.hpp corrects it while serving.
 #pragma once
 
 #include <string>
@@ -14,14 +16,19 @@ namespace hgpd {
 struct CostModel {
   double fixed_s = 0;              // per rollout, independent of the horizon
   double per_step_s = 0;           // per step and component, without guard samples
+  double per_step_centre_s = 0;    //   the same with the GP variance at the centre point only
   double per_sample_s = 0;         // per step, component and guard sample
   double publish_fixed_s = 2e-4;   // encoding and publishing a reply: fixed part
   double publish_per_byte_s = 2e-9;//   and per byte
   int calibration_rollouts = 0;
   double calibration_seconds = 0;  // wall time the calibration took
 
-  double rollout_s(int horizon, int components, int mc_samples) const {
-    return fixed_s + double(horizon) * components * (per_step_s + per_sample_s * mc_samples);
+  // components: alive per step on average (need not be whole).
+  double rollout_s(int horizon, double components, int mc_samples, bool centre_variance = false) const {
+    return fixed_s + double(horizon) * components * (step_s(centre_variance) + per_sample_s * mc_samples);
+  }
+  double step_s(bool centre_variance) const {
+    return centre_variance && per_step_centre_s > 0 ? per_step_centre_s : per_step_s;
   }
   double publish_s(size_t bytes) const { return publish_fixed_s + publish_per_byte_s * double(bytes); }
 };

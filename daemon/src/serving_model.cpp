@@ -47,6 +47,7 @@ std::shared_ptr<ServingModel> ServingModel::load(const std::string& path,
     *error = path + ": " + *error;
     return nullptr;
   }
+  m->tracker_.reset(new CostTracker(limits.max_components, r.n_modes));
   return m;
 }
 

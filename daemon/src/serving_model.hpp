@@ -1,7 +1,8 @@
 // serving_model.hpp - one loaded model with everything sized for it: a workspace and a
 // result buffer per worker, the request limits, the calibrated cost model. Built whole
 // at start and on SIGHUP, then swapped in atomically; immutable while serving (each
-// worker touches only its own workspace and result).
+// worker touches only its own workspace and result) but for the cost tracker, which
+// workers update lock-free.
 #pragma once
 
 #include <memory>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "cost_model.hpp"
+#include "cost_tracker.hpp"
 #include "hgp/hgp.h"
 #include "request_validator.hpp"
 
@@ -35,6 +37,7 @@ class ServingModel {
   const std::string& path() const { return path_; }
   const RequestLimits& request_limits() const { return request_limits_; }
   const CostModel& cost() const { return cost_; }
+  CostTracker& tracker() const { return *tracker_; }
   size_t workspace_bytes() const { return workspace_bytes_; }
   // Worker i's own workspace and result (i < workers).
   hgp_workspace* workspace(int worker) const { return workers_[size_t(worker)].workspace; }
@@ -52,6 +55,7 @@ class ServingModel {
   hgp_model_info info_{};
   RequestLimits request_limits_;
   CostModel cost_;
+  std::unique_ptr<CostTracker> tracker_;
   size_t workspace_bytes_ = 0;
   std::vector<PerWorker> workers_;
 };

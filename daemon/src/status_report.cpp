@@ -46,7 +46,9 @@ std::vector<uint8_t> encode_status(const StatusContext& c, DaemonStats* stats) {
   s.recv_buf_granted = int32_t(c.recv_buf_granted);
   if (c.model) {
     const CostModel& cost = c.model->cost();
-    s.cost_seconds_per_step = cost.per_step_s + cost.per_sample_s * c.model->request_limits().max_mc_samples;
+    // As admission predicts it now: calibration times the load learned while serving.
+    s.cost_seconds_per_step = c.model->tracker().time_scale() *
+        (cost.per_step_s + cost.per_sample_s * c.model->request_limits().max_mc_samples);
     s.cost_calibration_samples = c.model->request_limits().max_mc_samples;
   } else {
     s.cost_seconds_per_step = 0;

@@ -108,6 +108,7 @@ void Worker::serve(const RequestSlot& slot) {
   in.components = view.max_components > 0 ? view.max_components : limits.max_components;
   in.min_mc_samples = options_.min_mc_samples;
   in.n_modes = limits.n_modes;
+  in.tracker = &model->tracker();
   const CostModel& cost = model->cost();
   const double publish_s =
       cost.publish_s(max_response_bytes(limits.n_x, view.horizon, in.components));
@@ -121,6 +122,7 @@ void Worker::serve(const RequestSlot& slot) {
 
   request.mc_samples = admission.mc_samples;
   request.max_segments = admission.components;
+  request.variance_at_centre = admission.centre_variance ? 1 : 0;
   // Stop computing in time to publish before the deadline.
   request.deadline_ns = deadline_ns_ - int64_t(publish_s * 1e9);
   hgp_rollout_result* result = model->result(options_.index);
@@ -128,6 +130,16 @@ void Worker::serve(const RequestSlot& slot) {
   const hgp_status status =
       hgp_rollout(model->model(), model->workspace(options_.index), &request, result, &rollout_stats);
   const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
+  if (status == HGP_OK || status == HGP_ERR_DEADLINE) {
+    // Step t ran the components alive at t (result->n_components[t]).
+    double segment_steps = 0;
+    for (int t = 0; t < rollout_stats.steps_completed; ++t) segment_steps += result->n_components[t];
+    const double per_segment_step =
+        cost.step_s(admission.centre_variance) + cost.per_sample_s * admission.mc_samples;
+    model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps,
+                            cost.fixed_s + segment_steps * per_segment_step,
+                            double(compute_us) * 1e-6);
+  }
 
   ResponseStatus reply_status = ResponseStatus::kOk;
   const char* reply_message = "";

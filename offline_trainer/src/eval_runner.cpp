@@ -360,6 +360,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   fill_hgp_policy(scenario, &request.policy);
   request.mc_samples = options.mc_samples;
   request.max_segments = limits.max_segments;
+  request.variance_at_centre = options.variance_at_centre ? 1 : 0;
 
   PredictionReport r;
   r.method = "hgp";
@@ -407,6 +408,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"n_transitions", info.n_transitions},
                {"max_components", limits.max_segments},
                {"mc_samples", options.mc_samples},
+               {"gp_variance", options.variance_at_centre ? "centre point" : "sigma points"},
                {"initial_mode", "model prior (-1)"},
                {"rollouts", rollout_stats}};
   r.timings = {{"load", load_seconds},

@@ -87,6 +87,7 @@ struct EvalOptions {
   std::string scenario_path;
   int mc_samples = 2000;       // guard samples per segment and step (DESIGN §4: 30 was far too few)
   int max_components = 0;      // segments kept per step; 0 = one per mode (the runtime's cap)
+  bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
   std::uint64_t seed = 1;      // first rollout seed
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1
 };

@@ -31,6 +31,8 @@ constexpr const char* kEvalUsage =
     "                        mode weights); the plot data go to PATH.png.json\n"
     "  --mc-samples N        guard Monte Carlo samples per segment and step (default 2000)\n"
     "  --max-components K    mixture components kept per step (default: one per mode)\n"
+    "  --centre-variance     GP variance at the UT's centre point only (the authors' choice and\n"
+    "                        hgpd's cheapest degradation) instead of over the sigma points\n"
     "  --seed S              rollout seed (default 1)\n"
     "  --seeds R             R rollouts with seeds S..S+R-1, scores pooled (default 1)\n";
 
@@ -42,7 +44,7 @@ int fail(const std::string& message) {
 }  // namespace
 
 int run_eval_command(int argc, char** argv) {
-  FlagParser flags(argc, argv);
+  FlagParser flags(argc, argv, {"centre-variance"});
   if (flags.help_requested()) {
     std::fputs(kEvalUsage, stdout);
     return 0;
@@ -54,6 +56,7 @@ int run_eval_command(int argc, char** argv) {
       !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
       !flags.get_string("plot", &plot_path) || !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
+      !flags.get_switch("centre-variance", &options.variance_at_centre) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
       !flags.finish())
     return fail(flags.error());

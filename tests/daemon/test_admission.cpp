@@ -1,4 +1,5 @@
-// Admission: run as asked, degrade (samples first, then components) or refuse.
+// Admission: run as asked, degrade (samples, then the centre-point variance, then
+// components) or refuse; with a cost tracker, by the learned load and occupancy.
 #include <catch2/catch.hpp>
 
 #include <string>
@@ -10,6 +11,7 @@ hgpd::CostModel cost() {
   hgpd::CostModel c;
   c.fixed_s = 1e-4;
   c.per_step_s = 1e-5;
+  c.per_step_centre_s = 6e-6;
   c.per_sample_s = 1e-7;
   return c;
 }
@@ -41,16 +43,27 @@ TEST_CASE("admission lowers the samples first, then the components", "[daemon][a
   CHECK(a.components == 4);
   CHECK(std::string(a.message).find("256 -> 128") != std::string::npos);
 
-  a = hgpd::admit(c, input(c.rollout_s(100, 2, 32)));
+  CHECK_FALSE(a.centre_variance);
+
+  // 32 samples at 4 components do not fit, the centre-point variance does.
+  a = hgpd::admit(c, input(c.rollout_s(100, 4, 32, true)));
   CHECK(a.decision == hgpd::Admission::kDegraded);
   CHECK(a.mc_samples == 32);  // never below --min-mc-samples
+  CHECK(a.centre_variance);
+  CHECK(a.components == 4);
+  CHECK(std::string(a.message).find("centre point") != std::string::npos);
+
+  a = hgpd::admit(c, input(c.rollout_s(100, 2, 32, true)));
+  CHECK(a.decision == hgpd::Admission::kDegraded);
+  CHECK(a.mc_samples == 32);
+  CHECK(a.centre_variance);
   CHECK(a.components == 2);
-  CHECK(a.predicted_s <= c.rollout_s(100, 2, 32));
+  CHECK(a.predicted_s <= c.rollout_s(100, 2, 32, true));
 }
 
 TEST_CASE("admission refuses what cannot meet the deadline even degraded", "[daemon][admission]") {
   const hgpd::CostModel c = cost();
-  const hgpd::Admission a = hgpd::admit(c, input(c.rollout_s(100, 1, 32) * 0.5));
+  const hgpd::Admission a = hgpd::admit(c, input(c.rollout_s(100, 1, 32, true) * 0.5));
   CHECK(a.decision == hgpd::Admission::kRefuse);
   CHECK(std::string(a.message).find("cannot be met") != std::string::npos);
   CHECK(hgpd::admit(c, input(-1.0)).decision == hgpd::Admission::kRefuse);
@@ -61,4 +74,51 @@ TEST_CASE("components beyond the model's modes cost nothing extra", "[daemon][ad
   hgpd::AdmissionInput in = input(c.rollout_s(100, 2, 256));
   in.n_modes = 2;
   CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kRun);
+}
+
+TEST_CASE("admission predicts with the tracker's load and occupancy", "[daemon][admission]") {
+  const hgpd::CostModel c = cost();
+  hgpd::CostTracker tracker(4, 4);
+  hgpd::AdmissionInput in = input(c.rollout_s(100, 4, 256) * 1.01);
+  in.tracker = &tracker;
+  CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kRun);  // fresh: calibration as is
+  // The machine turned out 3x slower than calibrated: the same request must degrade.
+  for (int i = 0; i < 40; ++i) tracker.record(4, 100, 400, 1.0, 3.0);
+  CHECK(tracker.time_scale() == Approx(3.0).epsilon(0.01));
+  hgpd::Admission a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kDegraded);
+  CHECK(a.predicted_s <= in.budget_s);
+  CHECK(a.predicted_s == Approx(tracker.planning_scale() * a.estimated_s));
+  CHECK(tracker.spread() < 0.01);  // every rollout took exactly 3x: no spread left
+  // Only ~2 of 4 components alive per step: a budget for 2 components fits the full request.
+  hgpd::CostTracker half(4, 4);
+  for (int i = 0; i < 40; ++i) half.record(4, 100, 200, 1.0, 1.0);
+  CHECK(half.occupancy(4) == Approx(2.0).epsilon(0.01));
+  CHECK(half.occupancy(1) == 1.0);
+  in.tracker = &half;
+  in.budget_s = c.rollout_s(100, 2.0, 256) * 1.01;
+  CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kRun);
+}
+
+TEST_CASE("one slow rollout moves the learned load by a bounded step", "[daemon][admission]") {
+  hgpd::CostTracker tracker(2, 2);
+  tracker.record(2, 10, 20, 1.0, 1000.0);  // e.g. a worker preempted for a second
+  CHECK(tracker.time_scale() <= 1 + hgpd::CostTracker::kWeight * (hgpd::CostTracker::kMaxRatio - 1) + 1e-12);
+  tracker.record(2, 0, 0, 1.0, 1.0);        // nothing run: ignored
+  tracker.record(2, 10, 20, 0.0, 1.0);      // no estimate: ignored
+  CHECK(tracker.time_scale() > 1.0);
+  CHECK(tracker.occupancy(2) <= 2.0);
+  CHECK(tracker.occupancy(7) == tracker.occupancy(2));  // caps beyond the limit clamp
+}
+
+TEST_CASE("rollout times that vary make admission plan with a margin", "[daemon][admission]") {
+  hgpd::CostTracker steady(1, 1), noisy(1, 1);
+  for (int i = 0; i < 60; ++i) {
+    steady.record(1, 10, 10, 1.0, 2.0);
+    noisy.record(1, 10, 10, 1.0, i % 2 ? 1.5 : 2.5);
+  }
+  CHECK(steady.planning_scale() == Approx(2.0).epsilon(0.01));
+  CHECK(noisy.time_scale() == Approx(2.0).epsilon(0.1));
+  CHECK(noisy.spread() > 0.1);
+  CHECK(noisy.planning_scale() > 2.3);
 }

@@ -291,3 +291,20 @@ TEST_CASE("a full queue answers overloaded at once and nothing waits beyond it",
   server.submit({});  // an empty message: dropped, then the queued ones are served
   CHECK(server.replies().size() == size_t(server.queue->capacity()));
 }
+
+TEST_CASE("served rollouts teach the cost tracker the load and the occupancy", "[daemon][worker][deadline]") {
+  InProcessServer server(hgpd_test::small_model(), 30, 1024);
+  const hgpd::CostTracker& tracker = server.holder.get()->tracker();
+  const int cap = server.holder.get()->request_limits().max_components;
+  const double occupancy_before = tracker.occupancy(cap);
+  CHECK(tracker.time_scale() == 1.0);
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 30);
+  for (int i = 0; i < 5; ++i) {
+    r.request_id = 100 + i;
+    REQUIRE(server.one(r).status == ResponseStatus::kOk);
+  }
+  CHECK(tracker.time_scale() != 1.0);  // five measured rollouts moved it
+  CHECK(tracker.time_scale() > 0);
+  CHECK(tracker.occupancy(cap) >= 1.0);
+  CHECK(tracker.occupancy(cap) <= occupancy_before);
+}

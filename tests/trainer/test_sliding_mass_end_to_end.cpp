@@ -105,4 +105,18 @@ TEST_CASE("sliding mass D15: simulate, fit, eval within calibrated bounds", "[tr
                                       << ", simulator slip probability " << slip_probability);
   CHECK(std::abs(slip_weight - slip_frequency) <= 0.2);
   CHECK(std::abs(slip_weight - slip_probability) <= 0.1);
+
+  // hgpd's cheapest degradation (the authors' centre-point GP variance): a different
+  // prediction, still in the same calibrated band on this seed.
+  eval.variance_at_centre = true;
+  hgp::PredictionReport centre;
+  REQUIRE(hgp::run_eval(eval, &centre, &test, &error));
+  INFO(hgp::format_prediction_table(centre));
+  CHECK(centre.details["gp_variance"] == "centre point");
+  CHECK(prediction.details["gp_variance"] == "sigma points");
+  const hgp::PredictionScores& c = centre.runs[0].scores;
+  CHECK(c.nll_full.allFinite());
+  CHECK(c.nll_mean() != s.nll_mean());
+  CHECK(c.nll_mean() > -7.5);
+  CHECK(c.nll_mean() < -4.5);
 }

@@ -1,0 +1,51 @@
+// cost_tracker.hpp - what serving teaches the cost model. The start-up calibration times
+// one synthetic request with one component on whatever load the machine had then; two
+// things it cannot know are learned from every rollout served:
+//  - time_scale: measured wall time over the calibrated estimate of the work actually done
+//    (the segment-steps the rollout really ran), smoothed; it follows the machine's load
+//    and the gap between the calibration request and real ones;
+//  - spread: the smoothed relative deviation of that ratio from time_scale (how much one
+//    rollout's time varies on this machine now);
+//  - occupancy(cap): components alive per step on average under a cap (the arm model
+//    keeps ~2 of 4 alive, a cap of 1 keeps exactly 1), smoothed per cap.
+// Admission plans with planning_scale() = time_scale x (1 + 2 spread) times the calibrated
+// cost at occupancy(cap) components: a rollout that takes its typical time plus two typical
+// deviations still meets the deadline.
+// Lock-free: workers record concurrently (a lost update only delays the smoothing);
+// nothing allocates after construction.
+#pragma once
+
+#include <atomic>
+#include <memory>
+
+#include "cost_model.hpp"
+
+namespace hgpd {
+
+class CostTracker {
+ public:
+  // Caps 1..max_components; a model with n_modes modes never keeps more than n_modes alive.
+  CostTracker(int max_components, int n_modes);
+
+  double time_scale() const { return scale_.load(std::memory_order_relaxed); }
+  double spread() const { return spread_.load(std::memory_order_relaxed); }
+  double planning_scale() const { return time_scale() * (1 + 2 * spread()); }
+  double occupancy(int cap) const;
+  // A served rollout: `cap` components allowed, `steps` steps run with `segment_steps`
+  // components summed over them, and how long it took against the cost model's estimate
+  // of that work (`estimated_s`, unscaled).
+  void record(int cap, int steps, double segment_steps, double estimated_s, double measured_s);
+
+  // Smoothing weight of each new rollout, and the range one rollout may move the scale
+  // by (a single preempted rollout must not make the daemon refuse everything).
+  static constexpr double kWeight = 0.2;
+  static constexpr double kMinRatio = 0.25, kMaxRatio = 4.0;
+
+ private:
+  int max_components_;
+  std::atomic<double> scale_{1.0};
+  std::atomic<double> spread_{0.0};
+  std::unique_ptr<std::atomic<double>[]> occupancy_;  // [cap - 1]
+};
+
+}  // namespace hgpd

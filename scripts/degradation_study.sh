@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# degradation_study.sh [N_SEEDS] - what each of hgpd's degradation levels costs in accuracy.
+#
+# hgpd meets a deadline by degrading a rollout (daemon/src/admission.hpp): fewer guard
+# samples, then the GP variance at the UT centre only, then fewer mixture components. This
+# scores every level with `hgp-train eval` on the arm Table II models and data of
+# scripts/arm_table.sh (seeds 1..N, D15 and D40, models fitted there) and prints NLL / RMSE
+# mean ± std over seeds and the rollout time per level, next to the evaluation default.
+#
+# Environment:
+#   HGP_BIN    directory of hgp-train (default: build/bin of this repo)
+#   WORK_DIR   arm_table.sh's work directory with seedS/{D15,D40}.hgp (default build/arm_table)
+#   SETS       datasets (default "D15 D40")
+#   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
+set -euo pipefail
+repo="$(cd "$(dirname "$0")/.." && pwd)"
+case "${1:-}" in -h|--help) sed -n '2,14p' "$0"; exit 0 ;; esac
+seeds="${1:-10}"
+[[ "$seeds" =~ ^[1-9][0-9]*$ ]] || { echo "degradation_study.sh: N_SEEDS must be a positive integer, got '$seeds'" >&2; exit 2; }
+bin="${HGP_BIN:-$repo/build/bin}"
+work="${WORK_DIR:-$repo/build/arm_table}"
+sets="${SETS:-D15 D40}"
+python="${PYTHON3:-/usr/bin/python3}"
+[[ -x "$bin/hgp-train" ]] || { echo "degradation_study.sh: $bin/hgp-train not found (build first or set HGP_BIN)" >&2; exit 2; }
+
+# name|eval options: the evaluation default, hgpd's full request, then hgpd's ladder.
+levels=(
+  "eval default (2000 samples)|--mc-samples 2000"
+  "hgpd full (256 samples)|--mc-samples 256"
+  "128 samples|--mc-samples 128"
+  "64 samples|--mc-samples 64"
+  "32 samples|--mc-samples 32"
+  "32 samples, centre variance|--mc-samples 32 --centre-variance"
+  "32 samples, centre variance, 2 components|--mc-samples 32 --centre-variance --max-components 2"
+  "32 samples, centre variance, 1 component|--mc-samples 32 --centre-variance --max-components 1"
+)
+out="$work/degradation"
+mkdir -p "$out"
+for seed in $(seq 1 "$seeds"); do
+  for set in $sets; do
+    model="$work/seed$seed/$set.hgp"
+    [[ -f "$model" ]] || { echo "degradation_study.sh: $model missing (run scripts/arm_table.sh $seeds first)" >&2; exit 2; }
+    for i in "${!levels[@]}"; do
+      opts="${levels[$i]#*|}"
+      json="$out/seed${seed}_${set}_level$i.json"
+      [[ -f "$json" ]] && continue
+      # shellcheck disable=SC2086
+      "$bin/hgp-train" eval --model "$model" --test "$work/seed$seed/${set}_test.csv" \
+        --scenario "$work/seed$seed/scenario.json" --seed "$seed" --json "$json" $opts >/dev/null
+    done
+    echo "seed $seed $set: ${#levels[@]} levels scored" >&2
+  done
+done
+
+"$python" - "$out" "$seeds" "$sets" "${levels[@]}" <<'PY'
+import json, math, sys
+out, seeds, sets = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
+levels = [arg.split("|")[0] for arg in sys.argv[4:]]
+def stat(v, fmt):
+    m = sum(v) / len(v)
+    sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else 0.0
+    return (fmt + " ± " + fmt) % (m, sd)
+print("| data | level | NLL (full cov) | NLL (diag) | RMSE | rollout s (median) |")
+print("|---|---|---|---|---|---|")
+for data in sets:
+    for i, name in enumerate(levels):
+        runs = [json.load(open("%s/seed%d_%s_level%d.json" % (out, s, data, i))) for s in range(1, seeds + 1)]
+        t = sorted(r["timings"]["predict"] for r in runs)
+        print("| %s | %s | %s | %s | %s | %.4f |" % (data, name, stat([r["nll_mean"] for r in runs], "%.2f"),
+              stat([r["nll_diag_mean"] for r in runs], "%.2f"), stat([r["rmse"] for r in runs], "%.4f"), t[len(t) // 2]))
+PY
