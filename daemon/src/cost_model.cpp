@@ -8,17 +8,39 @@
 namespace hgpd {
 namespace {
 
-// A request the model can serve whatever its data: p(x0) at the origin, a weak policy.
+// A request like the ones the model serves: p(x0) and a constant action at the most likely
+// initial mode's operating point (where its dynamics GP has data), spread over a tenth of
+// that data's standard deviation. A request far from the data (the origin, say) sends the
+// guard samples to several modes at once, so every step propagates several splits, and the
+// calibration would price a sample 5-10x what it costs in real requests.
 struct CalibrationRequest {
-  explicit CalibrationRequest(int n_x, int n_u)
+  CalibrationRequest(const hgp_model* model, int n_x, int n_u, int n_modes)
       : mean(size_t(n_x), 0.0), cov(size_t(n_x * n_x), 0.0), K(size_t(n_u * n_x), 0.0),
         k(size_t(n_u), 0.0), S(size_t(n_u * n_u), 0.0) {
-    for (int i = 0; i < n_x; ++i) cov[size_t(i * n_x + i)] = 1e-2;
-    for (int i = 0; i < n_u; ++i) S[size_t(i * n_u + i)] = 1e-2;
+    int mode = 0;
+    double best = -1;
+    for (int i = 0; i < n_modes; ++i) {
+      double prob = 0;
+      if (hgp_model_initial_probability(model, i, &prob) == HGP_OK && prob > best) {
+        best = prob;
+        mode = i;
+      }
+    }
+    std::vector<double> xu_mean(size_t(n_x + n_u), 0.0), xu_var(size_t(n_x + n_u), 1.0);
+    hgp_model_operating_point(model, mode, xu_mean.data(), xu_var.data());
+    const auto spread = [](double var) { return std::max(1e-8, 0.01 * var); };
+    for (int i = 0; i < n_x; ++i) {
+      mean[size_t(i)] = xu_mean[size_t(i)];
+      cov[size_t(i * n_x + i)] = spread(xu_var[size_t(i)]);
+    }
+    for (int i = 0; i < n_u; ++i) {
+      k[size_t(i)] = xu_mean[size_t(n_x + i)];
+      S[size_t(i * n_u + i)] = spread(xu_var[size_t(n_x + i)]);
+    }
     hgp_rollout_request_init(&request);
     request.x0_mean = mean.data();
     request.x0_cov = cov.data();
-    request.initial_mode = -1;
+    request.initial_mode = mode;
     request.policy.n_steps = 1;
     request.policy.K = K.data();
     request.policy.k = k.data();
@@ -37,7 +59,7 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
                           CostModel* cost, std::string* error) {
   hgp_model_info info;
   hgp_model_get_info(model, &info);
-  CalibrationRequest calibration(info.n_x, info.n_u);
+  CalibrationRequest calibration(model, info.n_x, info.n_u, info.n_modes);
   const auto start = std::chrono::steady_clock::now();
   int runs = 0;
   auto time_rollout = [&](int horizon, int samples, double* seconds, bool centre = false) {

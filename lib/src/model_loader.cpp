@@ -529,6 +529,36 @@ extern "C" hgp_status hgp_model_get_info(const hgp_model* model, hgp_model_info*
   return HGP_OK;
 }
 
+extern "C" hgp_status hgp_model_initial_probability(const hgp_model* model, int32_t mode,
+                                                    double* probability) {
+  if (!model || !probability) return HGP_ERR_NULL_ARGUMENT;
+  if (mode < 0 || mode >= model->view.n_modes) return HGP_ERR_BAD_REQUEST;
+  *probability = model->view.initial_mode_prob[mode];
+  return HGP_OK;
+}
+
+extern "C" hgp_status hgp_model_operating_point(const hgp_model* model, int32_t mode,
+                                                double* xu_mean, double* xu_var) {
+  if (!model || !xu_mean || !xu_var) return HGP_ERR_NULL_ARGUMENT;
+  const hgp::ModelView& v = model->view;
+  if (mode < 0 || mode >= v.n_modes) return HGP_ERR_BAD_REQUEST;
+  const hgp::GpView& gp = v.mode_gp[mode];
+  const int n_in = gp.n_in, m = gp.n_inducing;  // output 0's inducing points
+  for (int i = 0; i < n_in; ++i) {
+    double sum = 0;
+    for (int j = 0; j < m; ++j) sum += gp.inducing[size_t(j) * n_in + i];
+    const double mean = m > 0 ? sum / m : 0.0;
+    double squares = 0;
+    for (int j = 0; j < m; ++j) {
+      const double d = gp.inducing[size_t(j) * n_in + i] - mean;
+      squares += d * d;
+    }
+    xu_mean[i] = mean;
+    xu_var[i] = m > 1 ? squares / (m - 1) : 0.0;
+  }
+  return HGP_OK;
+}
+
 extern "C" hgp_status hgp_model_transition(const hgp_model* model, int32_t index, int32_t* from, int32_t* to,
                                            int32_t* count) {
   if (!model || !from || !to || !count) return HGP_ERR_NULL_ARGUMENT;

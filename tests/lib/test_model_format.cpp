@@ -3,6 +3,7 @@
 // fields, sizes that would overflow, trailing bytes) with an error, never a crash.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <string>
@@ -178,6 +179,27 @@ TEST_CASE("a written model loads back with every field intact", "[lib][format]")
   REQUIRE(hgp_model_transition(model, 1, &from, &to, &count) == HGP_OK);
   CHECK((from == 1 && to == 2 && count == 4));
   CHECK(hgp_model_transition(model, 3, &from, &to, &count) == HGP_ERR_BAD_REQUEST);
+  // The operating point of mode 1: mean and variance of its first output's inducing inputs.
+  const hgp::GpSpec& gp = spec.mode_gp[1];
+  double mean[3], var[3];
+  REQUIRE(hgp_model_operating_point(model, 1, mean, var) == HGP_OK);
+  for (int i = 0; i < 3; ++i) {
+    double sum = 0, squares = 0;
+    for (int j = 0; j < gp.n_inducing; ++j) sum += gp.inducing[size_t(j) * 3 + i];
+    const double mu = sum / gp.n_inducing;
+    for (int j = 0; j < gp.n_inducing; ++j) squares += std::pow(gp.inducing[size_t(j) * 3 + i] - mu, 2);
+    CHECK(mean[i] == Approx(mu).margin(1e-15));
+    CHECK(var[i] == Approx(squares / (gp.n_inducing - 1)).margin(1e-15));
+  }
+  CHECK(hgp_model_operating_point(model, 3, mean, var) == HGP_ERR_BAD_REQUEST);
+  double prior = -1;
+  REQUIRE(hgp_model_initial_probability(model, 0, &prior) == HGP_OK);
+  CHECK(prior == 1.0);
+  REQUIRE(hgp_model_initial_probability(model, 2, &prior) == HGP_OK);
+  CHECK(prior == 0.0);
+  CHECK(hgp_model_initial_probability(model, 3, &prior) == HGP_ERR_BAD_REQUEST);
+  CHECK(hgp_model_operating_point(model, -1, mean, var) == HGP_ERR_BAD_REQUEST);
+  CHECK(hgp_model_operating_point(model, 0, nullptr, var) == HGP_ERR_NULL_ARGUMENT);
   hgp_model_free(model);
 }
 

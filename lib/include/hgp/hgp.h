@@ -84,6 +84,16 @@ typedef struct hgp_model_info {
 
 hgp_status hgp_model_get_info(const hgp_model* model, hgp_model_info* info);
 
+/* A mode's probability in the model's initial-mode prior p(z_0). */
+hgp_status hgp_model_initial_probability(const hgp_model* model, int32_t mode,
+                                         double* probability);
+
+/* A typical operating point of a mode: the mean and variance, per coordinate of
+ * xu = [x; u] (n_x + n_u each), of its dynamics GP's inducing inputs (the training inputs
+ * for an exact GP), i.e. where the model has data. For calibration and benchmarks. */
+hgp_status hgp_model_operating_point(const hgp_model* model, int32_t mode, double* xu_mean,
+                                     double* xu_var);
+
 /* ---- Workspace -------------------------------------------------------------- */
 
 typedef struct hgp_limits {
