@@ -13,19 +13,23 @@
 // Vectorised across support vectors (distances) and across a block of query points
 // (decision sums); no sum is ever reordered.
 //
-// Fast path with certified fallback (labels only, batches of >= kGuardFastMin points,
-// builds with AVX2 or wider; svm_classify_fast forces it):
-// squared distances of a chunk of points to all SVs as |s|^2 + |v|^2 - 2 V^T S (one
-// GEMM), the kernel by Eigen's vectorised exp, and the decision sums as one small GEMM
-// per class (sv_coef block of the class times its kernel rows). That reorders sums, so
-// for every point and pair a rigorous bound B on |dec_fast - dec_libsvm| is formed
-// (svm_guard.cpp: distance rounding gamma_{n+2} (|s| + max|v|)^2 for each of the two
-// evaluation orders, the argument's rounding, the exp error of both paths, summation
-// error gamma_{m+1} sum |coef| of both orders, rho's subtraction, all times 2). A point
-// whose |dec_fast| <= B for any pair (or that is not finite) is recomputed exactly by
-// the libsvm-order path above; every other point's votes equal libsvm's because the
-// sign of each decision value is certain. So labels stay identical to svm_predict.
-// Decision values, when asked for, always come from the exact path.
+// Fast path with certified fallback (labels only, batches of >= kGuardFastMin points;
+// svm_classify_fast forces it): blocks of kGuardChunk points, vectorised across the
+// points with the build's widest vectors (AVX-512 / AVX2 / SSE2 intrinsics), no GEMM
+// and no packing. The kernel is 2^y with the exponent y = -gamma log2(e) |s - v|^2
+// formed directly as gs + gv + sum_i s'_i v_i (gs = -c |s|^2, gv = -c |v|^2, s' = 2 c s,
+// c = gamma log2(e); register tiles of 4 SVs x up to 32 points accumulated over the
+// features), 2^y by the guard's own vectorised exp2 (svm_guard_exp2: proven relative
+// error <= 1.8e-14, kGuardExpRelError = 1e-13); the decision sums per class (sv_coef
+// rows of the class times its kernel rows) and the votes vectorised too. That reorders
+// sums, so for every point and pair a rigorous bound B on |dec_fast - dec_libsvm| is
+// formed (svm_guard.cpp, classify_fast: the exponent's rounding in both paths,
+// gamma (|s| + max|v|)^2 gamma_{3n+8}, the exp error of both paths, summation error
+// gamma_{m+2} sum |coef| of both orders, rho's subtraction, all times 2). A point whose
+// |dec_fast| <= B for any pair (or that is not finite) is recomputed exactly by the
+// libsvm-order path above; every other point's votes equal libsvm's because the sign of
+// each decision value is certain. So labels stay identical to svm_predict. Decision
+// values, when asked for, always come from the exact path.
 #pragma once
 
 #include <cstddef>
@@ -38,20 +42,23 @@ namespace hgp {
 
 // Query points processed together (lanes of the decision sums).
 constexpr int kGuardBlock = 8;
-// Points per chunk of the fast path (kernel matrix n_sv x kGuardChunk in scratch), and
-// the smallest batch that takes it.
-constexpr int kGuardChunk = 128;
+// Points per block of the fast path (kernel matrix n_sv x kGuardChunk in scratch; a
+// multiple of 8, the AVX-512 width; 256-point rollout calls are 8 blocks), and the
+// smallest batch that takes it.
+constexpr int kGuardChunk = 32;
 constexpr int kGuardFastMin = 16;
-// svm_classify takes the fast path only where it pays: with AVX2 or wider vectors
-// (-DHGP_NATIVE=ON here: 2x the exact path on the 21-D guard). With the SSE2 baseline,
-// Eigen's GEMM at inner dimension 21 is slower than the exact lane-wise path (BENCHMARKS.md).
-#if defined(__AVX2__)
+// svm_classify takes the fast path wherever it pays: every x86-64 build. With the SSE2
+// baseline (2 lanes, no FMA) it is still 1.4-1.6x the exact lane-wise path on the served
+// guards, whose cost is dominated by one scalar std::exp per (point, SV) (BENCHMARKS.md
+// section 2). Elsewhere (no SSE2: portable scalar lanes) it is no faster.
+#if defined(__SSE2__)
 constexpr bool kGuardFastDefault = true;
 #else
 constexpr bool kGuardFastDefault = false;
 #endif
-// Relative error allowed for Eigen's vectorised exp (measured <= a few ulp; this is
-// ~450 ulp, deliberately loose: it only costs fallbacks within ~1e-11 of a boundary).
+// Relative error allowed for the fast path's exp2 (svm_guard_exp2): proven <= 1.8e-14
+// in svm_guard.cpp (degree-11 Taylor polynomial of 2^f, |f| <= 1/2), measured <= 9e-15;
+// 1e-13 leaves a factor 5 and only costs fallbacks within ~1e-9 of a boundary.
 constexpr double kGuardExpRelError = 1e-13;
 
 // Counters of the fast path since the last reset (benchmarks and tests).
@@ -89,6 +96,10 @@ double svm_fast_flops_per_point(const SvmView& svm);
 bool svm_classify_fast(const SvmView& svm, const double* support_vector_rows,
                        const double* inputs, int n_points, int32_t* labels,
                        ScratchArena& scratch);
+
+// The fast path's 2^y on n arguments y <= 0.75 (or NaN): |value - 2^y| <=
+// kGuardExpRelError 2^y + 1e-300 (tests).
+void svm_guard_exp2(const double* arguments, double* values, int n);
 
 // Labels by the exact libsvm-order path only (reference for tests and benchmarks).
 bool svm_classify_exact(const SvmView& svm, const double* support_vector_rows,

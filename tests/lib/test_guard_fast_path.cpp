@@ -1,12 +1,13 @@
-// Tests of the guard's fast path (GEMM distances, vectorised exp, per-class decision
-// GEMMs) and its certified fallback (svm_guard.hpp): on >= 10,000 points, many of them
-// placed on and within a few ulp of decision boundaries, the labels equal libsvm's
-// svm_predict exactly, and the fallback is actually exercised there.
+// Tests of the guard's fast path (register-tiled exponents -c |s - v|^2 from inner
+// products, the guard's own vectorised exp2, per-class decision sums, vectorised votes) and its certified fallback (svm_guard.hpp): on >= 10,000
+// points per guard, many of them placed on and within a few ulp of decision boundaries,
+// the labels equal libsvm's svm_predict exactly, and the fallback is actually exercised
+// there. Guards: 9-D 6-class, and the two served shapes, 3-D 6-class (sliding mass) and
+// 21-D 4-class with gamma 2^-9, C 512 (arm).
 #include <catch2/catch.hpp>
 
 #include <libsvm/svm.h>
 
-#include <Eigen/Core>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -20,10 +21,10 @@ namespace {
 
 void silent(const char*) {}
 
-// A 6-class RBF C-SVC in 9-D trained with libsvm on overlapping clusters (raw inputs
-// shifted and scaled, so standardisation matters).
+// An n_class RBF C-SVC in n_in dimensions trained with libsvm on overlapping clusters
+// (raw inputs shifted and scaled, so standardisation matters).
 struct FastGuardFixture {
-  int n_in = 9, n_class = 6;
+  int n_in, n_class;
   std::vector<double> mean, std_dev, labels;
   std::vector<std::vector<svm_node>> nodes;
   std::vector<svm_node*> rows;
@@ -31,13 +32,14 @@ struct FastGuardFixture {
   svm_parameter param{};
   svm_model* model = nullptr;
 
-  FastGuardFixture() {
-    std::mt19937_64 rng(23);
+  FastGuardFixture(int inputs = 9, int classes = 6, double gamma = 0.3, double C = 3, int n_train = 900,
+                   double centre_spread = 0.9, uint64_t seed = 23)
+      : n_in(inputs), n_class(classes) {
+    std::mt19937_64 rng(seed);
     std::normal_distribution<double> normal(0, 1);
-    const int n_train = 900;
     std::vector<std::vector<double>> centres(n_class, std::vector<double>(n_in));
     for (auto& c : centres)
-      for (double& v : c) v = 0.9 * normal(rng);
+      for (double& v : c) v = centre_spread * normal(rng);
     mean.resize(n_in);
     std_dev.resize(n_in);
     for (int i = 0; i < n_in; ++i) {
@@ -58,8 +60,8 @@ struct FastGuardFixture {
     problem.x = rows.data();
     param.svm_type = C_SVC;
     param.kernel_type = RBF;
-    param.gamma = 0.3;
-    param.C = 3;
+    param.gamma = gamma;
+    param.C = C;
     param.cache_size = 20;
     param.eps = 1e-3;
     param.shrinking = 1;
@@ -76,29 +78,11 @@ struct FastGuardFixture {
   }
 };
 
-}  // namespace
-
-TEST_CASE("Eigen's vectorised exp is within the guard's assumed error", "[lib][guard][fast]") {
-  const int n = 1 << 16;
-  Eigen::ArrayXd x(n), y(n);
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> uniform(-745.0, 0.0);
-  for (int i = 0; i < n; ++i) x[i] = i < 1024 ? -double(i) / 64 : uniform(rng);
-  y = x.exp();
-  double worst = 0;
-  for (int i = 0; i < n; ++i) {
-    const double e = std::exp(x[i]);
-    const double err = std::fabs(y[i] - e);
-    if (e > 1e-300) worst = std::fmax(worst, err / e);
-    CHECK(err <= hgp::kGuardExpRelError * e + 1e-300);
-  }
-  INFO("worst relative error " << worst);
-  CHECK(worst < hgp::kGuardExpRelError);
-}
-
-TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries included",
-          "[lib][guard][fast]") {
-  FastGuardFixture f;
+// n_random random points and n_boundaries bisected boundary points (each with its
+// neighbours and 1, 2, 4 ulp perturbations): fast labels == svm_predict, the fallback
+// taken on the boundary points, hardly ever on random ones; then batches of every size
+// around the block edges, fast == exact == svm_classify's default.
+void check_fast_guard(const FastGuardFixture& f, int n_random, int n_boundaries, uint64_t seed) {
   REQUIRE(f.model != nullptr);
   REQUIRE(f.model->nr_class == f.n_class);
   const hgp::SvmSpec spec = hgp::svm_spec_from_libsvm(f.model, f.n_in, f.mean, f.std_dev);
@@ -109,15 +93,14 @@ TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries inclu
   hgp_test::AlignedBuffer memory(hgp::svm_scratch_bytes(view));
   hgp::ScratchArena scratch(memory.data, memory.size);
   const int d = f.n_in;
+  INFO("guard: n_in " << d << ", " << f.n_class << " classes, " << spec.n_sv << " SVs");
 
-  std::mt19937_64 rng(99);
+  std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0, 1);
   auto random_point = [&](double* x) {
     for (int i = 0; i < d; ++i) x[i] = f.mean[i] + 1.4 * f.std_dev[i] * normal(rng);
   };
-  // 6,000 random points.
   std::vector<double> points;
-  const int n_random = 6000;
   points.resize(size_t(n_random) * d);
   for (int p = 0; p < n_random; ++p) random_point(points.data() + size_t(p) * d);
   // Boundary points: bisect the segment between two points of different libsvm labels
@@ -125,7 +108,7 @@ TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries inclu
   // per-coordinate perturbations of the boundary point (1, 2, 4 ulp).
   int boundaries = 0;
   std::vector<double> a(d), b(d), x(d);
-  while (boundaries < 800) {
+  while (boundaries < n_boundaries) {
     random_point(a.data());
     random_point(b.data());
     const int la = f.libsvm_label(a.data()), lb = f.libsvm_label(b.data());
@@ -180,9 +163,14 @@ TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries inclu
   // The boundary points exercise the fallback; random points almost never need it.
   CHECK(counts.fallbacks >= boundaries);
   CHECK(counts.fallbacks < n_points - n_random + n_random / 100);
+  // Random points alone: the fallback at most once in 1000.
+  hgp::reset_guard_fast_counts();
+  REQUIRE(hgp::svm_classify_fast(view, sv_rows.data(), points.data(), n_random, fast.data(), scratch));
+  CHECK(hgp::guard_fast_counts().fallbacks <= n_random / 1000);
 
-  // Random points alone, in batches of every size around the chunk edges.
-  for (int batch : {hgp::kGuardFastMin, hgp::kGuardChunk - 1, hgp::kGuardChunk, hgp::kGuardChunk + 1, 333}) {
+  // Random points alone, in batches of every size around the block edges.
+  for (int batch : {hgp::kGuardFastMin, hgp::kGuardChunk - 1, hgp::kGuardChunk, hgp::kGuardChunk + 1,
+                    2 * hgp::kGuardChunk + 7, 256, 333}) {
     std::vector<int32_t> got(batch, -1), exact(batch, -1);
     REQUIRE(hgp::svm_classify_fast(view, sv_rows.data(), points.data(), batch, got.data(), scratch));
     REQUIRE(hgp::svm_classify_exact(view, sv_rows.data(), points.data(), batch, exact.data(), nullptr,
@@ -195,28 +183,111 @@ TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries inclu
   }
 }
 
-TEST_CASE("non-finite guard inputs take the exact path in a fast batch", "[lib][guard][fast]") {
-  FastGuardFixture f;
-  const hgp::SvmSpec spec = hgp::svm_spec_from_libsvm(f.model, f.n_in, f.mean, f.std_dev);
-  hgp_test::SvmViewHolder holder(spec);
-  std::vector<double> sv_rows(size_t(spec.n_sv) * spec.n_in);
-  hgp::transpose_support_vectors(holder.view, sv_rows.data());
-  hgp_test::AlignedBuffer memory(hgp::svm_scratch_bytes(holder.view));
-  hgp::ScratchArena scratch(memory.data, memory.size);
-  const int n = 64, d = f.n_in;
-  std::vector<double> x(size_t(n) * d);
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> normal(0, 1);
-  for (int p = 0; p < n; ++p)
-    for (int i = 0; i < d; ++i) x[size_t(p) * d + i] = f.mean[i] + f.std_dev[i] * normal(rng);
-  x[3] = std::nan("");
-  x[size_t(10) * d] = INFINITY;
-  std::vector<int32_t> got(n), exact(n);
-  hgp::reset_guard_fast_counts();
-  REQUIRE(hgp::svm_classify_fast(holder.view, sv_rows.data(), x.data(), n, got.data(), scratch));
-  CHECK(hgp::guard_fast_counts().fallbacks >= 2);
-  REQUIRE(hgp::svm_classify_exact(holder.view, sv_rows.data(), x.data(), n, exact.data(), nullptr, scratch));
-  CHECK(got == exact);
+}  // namespace
+
+TEST_CASE("the guard's vectorised exp2 is within its proven and assumed error", "[lib][guard][fast]") {
+  const int n = 1 << 17;
+  std::vector<double> y(n), value(n);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uniform(-1075.0, 0.0), small(-1.0, 0.75);
+  for (int i = 0; i < n; ++i) {
+    if (i < 1024)
+      y[i] = -double(i) / 64;
+    else if (i < 4096)  // around the reduction's interval edges k + 1/2
+      y[i] = 0.5 - double(i - 1024) * 0.5 + 1e-12 * (double(i % 7) - 3);
+    else
+      y[i] = i % 2 ? uniform(rng) : small(rng);
+    if (y[i] > 0.75) y[i] = 0.75;
+  }
+  hgp::svm_guard_exp2(y.data(), value.data(), n);
+  double worst = 0, worst_true = 0;
+  for (int i = 0; i < n; ++i) {
+    const double e = std::exp2(y[i]);
+    const long double t = exp2l(static_cast<long double>(y[i]));
+    const double err = std::fabs(value[i] - e);
+    const double err_true = double(std::fabs(static_cast<long double>(value[i]) - t));
+    if (e > 1e-300) {
+      worst = std::fmax(worst, err / e);
+      worst_true = std::fmax(worst_true, err_true / double(t));
+    }
+    CHECK(err <= hgp::kGuardExpRelError * e + 1e-300);
+    CHECK(err_true <= 1.8e-14 * double(t) + 4.5e-308);  // the bound proven in svm_guard.cpp
+  }
+  INFO("worst relative error vs std::exp2 " << worst << ", vs exp2l " << worst_true);
+  CHECK(worst < hgp::kGuardExpRelError);
+  CHECK(worst_true < 1.8e-14);
+  // Special arguments: 0 and -0 give 1, 0.5 sqrt(2), far below the range a value
+  // <= 4.5e-308, NaN NaN.
+  const double special[] = {0.0, -0.0, 0.5, -1021.0, -1021.5, -1100, -1e300, -INFINITY, std::nan("")};
+  double out[9];
+  hgp::svm_guard_exp2(special, out, 9);
+  CHECK(out[0] == 1.0);
+  CHECK(out[1] == 1.0);
+  CHECK(std::fabs(out[2] - std::sqrt(2.0)) <= 2e-14);
+  CHECK(std::fabs(out[3] - std::exp2(-1021.0)) <= 1.8e-14 * std::exp2(-1021.0));
+  for (int i = 4; i < 8; ++i) CHECK((out[i] >= 0 && out[i] <= 4.5e-308));
+  CHECK(std::isnan(out[8]));
+  // Any count (the tail is padded): 1..9 arguments.
+  for (int count = 1; count <= 9; ++count) {
+    std::vector<double> one(count, -1.5), result(count + 1, -7.0);
+    hgp::svm_guard_exp2(one.data(), result.data(), count);
+    for (int i = 0; i < count; ++i) CHECK(std::fabs(result[i] - std::exp2(-1.5)) <= 1.8e-14 * std::exp2(-1.5));
+    CHECK(result[count] == -7.0);  // nothing written past the end
+  }
+}
+
+TEST_CASE("fast guard path plus fallback gives libsvm's labels, boundaries included",
+          "[lib][guard][fast]") {
+  FastGuardFixture f;  // 9-D, 6 classes: the generic feature loop
+  check_fast_guard(f, 6000, 800, 99);
+}
+
+TEST_CASE("fast guard path, 3-D 6-class guard (unrolled feature loop), boundaries included",
+          "[lib][guard][fast]") {
+  FastGuardFixture f(3, 6, 0.25, 100, 600, 1.2, 31);  // the sliding-mass shape
+  check_fast_guard(f, 6000, 800, 7);
+}
+
+TEST_CASE("fast guard path, 21-D 4-class guard, gamma 2^-9, C 512, boundaries included",
+          "[lib][guard][fast]") {
+  FastGuardFixture f(21, 4, 1.0 / 512, 512, 600, 0.6, 41);  // the arm shape
+  check_fast_guard(f, 6000, 800, 11);
+}
+
+TEST_CASE("non-finite and far-away guard inputs take the exact path in a fast batch",
+          "[lib][guard][fast]") {
+  for (int n_in : {9, 3}) {
+    FastGuardFixture f(n_in, 6, n_in == 3 ? 0.25 : 0.3, 3, 600);
+    const hgp::SvmSpec spec = hgp::svm_spec_from_libsvm(f.model, f.n_in, f.mean, f.std_dev);
+    hgp_test::SvmViewHolder holder(spec);
+    std::vector<double> sv_rows(size_t(spec.n_sv) * spec.n_in);
+    hgp::transpose_support_vectors(holder.view, sv_rows.data());
+    hgp_test::AlignedBuffer memory(hgp::svm_scratch_bytes(holder.view));
+    hgp::ScratchArena scratch(memory.data, memory.size);
+    const int n = 64, d = f.n_in;
+    std::vector<double> x(size_t(n) * d);
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> normal(0, 1);
+    for (int p = 0; p < n; ++p)
+      for (int i = 0; i < d; ++i) x[size_t(p) * d + i] = f.mean[i] + f.std_dev[i] * normal(rng);
+    x[3] = std::nan("");
+    x[size_t(10) * d] = INFINITY;
+    x[size_t(20) * d + 1] = -INFINITY;
+    x[size_t(30) * d + 2] = 1e200;  // finite, but its distances would overflow
+    x[size_t(40) * d] = 1e6;        // far away: all kernels underflow, a clean fast point
+    std::vector<int32_t> got(n), exact(n);
+    hgp::reset_guard_fast_counts();
+    REQUIRE(hgp::svm_classify_fast(holder.view, sv_rows.data(), x.data(), n, got.data(), scratch));
+    CHECK(hgp::guard_fast_counts().fallbacks >= 4);
+    REQUIRE(hgp::svm_classify_exact(holder.view, sv_rows.data(), x.data(), n, exact.data(), nullptr, scratch));
+    CHECK(got == exact);
+    for (int p = 0; p < n; ++p) {
+      std::vector<svm_node> nodes(d + 1);
+      for (int i = 0; i < d; ++i) nodes[i] = svm_node{i + 1, (x[size_t(p) * d + i] - f.mean[i]) / f.std_dev[i]};
+      nodes[d].index = -1;
+      CHECK(got[p] == int(svm_predict(f.model, nodes.data())));
+    }
+  }
 }
 
 // The centre-point GP variance option of the rollout (hgp_rollout_request.variance_at_centre),
