@@ -5,13 +5,16 @@
 // Per output d (model_spec.hpp):
 //   mean_d(x) = output_mean[d] + k_d(x)^T weights_d
 //   var_d(x)  = signal_var[d] - |L_uu^-1 k_d(x)|^2 + |L_B^-1 L_uu^-1 k_d(x)|^2 (+ noise_var[d])
-// The two triangular solves are done for all points at once: the kernel is kept
-// transposed (points x inducing) so each forward-substitution step is one contiguous
-// vector operation across the points (a hand-written TRSM; Eigen's is ~4x slower at
-// m = 64). The SE-ARD
-// squared distances come from one GEMM per output on inputs scaled by 1/lengthscale
-// and centred on the first query point (which keeps |a|^2 + |b|^2 - 2 a.b from
-// cancelling badly): d2 = |q|^2 + |z|^2 - 2 z^T q, clamped at 0.
+// The SE-ARD squared distances are d2 = |D q|^2 + |D z|^2 - 2 (D^2 z)^T q with D =
+// diag(1 / lengthscale_d), everything centred on the first query point (which keeps the
+// sum from cancelling badly), clamped at 0; per output one GEMM of the centred, unscaled
+// queries (points x n_in, shared by all outputs) against D^2 (z - c) adds the inner
+// products to the norms. The exp is gp_predict's own vectorised one (signal_var exp(x)
+// within 2.2 ulp, the same bits in every build; 0 where x < -708). The two triangular
+// solves are done for all points at once: the kernel is kept transposed (points x
+// inducing) so each forward-substitution step is one contiguous vector operation across
+// the points (a hand-written TRSM, blocked over rows of the factor, multiplying by the
+// reciprocals of its diagonal; Eigen's TRSM is ~4x slower at m = 64).
 #pragma once
 
 #include <cstddef>

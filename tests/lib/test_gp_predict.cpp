@@ -1,10 +1,13 @@
 // Tests of gp_predict: the batched GEMM/TRSM evaluation equals a direct evaluation of
 // the model_spec.hpp formulas point by point (explicit distances, explicit
 // triangular solves), for random GP arrays with distinct per-output lengthscales
-// and inducing points; noise handling; batch independence.
+// and inducing points (also at the arm's shape, and with the variance at the first k
+// points only); noise handling; batch independence; the accuracy of the kernel's exp.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "gp_predict.hpp"
@@ -120,4 +123,82 @@ TEST_CASE("far from the inducing points the prediction reverts to the prior", "[
   CHECK(mean[1] == -2.0);
   CHECK(var[0] == 0.3 + 0.01);
   CHECK(var[1] == 0.3 + 0.01);
+}
+
+TEST_CASE("gp_predict at the arm's shape equals the direct formulas, with any count of variance points",
+          "[lib][gp]") {
+  // 21 inputs, 14 outputs with their own lengthscales and inducing points, 43 points
+  // (5 lanes of padding at 8), and m = 37 so the row blocking of the solves has a
+  // remainder in every lane grouping.
+  const int n_in = 21, n_out = 14, m = 37, points = 43;
+  const hgp::GpSpec spec = random_spec(n_in, n_out, m, 77);
+  const hgp::GpView view = hgp_test::gp_view(spec);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  std::vector<double> q(size_t(n_in) * points);
+  for (double& v : q) v = u(rng);
+  hgp_test::AlignedBuffer memory(hgp::gp_predict_scratch_bytes(n_in, m, points));
+  hgp::ScratchArena scratch(memory.data, memory.size);
+  std::vector<double> mean(n_out * points), var(n_out * points);
+  REQUIRE(hgp::gp_predict(view, q.data(), points, true, mean.data(), var.data(), scratch));
+  CHECK(scratch.high_water() <= hgp::gp_predict_scratch_bytes(n_in, m, points));
+  double max_mean = 0, max_var = 0;
+  for (int p = 0; p < points; ++p)
+    for (int d = 0; d < n_out; ++d) {
+      double dm, dv;
+      direct(spec, q.data() + p * n_in, d, &dm, &dv);
+      max_mean = std::max(max_mean, std::fabs(mean[p * n_out + d] - dm));
+      max_var = std::max(max_var, std::fabs(var[p * n_out + d] - spec.noise_var[d] - dv));
+    }
+  CHECK(max_mean < 1e-12);
+  CHECK(max_var < 1e-12);
+  // The variance of the first k points only: the same bits (each point is one lane
+  // doing the same operations), the other points untouched.
+  for (int k : {0, 1, 2, 7, 8, 9, 31, 32, 33, 42, 43}) {
+    std::vector<double> mean_k(n_out * points), var_k(n_out * points, -7.0);
+    REQUIRE(hgp::gp_predict(view, q.data(), points, true, mean_k.data(), var_k.data(), scratch, k));
+    CHECK(mean_k == mean);
+    int same = 0, untouched = 0;
+    for (int p = 0; p < points; ++p)
+      for (int d = 0; d < n_out; ++d) {
+        same += p < k && var_k[p * n_out + d] == var[p * n_out + d];
+        untouched += p >= k && var_k[p * n_out + d] == -7.0;
+      }
+    CHECK(same == k * n_out);
+    CHECK(untouched == (points - k) * n_out);
+  }
+}
+
+TEST_CASE("the kernel's exp is within 2 ulp of std::exp, exactly 1 at 0 and 0 below -708",
+          "[lib][gp]") {
+  // One input, lengthscale 1, one inducing point at 0 with weight 1, the first query at
+  // 0: the mean at q is exactly the kernel's exp(-q^2 / 2), and q = k / 64 keeps q^2 / 2
+  // exact, so the only rounding left is the exp's.
+  hgp::GpSpec g = hgp_test::constant_gp(1, {0.0}, 1.0, 0.0);
+  g.inducing = {0.0};
+  g.weights = {1.0};
+  const hgp::GpView view = hgp_test::gp_view(g);
+  const int points = 4001;
+  std::vector<double> q(points), mean(points);
+  for (int p = 0; p < points; ++p) q[p] = p / 64.0;  // -q^2/2 from 0 down to -1953
+  hgp_test::AlignedBuffer memory(hgp::gp_predict_scratch_bytes(1, 1, points));
+  hgp::ScratchArena scratch(memory.data, memory.size);
+  REQUIRE(hgp::gp_predict(view, q.data(), points, false, mean.data(), nullptr, scratch));
+  CHECK(mean[0] == 1.0);
+  double max_ulp = 0;
+  int zero_below = 0, below = 0;
+  for (int p = 1; p < points; ++p) {
+    const double x = -0.5 * q[p] * q[p];
+    if (x < -708) {
+      ++below;
+      zero_below += mean[p] == 0.0;
+      continue;
+    }
+    const double ref = std::exp(x);
+    const double ulp = std::nextafter(ref, 2 * ref) - ref;
+    max_ulp = std::max(max_ulp, std::fabs(mean[p] - ref) / ulp);
+  }
+  CHECK(max_ulp <= 2.0);
+  CHECK(below > 0);
+  CHECK(zero_below == below);
 }
