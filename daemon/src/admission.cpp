@@ -12,7 +12,7 @@ double expected_components(const AdmissionInput& in, int cap) {
 
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;
-  const double scale = in.tracker ? in.tracker->planning_scale() : 1.0;
+  const double scale = in.tracker ? in.tracker->planning_scale(in.now_ns) : 1.0;
   auto predict = [&]() {
     a.estimated_s = cost.rollout_s(in.horizon, expected_components(in, a.components), a.mc_samples,
                                    a.centre_variance);

@@ -8,6 +8,8 @@
 // never as a silent late reply.
 #pragma once
 
+#include <cstdint>
+
 #include "cost_model.hpp"
 #include "cost_tracker.hpp"
 
@@ -21,6 +23,7 @@ struct AdmissionInput {
   int n_modes = 1;           // components alive per step never exceed the modes
   double budget_s = 0;       // time left until the deadline, minus publishing
   const CostTracker* tracker = nullptr;  // learned load and occupancy; nullptr = calibration only
+  int64_t now_ns = 0;        // CLOCK_MONOTONIC at admission (the tracker's relaxation)
 };
 
 struct Admission {

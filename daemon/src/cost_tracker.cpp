@@ -17,19 +17,32 @@ double CostTracker::occupancy(int cap) const {
   return occupancy_[size_t(cap - 1)].load(std::memory_order_relaxed);
 }
 
+double CostTracker::planning_scale(int64_t now_ns) const {
+  const int64_t last = last_record_ns_.load(std::memory_order_relaxed);
+  const double idle_s = last > 0 && now_ns > last ? double(now_ns - last) * 1e-9 : 0.0;
+  const double keep = std::exp(-idle_s / kRelaxSeconds);
+  const double scale = 1 + (time_scale() - 1) * keep;
+  return scale * (1 + 2 * spread() * keep);
+}
+
 void CostTracker::record(int cap, int steps, double segment_steps, double estimated_s,
-                         double measured_s) {
+                         double measured_s, int64_t now_ns) {
   if (steps < 1 || !(estimated_s > 0) || !(measured_s > 0)) return;
   cap = std::min(std::max(cap, 1), max_components_);
   std::atomic<double>& occupancy = occupancy_[size_t(cap - 1)];
   const double alive = std::min(double(cap), std::max(1.0, segment_steps / steps));
   occupancy.store((1 - kWeight) * occupancy.load(std::memory_order_relaxed) + kWeight * alive,
                   std::memory_order_relaxed);
-  const double scale = scale_.load(std::memory_order_relaxed);
+  // Continue from the relaxed values (what admission has been planning with).
+  const int64_t last = last_record_ns_.exchange(now_ns, std::memory_order_relaxed);
+  const double idle_s = last > 0 && now_ns > last ? double(now_ns - last) * 1e-9 : 0.0;
+  const double keep = std::exp(-idle_s / kRelaxSeconds);
+  const double scale = 1 + (scale_.load(std::memory_order_relaxed) - 1) * keep;
   const double ratio = std::min(kMaxRatio * scale, std::max(kMinRatio * scale, measured_s / estimated_s));
   scale_.store((1 - kWeight) * scale + kWeight * ratio, std::memory_order_relaxed);
   const double deviation = std::fabs(ratio - scale) / scale;
-  spread_.store((1 - kWeight) * spread_.load(std::memory_order_relaxed) + kWeight * deviation,
+  spread_.store((1 - kSpreadWeight) * spread_.load(std::memory_order_relaxed) * keep +
+                    kSpreadWeight * deviation,
                 std::memory_order_relaxed);
 }
 

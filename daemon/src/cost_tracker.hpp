@@ -8,14 +8,18 @@
 //    rollout's time varies on this machine now);
 //  - occupancy(cap): components alive per step on average under a cap (the arm model
 //    keeps ~2 of 4 alive, a cap of 1 keeps exactly 1), smoothed per cap.
-// Admission plans with planning_scale() = time_scale x (1 + 2 spread) times the calibrated
-// cost at occupancy(cap) components: a rollout that takes its typical time plus two typical
-// deviations still meets the deadline.
+// Admission plans with planning_scale(now) = time_scale x (1 + 2 spread) times the
+// calibrated cost at occupancy(cap) components: a rollout that takes its typical time plus
+// two typical deviations still meets the deadline. A refused request teaches nothing, so a
+// learned slowdown would refuse forever once it priced the cheapest rollout out; instead
+// the learned scale and spread relax back toward the calibration (kRelaxSeconds) while no
+// rollout is recorded, until one is admitted and measured again.
 // Lock-free: workers record concurrently (a lost update only delays the smoothing);
 // nothing allocates after construction.
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <memory>
 
 #include "cost_model.hpp"
@@ -29,22 +33,28 @@ class CostTracker {
 
   double time_scale() const { return scale_.load(std::memory_order_relaxed); }
   double spread() const { return spread_.load(std::memory_order_relaxed); }
-  double planning_scale() const { return time_scale() * (1 + 2 * spread()); }
+  // now_ns: CLOCK_MONOTONIC (hgpd's monotonic_ns), for the relaxation.
+  double planning_scale(int64_t now_ns) const;
   double occupancy(int cap) const;
   // A served rollout: `cap` components allowed, `steps` steps run with `segment_steps`
   // components summed over them, and how long it took against the cost model's estimate
   // of that work (`estimated_s`, unscaled).
-  void record(int cap, int steps, double segment_steps, double estimated_s, double measured_s);
+  void record(int cap, int steps, double segment_steps, double estimated_s, double measured_s,
+              int64_t now_ns);
 
-  // Smoothing weight of each new rollout, and the range one rollout may move the scale
-  // by (a single preempted rollout must not make the daemon refuse everything).
-  static constexpr double kWeight = 0.2;
-  static constexpr double kMinRatio = 0.25, kMaxRatio = 4.0;
+  // Smoothing weights of each new rollout (scale and occupancy; spread), and the range one
+  // rollout may move the scale by: a single preempted rollout must not make the daemon
+  // refuse everything.
+  static constexpr double kWeight = 0.1, kSpreadWeight = 0.05;
+  static constexpr double kMinRatio = 0.5, kMaxRatio = 2.0;
+  // e-folding time of the relaxation toward the calibration without new measurements.
+  static constexpr double kRelaxSeconds = 1.0;
 
  private:
   int max_components_;
   std::atomic<double> scale_{1.0};
   std::atomic<double> spread_{0.0};
+  std::atomic<int64_t> last_record_ns_{0};
   std::unique_ptr<std::atomic<double>[]> occupancy_;  // [cap - 1]
 };
 

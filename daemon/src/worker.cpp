@@ -109,6 +109,7 @@ void Worker::serve(const RequestSlot& slot) {
   in.min_mc_samples = options_.min_mc_samples;
   in.n_modes = limits.n_modes;
   in.tracker = &model->tracker();
+  in.now_ns = start_ns;
   const CostModel& cost = model->cost();
   const double publish_s =
       cost.publish_s(max_response_bytes(limits.n_x, view.horizon, in.components));
@@ -138,7 +139,7 @@ void Worker::serve(const RequestSlot& slot) {
         cost.step_s(admission.centre_variance) + cost.per_sample_s * admission.mc_samples;
     model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps,
                             cost.fixed_s + segment_steps * per_segment_step,
-                            double(compute_us) * 1e-6);
+                            double(compute_us) * 1e-6, monotonic_ns());
   }
 
   ResponseStatus reply_status = ResponseStatus::kOk;

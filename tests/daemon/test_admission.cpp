@@ -15,6 +15,7 @@ hgpd::CostModel cost() {
   c.per_sample_s = 1e-7;
   return c;
 }
+constexpr int64_t kNow = int64_t(1) << 40;  // some CLOCK_MONOTONIC time, ns
 hgpd::AdmissionInput input(double budget_s) {
   hgpd::AdmissionInput in;
   in.horizon = 100;
@@ -23,6 +24,7 @@ hgpd::AdmissionInput input(double budget_s) {
   in.min_mc_samples = 32;
   in.n_modes = 4;
   in.budget_s = budget_s;
+  in.now_ns = kNow + 1000;
   return in;
 }
 }  // namespace
@@ -83,16 +85,16 @@ TEST_CASE("admission predicts with the tracker's load and occupancy", "[daemon][
   in.tracker = &tracker;
   CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kRun);  // fresh: calibration as is
   // The machine turned out 3x slower than calibrated: the same request must degrade.
-  for (int i = 0; i < 40; ++i) tracker.record(4, 100, 400, 1.0, 3.0);
+  for (int i = 0; i < 80; ++i) tracker.record(4, 100, 400, 1.0, 3.0, kNow + i);
   CHECK(tracker.time_scale() == Approx(3.0).epsilon(0.01));
   hgpd::Admission a = hgpd::admit(c, in);
   CHECK(a.decision == hgpd::Admission::kDegraded);
   CHECK(a.predicted_s <= in.budget_s);
-  CHECK(a.predicted_s == Approx(tracker.planning_scale() * a.estimated_s));
-  CHECK(tracker.spread() < 0.01);  // every rollout took exactly 3x: no spread left
+  CHECK(a.predicted_s == Approx(tracker.planning_scale(kNow) * a.estimated_s));
+  CHECK(tracker.spread() < 0.05);  // every rollout took exactly 3x: only the approach is left
   // Only ~2 of 4 components alive per step: a budget for 2 components fits the full request.
   hgpd::CostTracker half(4, 4);
-  for (int i = 0; i < 40; ++i) half.record(4, 100, 200, 1.0, 1.0);
+  for (int i = 0; i < 80; ++i) half.record(4, 100, 200, 1.0, 1.0, kNow + i);
   CHECK(half.occupancy(4) == Approx(2.0).epsilon(0.01));
   CHECK(half.occupancy(1) == 1.0);
   in.tracker = &half;
@@ -102,10 +104,10 @@ TEST_CASE("admission predicts with the tracker's load and occupancy", "[daemon][
 
 TEST_CASE("one slow rollout moves the learned load by a bounded step", "[daemon][admission]") {
   hgpd::CostTracker tracker(2, 2);
-  tracker.record(2, 10, 20, 1.0, 1000.0);  // e.g. a worker preempted for a second
+  tracker.record(2, 10, 20, 1.0, 1000.0, kNow);  // e.g. a worker preempted for a second
   CHECK(tracker.time_scale() <= 1 + hgpd::CostTracker::kWeight * (hgpd::CostTracker::kMaxRatio - 1) + 1e-12);
-  tracker.record(2, 0, 0, 1.0, 1.0);        // nothing run: ignored
-  tracker.record(2, 10, 20, 0.0, 1.0);      // no estimate: ignored
+  tracker.record(2, 0, 0, 1.0, 1.0, kNow);        // nothing run: ignored
+  tracker.record(2, 10, 20, 0.0, 1.0, kNow);      // no estimate: ignored
   CHECK(tracker.time_scale() > 1.0);
   CHECK(tracker.occupancy(2) <= 2.0);
   CHECK(tracker.occupancy(7) == tracker.occupancy(2));  // caps beyond the limit clamp
@@ -113,12 +115,28 @@ TEST_CASE("one slow rollout moves the learned load by a bounded step", "[daemon]
 
 TEST_CASE("rollout times that vary make admission plan with a margin", "[daemon][admission]") {
   hgpd::CostTracker steady(1, 1), noisy(1, 1);
-  for (int i = 0; i < 60; ++i) {
-    steady.record(1, 10, 10, 1.0, 2.0);
-    noisy.record(1, 10, 10, 1.0, i % 2 ? 1.5 : 2.5);
+  for (int i = 0; i < 160; ++i) {
+    steady.record(1, 10, 10, 1.0, 2.0, kNow + i);
+    noisy.record(1, 10, 10, 1.0, i % 2 ? 1.5 : 2.5, kNow + i);
   }
-  CHECK(steady.planning_scale() == Approx(2.0).epsilon(0.01));
+  CHECK(steady.planning_scale(kNow + 160) == Approx(2.0).epsilon(0.01));
   CHECK(noisy.time_scale() == Approx(2.0).epsilon(0.1));
   CHECK(noisy.spread() > 0.1);
-  CHECK(noisy.planning_scale() > 2.3);
+  CHECK(noisy.planning_scale(kNow + 160) > 2.3);
+}
+
+TEST_CASE("a learned slowdown relaxes while everything is refused", "[daemon][admission]") {
+  // A slow spell priced even the cheapest rollout out; with nothing admitted nothing is
+  // measured, so the planning scale must return toward the calibration on its own.
+  hgpd::CostTracker tracker(1, 1);
+  for (int i = 0; i < 80; ++i) tracker.record(1, 10, 10, 1.0, i % 2 ? 4.0 : 6.0, kNow + i);
+  const double slow = tracker.planning_scale(kNow + 80);
+  CHECK(slow > 5.0);
+  const int64_t second = 1000000000;
+  CHECK(tracker.planning_scale(kNow + second) < slow);
+  CHECK(tracker.planning_scale(kNow + 5 * second) < 1.1);
+  CHECK(tracker.planning_scale(kNow + 5 * second) >= 1.0);
+  // The next measurement continues from the relaxed value, not from the old slowdown.
+  tracker.record(1, 10, 10, 1.0, 1.0, kNow + 5 * second);
+  CHECK(tracker.time_scale() < 1.1);
 }
