@@ -22,7 +22,7 @@ double CostTracker::planning_scale(int64_t now_ns) const {
   const double idle_s = last > 0 && now_ns > last ? double(now_ns - last) * 1e-9 : 0.0;
   const double keep = std::exp(-idle_s / kRelaxSeconds);
   const double scale = 1 + (time_scale() - 1) * keep;
-  return scale * (1 + 2 * spread() * keep);
+  return scale * (1 + kSpreadMargin * spread() * keep);
 }
 
 void CostTracker::record(int cap, int steps, double segment_steps, double estimated_s,

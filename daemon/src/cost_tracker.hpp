@@ -8,9 +8,9 @@
 //    rollout's time varies on this machine now);
 //  - occupancy(cap): components alive per step on average under a cap (the arm model
 //    keeps ~2 of 4 alive, a cap of 1 keeps exactly 1), smoothed per cap.
-// Admission plans with planning_scale(now) = time_scale x (1 + 2 spread) times the
-// calibrated cost at occupancy(cap) components: a rollout that takes its typical time plus
-// two typical deviations still meets the deadline. A refused request teaches nothing, so a
+// Admission plans with planning_scale(now) = time_scale x (1 + kSpreadMargin spread) times
+// the calibrated cost at occupancy(cap) components: a rollout that takes its typical time
+// plus kSpreadMargin typical deviations still meets the deadline. A refused request teaches nothing, so a
 // learned slowdown would refuse forever once it priced the cheapest rollout out; instead
 // the learned scale and spread relax back toward the calibration (kRelaxSeconds) while no
 // rollout is recorded, until one is admitted and measured again.
@@ -49,6 +49,9 @@ class CostTracker {
   static constexpr double kMinRatio = 0.5, kMaxRatio = 2.0;
   // e-folding time of the relaxation toward the calibration without new measurements.
   static constexpr double kRelaxSeconds = 1.0;
+  // Typical deviations planned for (3: fewer deadline truncations under load on 2 cores
+  // than 2, at the price of some more refusals; BENCHMARKS.md section 5).
+  static constexpr double kSpreadMargin = 3.0;
 
  private:
   int max_components_;
