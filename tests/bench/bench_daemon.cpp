@@ -52,7 +52,9 @@ struct DaemonBenchOptions {
 };
 
 struct ClientResult {
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms;          // served replies (ok, degraded, truncated)
+  std::vector<double> refusal_latency_ms;  // overloaded replies
+  std::map<std::string, long> rungs;       // served replies by what they were computed with
   long sent = 0, received = 0, ok = 0, degraded = 0, truncated = 0, refused = 0, errors = 0;
   long late = 0, malformed = 0, send_failures = 0, unknown_ids = 0;
   std::string error;
@@ -111,6 +113,14 @@ void pin_thread_to(int cpu) {
   sched_setaffinity(0, sizeof(set), &set);
 }
 
+// null for a figure that does not exist (no served reply): NaN is not JSON.
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f", v);
+  return text;
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
@@ -146,10 +156,18 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
         ++out->unknown_ids;
       } else {
         const double ms = std::chrono::duration<double, std::milli>(now - found->second).count();
-        out->latency_ms.push_back(ms);
         ++out->received;
         using S = hgpd::ResponseStatus;
         const S st = it->second.status;
+        if (st == S::kOverloaded) {
+          out->refusal_latency_ms.push_back(ms);
+        } else {
+          out->latency_ms.push_back(ms);
+          const bool centre = it->second.message.find("centre point") != std::string::npos;
+          ++out->rungs[std::to_string(it->second.mc_samples) + " samples, " +
+                       std::to_string(it->second.max_components) + " components" +
+                       (centre ? ", centre variance" : "")];
+        }
         if (st == S::kOk) ++out->ok;
         else if (st == S::kDegraded) ++out->degraded;
         else if (st == S::kDeadlineTruncated) ++out->truncated;
@@ -409,6 +427,9 @@ int bench_daemon(int argc, char** argv) {
       return 1;
     }
     total.latency_ms.insert(total.latency_ms.end(), r.latency_ms.begin(), r.latency_ms.end());
+    total.refusal_latency_ms.insert(total.refusal_latency_ms.end(), r.refusal_latency_ms.begin(),
+                                    r.refusal_latency_ms.end());
+    for (const auto& [rung, count] : r.rungs) total.rungs[rung] += count;
     total.sent += r.sent;
     total.received += r.received;
     total.ok += r.ok;
@@ -421,7 +442,7 @@ int bench_daemon(int argc, char** argv) {
     total.send_failures += r.send_failures;
     total.unknown_ids += r.unknown_ids;
   }
-  // Latency percentiles over answered (not refused) requests.
+  // Latency percentiles over served replies; refusals (fast by design) apart.
   const double p50 = percentile(total.latency_ms, 0.5), p99 = percentile(total.latency_ms, 0.99),
                p999 = percentile(total.latency_ms, 0.999), pmax = percentile(total.latency_ms, 1.0);
   const long lost = total.sent - total.received;
@@ -435,8 +456,17 @@ int bench_daemon(int argc, char** argv) {
               "lost %ld, send failures %ld, malformed %ld, unknown ids %ld\n",
               total.sent, total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors,
               lost, total.send_failures, total.malformed, total.unknown_ids);
-  std::printf("latency ms: p50 %.2f, p99 %.2f, p99.9 %.2f, max %.2f; deadline misses %ld\n", p50, p99, p999, pmax,
-              total.late);
+  std::printf("latency ms (served): p50 %.2f, p99 %.2f, p99.9 %.2f, max %.2f; deadline misses %ld\n", p50, p99,
+              p999, pmax, total.late);
+  const double refusal_p99 = percentile(total.refusal_latency_ms, 0.99);
+  if (!total.refusal_latency_ms.empty())
+    std::printf("refusals: p99 %.2f ms\n", refusal_p99);
+  std::string rungs_text, rungs_json;
+  for (const auto& [rung, count] : total.rungs) {
+    rungs_text += (rungs_text.empty() ? "" : "; ") + rung + ": " + std::to_string(count);
+    rungs_json += std::string(rungs_json.empty() ? "" : ",") + "\"" + rung + "\":" + std::to_string(count);
+  }
+  std::printf("served with: %s\n", rungs_text.empty() ? "-" : rungs_text.c_str());
   std::printf("hgpd: CPU %.2f s over %.2f s wall (%.0f%% of one core), RSS %ld -> %ld kB, peak %ld kB; "
               "load average %.2f\n",
               cpu, wall, 100 * cpu / wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0]);
@@ -446,12 +476,15 @@ int bench_daemon(int argc, char** argv) {
       std::fprintf(f,
                    "{\"clients\":%d,\"rate_hz\":%d,\"duration_s\":%d,\"deadline_ms\":%d,\"workers\":%d,\"pinned\":%s,"
                    "\"sent\":%ld,\"replies\":%ld,\"ok\":%ld,\"degraded\":%ld,\"truncated\":%ld,\"refused\":%ld,"
-                   "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%.3f,\"p99_ms\":%.3f,"
-                   "\"p999_ms\":%.3f,\"max_ms\":%.3f,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
-                   "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f}\n",
+                   "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
+                   "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
+                   "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
+                   "\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
-                   total.late, p50, p99, p999, pmax, cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0]);
+                   total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
+                   json_number(pmax).c_str(), cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0],
+                   json_number(refusal_p99).c_str(), rungs_json.c_str());
       std::fclose(f);
     }
   }
