@@ -33,6 +33,12 @@ foreach(fault lcm_fragment restart bad_reload burst nonfinite)
            COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_${fault}.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_fault_tool>")
   set_tests_properties(daemon_fault_${fault}_netns PROPERTIES TIMEOUT 120)
 endforeach()
+# The burst sends 10,000 requests in ~40 ms and needs every one answered: the socket
+# buffers (8 MB; a small datagram costs several times its size there) drain only while
+# hgpd's receive thread and the tool's get a core. Next to another test on the 2 cores,
+# 2,484 went unanswered (CI, 2026-12-12; most likely a starved receiver's buffer
+# overflowing); alone it passed 3 of 3. So it runs alone.
+set_tests_properties(daemon_fault_burst_netns PROPERTIES RUN_SERIAL TRUE)
 # Under ASan + UBSan (build-asan) the LCM end-to-end tests run ~10x slower (1 MB replies
 # encoded and checked under instrumentation: ~100 s on a busy 2-core machine): same tests,
 # a longer limit.
