@@ -5,10 +5,13 @@
 
 namespace hgpd {
 
+namespace {
+// Components a request with this cap keeps alive per step on average.
 double expected_components(const AdmissionInput& in, int cap) {
   const double bound = double(std::min(cap, std::max(1, in.n_modes)));
   return in.tracker ? std::min(bound, in.tracker->occupancy(cap)) : bound;
 }
+}  // namespace
 
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;

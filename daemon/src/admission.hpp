@@ -38,7 +38,4 @@ struct Admission {
 
 Admission admit(const CostModel& cost, const AdmissionInput& input);
 
-// Components a request with this cap keeps alive per step on average.
-double expected_components(const AdmissionInput& input, int cap);
-
 }  // namespace hgpd

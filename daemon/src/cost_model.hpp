@@ -25,7 +25,11 @@ struct CostModel {
 
   // components: alive per step on average (need not be whole).
   double rollout_s(int horizon, double components, int mc_samples, bool centre_variance = false) const {
-    return fixed_s + double(horizon) * components * (step_s(centre_variance) + per_sample_s * mc_samples);
+    return work_s(double(horizon) * components, mc_samples, centre_variance);
+  }
+  // The same for a rollout that ran `segment_steps` components summed over its steps.
+  double work_s(double segment_steps, int mc_samples, bool centre_variance) const {
+    return fixed_s + segment_steps * (step_s(centre_variance) + per_sample_s * mc_samples);
   }
   double step_s(bool centre_variance) const {
     return centre_variance && per_step_centre_s > 0 ? per_step_centre_s : per_step_s;

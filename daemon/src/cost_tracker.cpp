@@ -17,10 +17,16 @@ double CostTracker::occupancy(int cap) const {
   return occupancy_[size_t(cap - 1)].load(std::memory_order_relaxed);
 }
 
+namespace {
+// How much of what was learned by the record at last_ns still holds at now_ns.
+double kept_since(int64_t last_ns, int64_t now_ns) {
+  const double idle_s = last_ns > 0 && now_ns > last_ns ? double(now_ns - last_ns) * 1e-9 : 0.0;
+  return std::exp(-idle_s / CostTracker::kRelaxSeconds);
+}
+}  // namespace
+
 double CostTracker::planning_scale(int64_t now_ns) const {
-  const int64_t last = last_record_ns_.load(std::memory_order_relaxed);
-  const double idle_s = last > 0 && now_ns > last ? double(now_ns - last) * 1e-9 : 0.0;
-  const double keep = std::exp(-idle_s / kRelaxSeconds);
+  const double keep = kept_since(last_record_ns_.load(std::memory_order_relaxed), now_ns);
   const double scale = 1 + (time_scale() - 1) * keep;
   return scale * (1 + kSpreadMargin * spread() * keep);
 }
@@ -34,9 +40,7 @@ void CostTracker::record(int cap, int steps, double segment_steps, double estima
   occupancy.store((1 - kWeight) * occupancy.load(std::memory_order_relaxed) + kWeight * alive,
                   std::memory_order_relaxed);
   // Continue from the relaxed values (what admission has been planning with).
-  const int64_t last = last_record_ns_.exchange(now_ns, std::memory_order_relaxed);
-  const double idle_s = last > 0 && now_ns > last ? double(now_ns - last) * 1e-9 : 0.0;
-  const double keep = std::exp(-idle_s / kRelaxSeconds);
+  const double keep = kept_since(last_record_ns_.exchange(now_ns, std::memory_order_relaxed), now_ns);
   const double scale = 1 + (scale_.load(std::memory_order_relaxed) - 1) * keep;
   const double ratio = std::min(kMaxRatio * scale, std::max(kMinRatio * scale, measured_s / estimated_s));
   scale_.store((1 - kWeight) * scale + kWeight * ratio, std::memory_order_relaxed);

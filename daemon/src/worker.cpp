@@ -135,10 +135,8 @@ void Worker::serve(const RequestSlot& slot) {
     // Step t ran the components alive at t (result->n_components[t]).
     double segment_steps = 0;
     for (int t = 0; t < rollout_stats.steps_completed; ++t) segment_steps += result->n_components[t];
-    const double per_segment_step =
-        cost.step_s(admission.centre_variance) + cost.per_sample_s * admission.mc_samples;
     model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps,
-                            cost.fixed_s + segment_steps * per_segment_step,
+                            cost.work_s(segment_steps, admission.mc_samples, admission.centre_variance),
                             double(compute_us) * 1e-6, monotonic_ns());
   }
 

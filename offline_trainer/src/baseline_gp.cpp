@@ -114,10 +114,7 @@ bool run_gp_baseline(const GpBaselineOptions& options, GpBaselineResult* result,
                      {"kind", trained.sparse ? "sparse VFE" : "exact"},
                      {"inducing", trained.n_inducing},
                      {"outputs", outputs}};
-  r.timings["load"] = load_seconds;
-  r.timings["train"] = train_seconds;
-  r.timings["total"] = seconds_since(start);
-  *test = std::move(inputs.test);
+  finish_baseline_report(start, load_seconds, train_seconds, -1, &inputs, result, test);
   return true;
 }
 

@@ -292,15 +292,11 @@ bool run_mgp_baseline(const MgpBaselineOptions& options, BaselineResult* result,
   }
   if (!check_prediction_options(options.prediction, error)) return false;
   BaselineInputs inputs;
-  if (!load_baseline_inputs(options.train_path, options.test_path, options.scenario_path, &inputs, error))
+  PairData pairs;
+  if (!load_baseline_training(options.train_path, options.test_path, options.scenario_path, "the mGP",
+                              &inputs, &pairs, error))
     return false;
   const double load_seconds = seconds_since(start);
-
-  const PairData pairs = all_pairs(inputs.train);
-  if (pairs.n < 2) {
-    *error = options.train_path + ": the mGP needs at least 2 consecutive pairs (x_t, x_t+1)";
-    return false;
-  }
   const double train_cpu0 = process_cpu_seconds();
   const TrainedMgp model = train_mgp(pairs, inputs.scenario.n_x, options.mgp);
   const double train_cpu = process_cpu_seconds() - train_cpu0;
@@ -355,11 +351,7 @@ bool run_mgp_baseline(const MgpBaselineOptions& options, BaselineResult* result,
                       {"max_points", options.mgp.max_points},
                       {"seed", options.mgp.seed},
                       {"outputs", outputs}};
-  r.timings["load"] = load_seconds;
-  r.timings["train"] = model.seconds;
-  r.timings["train_cpu"] = train_cpu;
-  r.timings["total"] = seconds_since(start);
-  *test = std::move(inputs.test);
+  finish_baseline_report(start, load_seconds, model.seconds, train_cpu, &inputs, result, test);
   return true;
 }
 

@@ -120,6 +120,29 @@ bool load_baseline_inputs(const std::string& train_path, const std::string& test
   return file_checksum(train_path, &inputs->train_checksum, error);
 }
 
+bool load_baseline_training(const std::string& train_path, const std::string& test_path,
+                            const std::string& scenario_path, const std::string& model,
+                            BaselineInputs* inputs, PairData* pairs, std::string* error) {
+  if (!load_baseline_inputs(train_path, test_path, scenario_path, inputs, error)) return false;
+  *pairs = all_pairs(inputs->train);
+  if (pairs->n < 2) {
+    *error = train_path + ": " + model + " needs at least 2 consecutive pairs (x_t, x_t+1)";
+    return false;
+  }
+  return true;
+}
+
+void finish_baseline_report(std::chrono::steady_clock::time_point start, double load_seconds,
+                            double train_seconds, double train_cpu_seconds, BaselineInputs* inputs,
+                            BaselineResult* result, TrialSet* test) {
+  PredictionReport& r = result->report;
+  r.timings["load"] = load_seconds;
+  r.timings["train"] = train_seconds;
+  if (train_cpu_seconds >= 0) r.timings["train_cpu"] = train_cpu_seconds;
+  r.timings["total"] = seconds_since(start);
+  *test = std::move(inputs->test);
+}
+
 bool check_prediction_options(const BaselinePredictionOptions& options, std::string* error) {
   if (options.particles < 2 || options.seeds < 1) {
     *error = "--particles must be >= 2 and --seeds >= 1";

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -73,6 +74,12 @@ bool load_baseline_inputs(const std::string& train_path, const std::string& test
                           const std::string& scenario_path, BaselineInputs* inputs,
                           std::string* error);
 
+// load_baseline_inputs, then every consecutive training pair; false with a one-line *error
+// when there are fewer than 2 pairs (`model` names the baseline in it, e.g. "the mGP").
+bool load_baseline_training(const std::string& train_path, const std::string& test_path,
+                            const std::string& scenario_path, const std::string& model,
+                            BaselineInputs* inputs, PairData* pairs, std::string* error);
+
 struct BaselinePredictionOptions {
   int particles = 50;            // the paper's 50
   std::uint64_t seed = 1;        // first prediction seed
@@ -94,6 +101,12 @@ struct BaselineResult {
 // over seeds; *_cpu = process CPU time, which a loaded shared machine inflates less than wall);
 // `method` and `train_path` name the report. The caller adds its model's details and the
 // load/train/total timings. False with a one-line *error (non-finite particles name the step).
+// The timings every baseline reports besides predict_and_score's: load, train, train_cpu
+// (left out when < 0: not measured) and total since `start`; hands the test trials to *test.
+void finish_baseline_report(std::chrono::steady_clock::time_point start, double load_seconds,
+                            double train_seconds, double train_cpu_seconds, BaselineInputs* inputs,
+                            BaselineResult* result, TrialSet* test);
+
 bool predict_and_score(const OneStepModel& model, const BaselineInputs& inputs,
                        const std::string& method, const std::string& train_path,
                        const std::string& test_path, const std::string& scenario_path,

@@ -261,15 +261,11 @@ bool run_uann_baseline(const UannBaselineOptions& options, BaselineResult* resul
   }
   if (!check_prediction_options(options.prediction, error)) return false;
   BaselineInputs inputs;
-  if (!load_baseline_inputs(options.train_path, options.test_path, options.scenario_path, &inputs, error))
+  PairData pairs;
+  if (!load_baseline_training(options.train_path, options.test_path, options.scenario_path, "the uANN",
+                              &inputs, &pairs, error))
     return false;
   const double load_seconds = seconds_since(start);
-
-  const PairData pairs = all_pairs(inputs.train);
-  if (pairs.n < 2) {
-    *error = options.train_path + ": the uANN needs at least 2 consecutive pairs (x_t, x_t+1)";
-    return false;
-  }
   const double train_cpu0 = process_cpu_seconds();
   const TrainedUann model = train_uann(pairs, inputs.scenario.n_x, options.uann);
   const double train_cpu = process_cpu_seconds() - train_cpu0;
@@ -301,11 +297,7 @@ bool run_uann_baseline(const UannBaselineOptions& options, BaselineResult* resul
                        {"final_loss", model.final_loss},
                        {"member_seconds", model.member_seconds},
                        {"seed", options.uann.seed}};
-  r.timings["load"] = load_seconds;
-  r.timings["train"] = model.seconds;
-  r.timings["train_cpu"] = train_cpu;
-  r.timings["total"] = seconds_since(start);
-  *test = std::move(inputs.test);
+  finish_baseline_report(start, load_seconds, model.seconds, train_cpu, &inputs, result, test);
   return true;
 }
 
