@@ -1,11 +1,14 @@
 #include "daemon.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <vector>
 
 #include "clock.hpp"
 #include "status_report.hpp"
@@ -35,8 +38,8 @@ ServingLimits serving_limits(const DaemonOptions& o) {
 class IntakeHandler : public UdpmReceiver::Handler {
  public:
   IntakeHandler(RequestIntake* intake, DaemonStats* stats) : intake_(intake), stats_(stats) {}
-  void on_message(const uint8_t* data, size_t size) override {
-    intake_->on_message(data, size, monotonic_ns());
+  void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) override {
+    intake_->on_message(data, size, arrival_ns);
   }
   // A fragmented message larger than any valid request: unreadable, so unanswerable.
   void on_oversized() override {
@@ -121,10 +124,30 @@ bool Daemon::start(std::string* error) {
     worker_options.index = i;
     workers_.emplace_back(new Worker(worker_options, limits, &models_, sink_.get(), &stats_));
   }
-  for (auto& worker : workers_) {
-    Worker* w = worker.get();
+  // The CPUs this process may use, in order, for --pin-workers.
+  std::vector<int> cpus;
+  cpu_set_t allowed;
+  if (options_.pin_workers && sched_getaffinity(0, sizeof(allowed), &allowed) == 0)
+    for (int c = 0; c < CPU_SETSIZE; ++c)
+      if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  for (size_t i = 0; i < workers_.size(); ++i) {
+    Worker* w = workers_[i].get();
     RequestQueue* q = queue_.get();
-    worker_threads_.emplace_back([w, q] { w->run(q); });
+    const int cpu = cpus.empty() ? -1 : cpus[i % cpus.size()];
+    worker_threads_.emplace_back([w, q, cpu] {
+      if (cpu >= 0) {
+        cpu_set_t one;
+        CPU_ZERO(&one);
+        CPU_SET(cpu, &one);
+        pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
+      }
+      w->run(q);
+    });
+  }
+  if (!cpus.empty() && !options_.quiet) {
+    std::string line = "workers pinned to CPUs";
+    for (size_t i = 0; i < workers_.size(); ++i) line += " " + std::to_string(cpus[i % cpus.size()]);
+    log(line);
   }
   started_ = true;  // from here on shutdown() has threads to join
 

@@ -25,11 +25,13 @@ const char* daemon_usage() {
          "  --queue N              bounded queue length (default 4 x workers)\n"
          "  --deadline-ms MS       deadline of requests that give none (default 1000)\n"
          "  --status-period S      seconds between HGP_STATUS messages (default 1)\n"
+         "  --pin-workers          worker i runs on the i-th CPU hgpd may use (taskset\n"
+         "                         chooses them), so two workers never share a core\n"
          "  --quiet                log only errors\n";
 }
 
 int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* error) {
-  hgp::FlagParser flags(argc, argv, {"quiet"});
+  hgp::FlagParser flags(argc, argv, {"quiet", "pin-workers"});
   if (flags.help_requested()) {
     std::fputs(daemon_usage(), stdout);
     return 1;
@@ -45,7 +47,7 @@ int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* e
             flags.get_int("queue", 1, 100000, &queue) &&
             flags.get_int("deadline-ms", 1, 3600000, &o->deadline_ms) &&
             flags.get_double("status-period", 0.01, 3600, &o->status_period_s) &&
-            flags.get_switch("quiet", &o->quiet);
+            flags.get_switch("quiet", &o->quiet) && flags.get_switch("pin-workers", &o->pin_workers);
   if (ok) ok = flags.finish();
   if (!ok) {
     *error = flags.error();

@@ -1,11 +1,13 @@
 #include "rollout_client.hpp"
 
+#include <poll.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <random>
 #include <vector>
 
+#include "clock.hpp"
 #include "daemon_options.hpp"
 #include "lcm_url.hpp"
 
@@ -59,6 +61,7 @@ void RolloutClient::on_reply(const lcm_recv_buf_t* rbuf, const char*, void* user
     self->last_error_ = error;
     return;
   }
+  response.arrived_ns = monotonic_ns();
   const int64_t id = response.request_id;
   self->received_[id] = std::move(response);
 }
@@ -88,6 +91,13 @@ bool RolloutClient::send_raw(const uint8_t* data, size_t size, std::string* erro
 }
 
 void RolloutClient::poll(int timeout_ms) { lcm_handle_timeout(reply_lcm_, timeout_ms); }
+
+void RolloutClient::poll_us(int64_t timeout_us) {
+  if (timeout_us < 0) timeout_us = 0;
+  pollfd p{lcm_get_fileno(reply_lcm_), POLLIN, 0};
+  const timespec timeout{time_t(timeout_us / 1000000), long(timeout_us % 1000000) * 1000};
+  if (ppoll(&p, 1, &timeout, nullptr) > 0) lcm_handle_timeout(reply_lcm_, 0);
+}
 
 bool RolloutClient::wait(int64_t request_id, int timeout_ms, RolloutResponse* response,
                          std::string* error) {

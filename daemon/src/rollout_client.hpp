@@ -41,6 +41,8 @@ class RolloutClient {
   std::map<int64_t, RolloutResponse>& received() { return received_; }
   // Handles incoming messages for up to timeout_ms (0 = what is there now).
   void poll(int timeout_ms);
+  // The same with a microsecond timeout, for callers that must act at a precise time.
+  void poll_us(int64_t timeout_us);
   int64_t malformed_replies() const { return malformed_; }
 
  private:

@@ -8,7 +8,9 @@
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 
+#include "clock.hpp"
 #include "wire.hpp"
 
 namespace hgpd {
@@ -50,14 +52,16 @@ UdpmCounts LcmFrameAssembler::counts() const {
 
 LcmFrameAssembler::Result LcmFrameAssembler::feed(uint64_t source, const uint8_t* datagram,
                                                   size_t size, const uint8_t** message,
-                                                  size_t* message_size) {
+                                                  size_t* message_size, int64_t arrival_ns,
+                                                  int64_t* message_arrival_ns) {
   bump(datagrams_);
   if (size < kLcmShortHeaderBytes) {
     bump(malformed_);
     return Result::kNone;
   }
   const uint32_t magic = load_be32(datagram);
-  if (magic == kLcmMagicLong) return feed_long(source, datagram, size, message, message_size);
+  if (magic == kLcmMagicLong)
+    return feed_long(source, datagram, size, message, message_size, arrival_ns, message_arrival_ns);
   if (magic != kLcmMagicShort) {
     bump(malformed_);
     return Result::kNone;
@@ -77,6 +81,7 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed(uint64_t source, const uint8_t
   const size_t header = kLcmShortHeaderBytes + size_t(length) + 1;
   *message = datagram + header;
   *message_size = size - header;
+  if (message_arrival_ns) *message_arrival_ns = arrival_ns;
   bump(messages_);
   return Result::kMessage;
 }
@@ -111,7 +116,8 @@ LcmFrameAssembler::Slot* LcmFrameAssembler::claim(uint64_t source) {
 
 LcmFrameAssembler::Result LcmFrameAssembler::feed_long(uint64_t source, const uint8_t* datagram,
                                                        size_t size, const uint8_t** message,
-                                                       size_t* message_size) {
+                                                       size_t* message_size, int64_t arrival_ns,
+                                                       int64_t* message_arrival_ns) {
   // The whole 20-byte header must be in this datagram (LCM 1.3.1 reads it from stale
   // buffer bytes when it is not: the crash of issue 9).
   if (size < kLcmLongHeaderBytes) {
@@ -162,6 +168,7 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed_long(uint64_t source, const ui
       slot->fragments = fragments;
       slot->received = 0;
       slot->bytes = 0;
+      slot->first_arrival_ns = arrival_ns;
       std::memset(slot->have.data(), 0, fragments);
     }
   } else {
@@ -196,6 +203,7 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed_long(uint64_t source, const ui
   }
   *message = slot->data.data();
   *message_size = slot->size;
+  if (message_arrival_ns) *message_arrival_ns = slot->first_arrival_ns;
   bump(messages_);
   return Result::kMessage;
 }
@@ -254,12 +262,32 @@ bool UdpmReceiver::open(const UdpmUrl& url, std::string* error) {
     const int size = url.recv_buf_size > 0x7fffffff ? 0x7fffffff : int(url.recv_buf_size);
     setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof(size));  // capped by rmem_max
   }
+  // The kernel stamps each datagram as it arrives: the deadline runs from then, not from
+  // whenever this thread next got a CPU.
+  kernel_timestamps_ = setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) == 0;
   ip_mreq membership{};
   membership.imr_multiaddr.s_addr = htonl(url.group);
   membership.imr_interface.s_addr = htonl(INADDR_ANY);
   if (setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof(membership)) != 0)
     return fail("IP_ADD_MEMBERSHIP");
   return true;
+}
+
+// The datagram's SO_TIMESTAMPNS stamp (CLOCK_REALTIME) as CLOCK_MONOTONIC: now minus its
+// age. An age below zero or over a second (the wall clock was stepped) is not believed.
+int64_t UdpmReceiver::arrival_from(msghdr& header) {
+  const int64_t now = monotonic_ns();
+  for (cmsghdr* c = CMSG_FIRSTHDR(&header); c; c = CMSG_NXTHDR(&header, c)) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+    timespec stamp;
+    std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
+    timespec wall;
+    clock_gettime(CLOCK_REALTIME, &wall);
+    const int64_t age = (int64_t(wall.tv_sec) - int64_t(stamp.tv_sec)) * 1000000000 +
+                        (int64_t(wall.tv_nsec) - int64_t(stamp.tv_nsec));
+    return age >= 0 && age < 1000000000 ? now - age : now;
+  }
+  return now;
 }
 
 void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int poll_ms) {
@@ -283,10 +311,18 @@ void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int p
     if (poll(&p, 1, hearing_.load() || probe_fd < 0 ? poll_ms : 20) <= 0) continue;
     for (;;) {  // drain what is there, then look at `running` again
       sockaddr_in from{};
-      socklen_t from_length = sizeof(from);
-      const ssize_t n = recvfrom(fd_, datagram_.data(), datagram_.size(), MSG_DONTWAIT,
-                                 reinterpret_cast<sockaddr*>(&from), &from_length);
+      iovec data{datagram_.data(), datagram_.size()};
+      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+      msghdr header{};
+      header.msg_name = &from;
+      header.msg_namelen = sizeof(from);
+      header.msg_iov = &data;
+      header.msg_iovlen = 1;
+      header.msg_control = control;
+      header.msg_controllen = sizeof(control);
+      const ssize_t n = recvmsg(fd_, &header, MSG_DONTWAIT);
       if (n < 0) break;  // EAGAIN (or an error: poll again)
+      const int64_t arrival_ns = kernel_timestamps_ ? arrival_from(header) : monotonic_ns();
       if (!hearing_.load() && is_own_probe(datagram_.data(), size_t(n))) {
         hearing_ = true;
         if (probe_fd >= 0) close(probe_fd);
@@ -296,9 +332,10 @@ void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int p
       const uint64_t source = (uint64_t(ntohl(from.sin_addr.s_addr)) << 16) | ntohs(from.sin_port);
       const uint8_t* message = nullptr;
       size_t size = 0;
-      const LcmFrameAssembler::Result r =
-          assembler_.feed(source, datagram_.data(), size_t(n), &message, &size);
-      if (r == LcmFrameAssembler::Result::kMessage) handler->on_message(message, size);
+      int64_t message_arrival_ns = 0;
+      const LcmFrameAssembler::Result r = assembler_.feed(source, datagram_.data(), size_t(n), &message,
+                                                          &size, arrival_ns, &message_arrival_ns);
+      if (r == LcmFrameAssembler::Result::kMessage) handler->on_message(message, size, message_arrival_ns);
       if (r == LcmFrameAssembler::Result::kOversized) handler->on_oversized();
       if (!running.load()) break;
     }

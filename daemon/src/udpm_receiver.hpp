@@ -25,6 +25,8 @@
 
 #include "lcm_url.hpp"
 
+struct msghdr;
+
 namespace hgpd {
 
 constexpr uint32_t kLcmMagicShort = 0x4c433032;  // "LC02"
@@ -53,11 +55,12 @@ class LcmFrameAssembler {
   LcmFrameAssembler(const char* channel, size_t max_message_bytes, int slots = 8);
 
   enum class Result { kNone, kMessage, kOversized };
-  // One datagram from `source` (sender address and port). kMessage: *message and *size
-  // are a complete message on the channel, valid until the next feed(). kOversized: a
-  // fragmented message on the channel too large to reassemble was dropped.
+  // One datagram from `source` (sender address and port) that arrived at arrival_ns.
+  // kMessage: *message and *size are a complete message on the channel, valid until the
+  // next feed(), and *message_arrival_ns the arrival of its earliest datagram. kOversized:
+  // a fragmented message on the channel too large to reassemble was dropped.
   Result feed(uint64_t source, const uint8_t* datagram, size_t size, const uint8_t** message,
-              size_t* message_size);
+              size_t* message_size, int64_t arrival_ns = 0, int64_t* message_arrival_ns = nullptr);
 
   UdpmCounts counts() const;
   size_t max_message_bytes() const { return max_bytes_; }
@@ -72,11 +75,13 @@ class LcmFrameAssembler {
     uint32_t received = 0;
     uint64_t bytes = 0;
     uint64_t last_use = 0;
+    int64_t first_arrival_ns = 0;
     std::vector<uint8_t> data;  // (max_message_bytes)
     std::vector<uint8_t> have;  // (kLcmMaxFragments) one flag per fragment
   };
   Result feed_long(uint64_t source, const uint8_t* datagram, size_t size,
-                   const uint8_t** message, size_t* message_size);
+                   const uint8_t** message, size_t* message_size, int64_t arrival_ns,
+                   int64_t* message_arrival_ns);
   Slot* find(uint64_t source, uint32_t seqno);
   Slot* claim(uint64_t source);
   void release(Slot* slot) { slot->busy = false; }
@@ -97,7 +102,9 @@ class UdpmReceiver {
   class Handler {
    public:
     virtual ~Handler() = default;
-    virtual void on_message(const uint8_t* data, size_t size) = 0;
+    // arrival_ns: CLOCK_MONOTONIC when the kernel received the message's first datagram
+    // (its socket timestamp), so time the receive thread spent waiting for a CPU counts.
+    virtual void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) = 0;
     virtual void on_oversized() {}
   };
 
@@ -123,6 +130,7 @@ class UdpmReceiver {
 
  private:
   void send_probe(int fd);
+  static int64_t arrival_from(msghdr& header);
   bool is_own_probe(const uint8_t* datagram, size_t size) const;
 
   UdpmUrl url_;
@@ -131,6 +139,7 @@ class UdpmReceiver {
   int fd_ = -1;
   LcmFrameAssembler assembler_;
   std::vector<uint8_t> datagram_;  // one UDP datagram, 64 KiB
+  bool kernel_timestamps_ = false;  // SO_TIMESTAMPNS granted
 };
 
 }  // namespace hgpd

@@ -83,7 +83,7 @@ void Worker::serve(const RequestSlot& slot) {
   const int64_t start_ns = monotonic_ns();
   const int64_t queue_us = (start_ns - slot.received_ns) / 1000;
   const RequestLimits& limits = model->request_limits();
-  char message[256];
+  char message[512];  // the encoder cuts at kMaxMessageLength
 
   // The request was validated against the model of its receipt; a reload since may have
   // changed the modes.
@@ -124,34 +124,62 @@ void Worker::serve(const RequestSlot& slot) {
   request.mc_samples = admission.mc_samples;
   request.max_segments = admission.components;
   request.variance_at_centre = admission.centre_variance ? 1 : 0;
-  // Stop computing in time to publish before the deadline.
+  // Finish computing in time to publish before the deadline; a rollout that falls behind
+  // (the estimate was wrong, the machine got busy) makes its remaining steps cheaper,
+  // down the admission's ladder, rather than stopping short.
   request.deadline_ns = deadline_ns_ - int64_t(publish_s * 1e9);
+  request.pace_min_mc_samples = options_.min_mc_samples;
   hgp_rollout_result* result = model->result(options_.index);
   hgp_rollout_stats rollout_stats;
   const hgp_status status =
       hgp_rollout(model->model(), model->workspace(options_.index), &request, result, &rollout_stats);
   const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
+  const bool paced = rollout_stats.paced_at_step > 0;
   if (status == HGP_OK || status == HGP_ERR_DEADLINE) {
-    // Step t ran the components alive at t (result->n_components[t]).
-    double segment_steps = 0;
-    for (int t = 0; t < rollout_stats.steps_completed; ++t) segment_steps += result->n_components[t];
-    model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps,
-                            cost.work_s(segment_steps, admission.mc_samples, admission.centre_variance),
-                            double(compute_us) * 1e-6, monotonic_ns());
+    // Step t ran the components alive at t (result->n_components[t]); paced steps are
+    // priced at the rung the rollout ended on (a lower bound of their work).
+    const int paced_from = paced ? rollout_stats.paced_at_step - 1 : rollout_stats.steps_completed;
+    double segment_steps = 0, paced_segment_steps = 0;
+    for (int t = 0; t < rollout_stats.steps_completed; ++t)
+      (t < paced_from ? segment_steps : paced_segment_steps) += result->n_components[t];
+    const double work_s =
+        cost.work_s(segment_steps, admission.mc_samples, admission.centre_variance) +
+        paced_segment_steps * (cost.step_s(rollout_stats.variance_at_centre_used != 0) +
+                               cost.per_sample_s * rollout_stats.mc_samples);
+    model->tracker().record(admission.components, rollout_stats.steps_completed,
+                            segment_steps + paced_segment_steps, work_s, double(compute_us) * 1e-6,
+                            monotonic_ns());
   }
+  // What the reply was computed with: the admission's rung, or the one pacing ended on.
+  const int used_samples = paced ? rollout_stats.mc_samples : admission.mc_samples;
+  const int used_components = paced ? rollout_stats.max_segments_used : admission.components;
+  char paced_note[160] = "";
+  if (paced)
+    std::snprintf(paced_note, sizeof(paced_note),
+                  "paced from step %d: %d samples, %d components%s", rollout_stats.paced_at_step,
+                  used_samples, used_components,
+                  rollout_stats.variance_at_centre_used ? ", centre variance" : "");
 
   ResponseStatus reply_status = ResponseStatus::kOk;
   const char* reply_message = "";
   const hgp_rollout_result* mixture = result;
-  if (status == HGP_OK && admission.decision == Admission::kDegraded) {
+  if (status == HGP_OK && (admission.decision == Admission::kDegraded || paced)) {
     reply_status = ResponseStatus::kDegraded;
-    reply_message = admission.message;
+    if (!paced) {
+      reply_message = admission.message;
+    } else {
+      std::snprintf(message, sizeof(message), "%s%s%s",
+                    admission.decision == Admission::kDegraded ? admission.message : "",
+                    admission.decision == Admission::kDegraded ? "; " : "", paced_note);
+      reply_message = message;
+    }
   } else if (status == HGP_ERR_DEADLINE) {
     reply_status = ResponseStatus::kDeadlineTruncated;
-    std::snprintf(message, sizeof(message), "deadline of %lld us reached after %d of %d steps%s%s",
+    std::snprintf(message, sizeof(message), "deadline of %lld us reached after %d of %d steps%s%s%s%s",
                   static_cast<long long>(deadline_us), rollout_stats.steps_completed, view.horizon,
                   admission.decision == Admission::kDegraded ? "; " : "",
-                  admission.decision == Admission::kDegraded ? admission.message : "");
+                  admission.decision == Admission::kDegraded ? admission.message : "",
+                  paced ? "; " : "", paced_note);
     reply_message = message;
   } else if (status != HGP_OK) {
     mixture = nullptr;
@@ -167,8 +195,8 @@ void Worker::serve(const RequestSlot& slot) {
       stats_->count_reject(RejectReason::kRuntime);
     }
   }
-  reply(slot, *model, reply_status, reply_message, mixture, queue_us, compute_us,
-        admission.mc_samples, admission.components);
+  reply(slot, *model, reply_status, reply_message, mixture, queue_us, compute_us, used_samples,
+        used_components);
 }
 
 }  // namespace hgpd

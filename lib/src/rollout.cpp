@@ -50,7 +50,9 @@
 // and a matrix that rounding or a negative UT centre weight made indefinite gets
 // diagonal jitter in place (counted in covariance_repairs / jitter_escalations).
 // The request is validated before any work (HGP_ERR_BAD_REQUEST / HGP_ERR_OVER_LIMIT);
-// the deadline (CLOCK_MONOTONIC) is checked after each step. Nothing allocates: all
+// the deadline (CLOCK_MONOTONIC) is checked after each step, and with
+// request.pace_min_mc_samples a rollout falling behind it makes its remaining steps
+// cheaper (keep_pace) rather than stopping short. Nothing allocates: all
 // arrays are the workspace's (workspace.hpp), Eigen only maps them.
 // -------------------------------------------------------------------------------------
 #include <cmath>
@@ -101,7 +103,13 @@ struct Rollout {
   hgp_rollout_result& result;
   UtWeights ut;
   int n = 0, nu = 0, d = 0, n_points = 0, n_samples = 0, max_segments = 0;
+  bool centre_variance = false;
   int n_segments = 0;
+  // Pacing (request.pace_min_mc_samples): when and at which step the current rung began,
+  // the end of the last step, and the smoothed time of the recent steps of this rung.
+  int64_t rung_start_ns = 0, last_step_ns = 0;
+  double recent_step_ns = 0;
+  int rung_start_step = 0, paced_at_step = 0;
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
   int segments_max = 0;
@@ -117,6 +125,7 @@ struct Rollout {
   hgp_status propagate_split(int from_mode, int to_mode, double weight);
   void cap_and_merge();
   void write_step(int t);
+  void keep_pace(int done, int64_t now);
 };
 
 hgp_status Rollout::validate() {
@@ -129,8 +138,9 @@ hgp_status Rollout::validate() {
   if (!result.n_components || !result.mode || !result.weight || !result.mean || !result.cov)
     return HGP_ERR_NULL_ARGUMENT;
   if (r.horizon < 1 || r.mc_samples < 0 || r.max_segments < 0 || r.deadline_ns < 0 ||
-      (r.variance_at_centre != 0 && r.variance_at_centre != 1))
+      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0)
     return HGP_ERR_BAD_REQUEST;
+  centre_variance = r.variance_at_centre != 0;
   if (r.horizon > ws.limits.max_horizon) return HGP_ERR_OVER_LIMIT;
   n_samples = r.mc_samples == 0 ? ws.limits.mc_samples : r.mc_samples;
   max_segments = r.max_segments == 0 ? ws.limits.max_segments : r.max_segments;
@@ -261,7 +271,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   const bool stays = to_mode == from_mode;
   const GpView& gp = stays ? model.mode_gp[from_mode]
                            : model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]];
-  const int variance_points = request.variance_at_centre ? 1 : n_points;
+  const int variance_points = centre_variance ? 1 : n_points;
   if (!gp_predict(gp, a.sigma_points, n_points, true, a.gp_mean, a.gp_var, ws.scratch,
                   variance_points))
     return HGP_ERR_NUMERICAL;
@@ -276,7 +286,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   double* mean = a.child_mean + slot * n;
   double* cov = a.child_cov + slot * size_t(n) * n;
   ut_moments(ut, n, a.sigma_outputs, mean, cov);
-  if (request.variance_at_centre)  // sigma point 0 is the centre
+  if (centre_variance)  // sigma point 0 is the centre
     for (int i = 0; i < n; ++i) a.expected_var[i] = a.gp_var[i];
   else
     ut_expectation(ut, n, a.gp_var, a.expected_var);
@@ -400,6 +410,35 @@ hgp_status Rollout::step(int t) {
   return HGP_OK;
 }
 
+// After `done` steps at `now`: when the steps of the current rung would not finish the
+// rest by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
+// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the larger
+// of the rung's mean and its recent steps' (a step costs more as components multiply, and
+// more when the machine gets busy), with 25 % to spare. Each rung is measured for a step
+// before the next.
+void Rollout::keep_pace(int done, int64_t now) {
+  if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
+  const int left = request.horizon - done, measured = done - rung_start_step;
+  const double last = double(now - last_step_ns);
+  last_step_ns = now;
+  recent_step_ns = measured <= 1 ? last : 0.5 * recent_step_ns + 0.5 * last;
+  if (left <= 0 || measured < 1) return;
+  const double mean_step_ns = double(now - rung_start_ns) / measured;
+  const double per_step_ns = mean_step_ns > recent_step_ns ? mean_step_ns : recent_step_ns;
+  if (double(now) + 1.25 * per_step_ns * left <= double(request.deadline_ns)) return;
+  if (n_samples > request.pace_min_mc_samples)
+    n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
+  else if (!centre_variance)
+    centre_variance = true;
+  else if (max_segments > 1)
+    max_segments /= 2;
+  else
+    return;  // nothing cheaper left: the deadline check decides
+  if (paced_at_step == 0) paced_at_step = done + 1;
+  rung_start_step = done;
+  rung_start_ns = now;
+}
+
 }  // namespace
 }  // namespace hgp
 
@@ -460,15 +499,19 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
   if (status == HGP_OK) {
     rollout.initial_segments();
     rollout.write_step(0);
+    rollout.rung_start_ns = rollout.last_step_ns = hgp::monotonic_ns();
     for (int t = 0; t < request->horizon; ++t) {
       status = rollout.step(t);
       if (status != HGP_OK) break;
       rollout.write_step(t + 1);
       steps_completed = t + 1;
-      if (request->deadline_ns > 0 && t + 1 < request->horizon &&
-          hgp::monotonic_ns() >= request->deadline_ns) {
-        status = HGP_ERR_DEADLINE;
-        break;
+      if (request->deadline_ns > 0 && t + 1 < request->horizon) {
+        const int64_t now = hgp::monotonic_ns();
+        if (now >= request->deadline_ns) {
+          status = HGP_ERR_DEADLINE;
+          break;
+        }
+        rollout.keep_pace(t + 1, now);
       }
     }
   }
@@ -484,6 +527,9 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
     stats->workspace_high_water = workspace->scratch.high_water();
     stats->workspace_bytes = workspace->bytes;
     stats->elapsed_seconds = double(hgp::monotonic_ns() - start) * 1e-9;
+    stats->paced_at_step = rollout.paced_at_step;
+    stats->max_segments_used = rollout.max_segments;
+    stats->variance_at_centre_used = rollout.centre_variance ? 1 : 0;
   }
   return status;
 }

@@ -34,9 +34,11 @@
 #include <thread>
 #include <vector>
 
+#include "clock.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
+#include "stall_probe.hpp"
 
 namespace hgp_bench {
 
@@ -51,8 +53,19 @@ struct DaemonBenchOptions {
   bool pin = false;
 };
 
+// A served reply past its deadline, split into what hgpd measured (queue, compute) and
+// the rest (request transit and receipt, encoding, publishing, reply transit, decoding).
+struct Miss {
+  int64_t sent_ns, arrived_ns;
+  double latency_ms, queue_ms, compute_ms;
+  bool truncated;
+  std::string message;  // hgpd's: what was degraded, where a truncated rollout stopped
+};
+
 struct ClientResult {
   std::vector<double> latency_ms;          // served replies (ok, degraded, truncated)
+  std::vector<double> outside_ms;          // served replies: latency - hgpd's queue + compute
+  std::vector<Miss> misses;
   std::vector<double> refusal_latency_ms;  // overloaded replies
   std::map<std::string, long> rungs;       // served replies by what they were computed with
   long sent = 0, received = 0, ok = 0, degraded = 0, truncated = 0, refused = 0, errors = 0;
@@ -142,20 +155,20 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
   ro.mc_samples = o.mc_samples;
   ro.deadline_us = o.deadline_ms * 1000;
   ro.horizon = o.horizon;
-  std::map<int64_t, Clock::time_point> pending;
+  std::map<int64_t, int64_t> pending;  // request id -> CLOCK_MONOTONIC ns of the send
   const auto period = std::chrono::nanoseconds(int64_t(1e9 / o.rate));
   const long total = long(o.duration) * o.rate;
   // Spread the clients' phases over one period.
   const auto phase = period * index / std::max(1, o.clients);
   auto collect = [&]() {
     auto& got = client.received();
-    const auto now = Clock::now();
     for (auto it = got.begin(); it != got.end();) {
       auto found = pending.find(it->first);
       if (found == pending.end()) {
         ++out->unknown_ids;
       } else {
-        const double ms = std::chrono::duration<double, std::milli>(now - found->second).count();
+        // From the send to the reply decoded in the client's hands.
+        const double ms = double(it->second.arrived_ns - found->second) * 1e-6;
         ++out->received;
         using S = hgpd::ResponseStatus;
         const S st = it->second.status;
@@ -173,7 +186,16 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
         else if (st == S::kDeadlineTruncated) ++out->truncated;
         else if (st == S::kOverloaded) ++out->refused;
         else ++out->errors;
-        if (st != S::kOverloaded && (st == S::kDeadlineTruncated || ms > o.deadline_ms)) ++out->late;
+        if (st != S::kOverloaded) {
+          const double daemon_ms = double(it->second.queue_us + it->second.compute_us) * 1e-3;
+          out->outside_ms.push_back(ms - daemon_ms);
+          if (st == S::kDeadlineTruncated || ms > o.deadline_ms) {
+            ++out->late;
+            out->misses.push_back({found->second, it->second.arrived_ns, ms, double(it->second.queue_us) * 1e-3,
+                                   double(it->second.compute_us) * 1e-3, st == S::kDeadlineTruncated,
+                                   it->second.message});
+          }
+        }
         pending.erase(found);
       }
       it = got.erase(it);
@@ -181,18 +203,18 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
   };
   for (long k = 0; k < total; ++k) {
     const auto due = start + phase + period * k;
+    // Wait on the reply socket until the send is due, so that a reply is handled when it
+    // arrives (a spin or a millisecond-rounded wait would add its own delay to the latency).
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now()).count();
+      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(due - Clock::now()).count();
       if (left <= 0) break;
-      client.poll(int(left));
+      client.poll_us(left);
       collect();
-    }
-    while (Clock::now() < due) {
     }
     hgp::rollout_request_t request = hgpd::build_request(scenario, ro);
     request.seed = int64_t(index) * 1000003 + k;
     int64_t id = 0;
-    const auto sent_at = Clock::now();
+    const int64_t sent_at = hgpd::monotonic_ns();
     if (!client.send(&request, &id, &error)) {
       ++out->send_failures;
       continue;
@@ -204,7 +226,7 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
   }
   const auto end = Clock::now() + std::chrono::milliseconds(o.grace_ms);
   while (!pending.empty() && Clock::now() < end) {
-    client.poll(50);
+    client.poll_us(50000);
     collect();
   }
   out->malformed = client.malformed_replies();
@@ -237,7 +259,8 @@ const char* kUsage =
     "  --clients N (4) --rate HZ (20) --duration S (10) --deadline-ms MS (20)\n"
     "  --workers W (2, hgpd --workers) --mc-samples N (0 = daemon default)\n"
     "  --horizon T (0 = scenario's) --grace-ms MS (2000) --pin (daemon on cores\n"
-    "  0..W-1, client i on core n-1-i mod n) --hgpd PATH (default: next to hgp-bench)\n"
+    "  0..W-1, worker i on core i, client i on core n-1-i mod n)\n"
+    "  --hgpd PATH (default: next to hgp-bench)\n"
     "  --lcm-url URL (connect to a running hgpd; --pid P to sample its CPU/RSS)\n"
     "  --json OUT (one JSON object with every figure)\n";
 
@@ -361,7 +384,8 @@ int bench_daemon(int argc, char** argv) {
       }
       dup2(log_fd, 2);
       execl(o.hgpd.c_str(), o.hgpd.c_str(), "--model", o.model.c_str(), "--lcm-url", o.lcm_url.c_str(),
-            "--workers", workers.c_str(), "--deadline-ms", deadline.c_str(), (char*)nullptr);
+            "--workers", workers.c_str(), "--deadline-ms", deadline.c_str(),
+            o.pin ? "--pin-workers" : (char*)nullptr, (char*)nullptr);
       std::fprintf(stderr, "exec %s failed\n", o.hgpd.c_str());
       _exit(127);
     }
@@ -408,9 +432,12 @@ int bench_daemon(int argc, char** argv) {
   std::vector<ClientResult> results(o.clients);
   std::vector<std::thread> threads;
   const auto start = Clock::now() + std::chrono::milliseconds(200);
+  StallProbe probe;
+  probe.start();
   for (int c = 0; c < o.clients; ++c)
     threads.emplace_back(run_client, std::cref(o), std::cref(scenario), c, start, &results[c]);
   for (auto& t : threads) t.join();
+  probe.stop();
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const ProcSample after = sample_process(daemon_pid);
   if (start_daemon) {
@@ -429,6 +456,8 @@ int bench_daemon(int argc, char** argv) {
     total.latency_ms.insert(total.latency_ms.end(), r.latency_ms.begin(), r.latency_ms.end());
     total.refusal_latency_ms.insert(total.refusal_latency_ms.end(), r.refusal_latency_ms.begin(),
                                     r.refusal_latency_ms.end());
+    total.outside_ms.insert(total.outside_ms.end(), r.outside_ms.begin(), r.outside_ms.end());
+    total.misses.insert(total.misses.end(), r.misses.begin(), r.misses.end());
     for (const auto& [rung, count] : r.rungs) total.rungs[rung] += count;
     total.sent += r.sent;
     total.received += r.received;
@@ -458,6 +487,27 @@ int bench_daemon(int argc, char** argv) {
               lost, total.send_failures, total.malformed, total.unknown_ids);
   std::printf("latency ms (served): p50 %.2f, p99 %.2f, p99.9 %.2f, max %.2f; deadline misses %ld\n", p50, p99,
               p999, pmax, total.late);
+  const double outside_p50 = percentile(total.outside_ms, 0.5), outside_p99 = percentile(total.outside_ms, 0.99),
+               outside_max = percentile(total.outside_ms, 1.0);
+  if (!total.outside_ms.empty())
+    std::printf("outside hgpd's queue + compute (transit, receipt, encode, publish, decode) ms: "
+                "p50 %.2f, p99 %.2f, max %.2f\n", outside_p50, outside_p99, outside_max);
+  std::sort(total.misses.begin(), total.misses.end(),
+            [](const Miss& a, const Miss& b) { return a.latency_ms > b.latency_ms; });
+  long misses_in_stalls = 0;
+  for (const Miss& m : total.misses) misses_in_stalls += probe.overlaps(m.sent_ns, m.arrived_ns) ? 1 : 0;
+  std::printf("machine stalls (%s probe thread per CPU, 1 ms wake-ups): %zu over 2 ms, longest %.2f ms; "
+              "deadline misses during one: %ld of %ld\n",
+              probe.realtime() ? "SCHED_FIFO" : "normal-priority", probe.stalls().size(), probe.max_ms(),
+              misses_in_stalls, total.late);
+  for (size_t i = 0; i < total.misses.size() && i < 5; ++i) {
+    const Miss& m = total.misses[i];
+    std::printf("  miss: %.2f ms = queue %.2f + compute %.2f + outside %.2f%s%s\n    hgpd: %s\n", m.latency_ms,
+                m.queue_ms, m.compute_ms, m.latency_ms - m.queue_ms - m.compute_ms,
+                m.truncated ? " (truncated)" : "",
+                probe.overlaps(m.sent_ns, m.arrived_ns) ? " during a machine stall" : "",
+                m.message.empty() ? "-" : m.message.c_str());
+  }
   const double refusal_p99 = percentile(total.refusal_latency_ms, 0.99);
   if (!total.refusal_latency_ms.empty())
     std::printf("refusals: p99 %.2f ms\n", refusal_p99);
@@ -479,12 +529,14 @@ int bench_daemon(int argc, char** argv) {
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
-                   "\"served_with\":{%s}}\n",
+                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
                    json_number(pmax).c_str(), cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0],
-                   json_number(refusal_p99).c_str(), rungs_json.c_str());
+                   json_number(refusal_p99).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
+                   json_number(outside_p50).c_str(),
+                   json_number(outside_p99).c_str(), json_number(outside_max).c_str(), rungs_json.c_str());
       std::fclose(f);
     }
   }

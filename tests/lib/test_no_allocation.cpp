@@ -96,13 +96,19 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
   g_allocations = 0;
   g_counting = true;
   Eigen::internal::set_is_malloc_allowed(false);
-  int ok = 0, multi_segment = 0;
+  int ok = 0, multi_segment = 0, paced_runs = 0;
   for (int i = 0; i < 100; ++i) {
     r.request.seed = uint64_t(i);
     r.request.initial_mode = i % 2 == 0 ? -1 : 1;
     r.request.policy.u_min = i % 3 == 0 ? lo : nullptr;
     r.request.policy.u_max = i % 3 == 0 ? hi : nullptr;
-    ok += r.run() == HGP_OK;
+    // Every fifth rollout paced against a deadline it cannot meet at full size.
+    const bool paced = i % 5 == 4;
+    r.request.pace_min_mc_samples = paced ? 8 : 0;
+    r.request.deadline_ns = paced ? hgp_test::monotonic_ns() + 300000 : 0;
+    const hgp_status status = r.run();
+    ok += status == HGP_OK || (paced && status == HGP_ERR_DEADLINE);
+    paced_runs += r.stats.paced_at_step > 0;
     multi_segment += r.stats.segments_max > 1;
     hgp_guard_predict(loaded.model, r.workspace, xu.data(), &mode, decisions.data());
     hgp_gp_predict(loaded.model, r.workspace, 0, -1, xu.data(), mean.data(), var.data());
@@ -111,6 +117,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
   g_counting = false;
   CHECK(ok == 100);
   CHECK(multi_segment > 0);  // the guard really split segments
+  CHECK(paced_runs > 0);     // pacing really changed rungs inside the window
   CHECK(g_allocations.load() == 0);
 #ifdef HGP_TEST_COUNTS_MALLOC
   // The counter works: an allocation inside the window is seen.

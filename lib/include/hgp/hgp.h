@@ -151,6 +151,13 @@ typedef struct hgp_rollout_request {
   int32_t variance_at_centre; /* 0 (default): GP predictive variance averaged over the UT
                                  sigma points; 1: at the centre point only (the paper's
                                  authors; ~2x cheaper GP step, can be overconfident) */
+  int32_t pace_min_mc_samples; /* with a deadline, > 0: when the steps so far say the
+                                 horizon will not be done by deadline_ns, the remaining
+                                 steps are made cheaper instead of the rollout stopping at
+                                 the deadline: guard samples halved down to this many, then
+                                 the variance at the centre point, then the component cap
+                                 halved down to 1 (one rung per step, as long as needed).
+                                 Makes the result depend on timing. 0 (default) = off */
 } hgp_rollout_request;
 
 /* Fills a request with defaults (horizon 0, mode -1, seed 0, default UT). */
@@ -191,6 +198,9 @@ typedef struct hgp_rollout_stats {
   size_t workspace_high_water;  /* bytes of scratch used at the peak */
   size_t workspace_bytes;       /* bytes the workspace has */
   double elapsed_seconds;       /* wall time of the call */
+  int32_t paced_at_step;        /* first step run cheaper by pacing (1..horizon); 0 = none */
+  int32_t max_segments_used;    /* component cap at the end (below the request's when paced) */
+  int32_t variance_at_centre_used; /* 1 when the last step took the variance at the centre */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.

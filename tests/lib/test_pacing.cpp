@@ -1,0 +1,137 @@
+// Pacing (hgp_rollout_request.pace_min_mc_samples): a rollout that would not finish its
+// horizon by the deadline makes its remaining steps cheaper instead of stopping. Checked
+// against the unpaced rollout of the same request: identical while nothing needs to
+// change, identical up to the step pacing began, then a complete, valid mixture.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "hgp/hgp.h"
+#include "synthetic_model.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+hgp_test::SyntheticSizes small_sizes() {
+  hgp_test::SyntheticSizes s;
+  s.n_x = 6;
+  s.n_u = 3;
+  s.n_modes = 4;
+  s.n_transitions = 6;
+  s.n_inducing = 24;
+  s.n_sv = 60;
+  return s;
+}
+
+void setup(hgp_test::RolloutRunner& r) {
+  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
+  for (int i = 0; i < 3; ++i) {
+    r.K[i * 6 + i] = -0.3;
+    r.S[i * 4] = 1e-3;
+  }
+  r.request.seed = 5;
+  r.request.initial_mode = -1;
+}
+
+// The result's arrays of steps 0..last.
+std::vector<double> steps_of(const hgp_test::RolloutRunner& r, int last) {
+  std::vector<double> out;
+  for (int t = 0; t <= last; ++t) {
+    out.push_back(r.result.n_components[t]);
+    for (int c = 0; c < r.result.n_components[t]; ++c) {
+      out.push_back(r.mode(t, c));
+      out.push_back(r.weight(t, c));
+      for (int i = 0; i < r.n_x; ++i) out.push_back(r.mean(t, c, i));
+      for (int i = 0; i < r.n_x; ++i)
+        for (int j = 0; j < r.n_x; ++j) out.push_back(r.cov(t, c, i, j));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("pacing changes nothing when the deadline is far", "[lib][rollout][pacing]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  REQUIRE(loaded.status == HGP_OK);
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
+  REQUIRE(r.create_status == HGP_OK);
+  setup(r);
+  REQUIRE(r.run() == HGP_OK);
+  CHECK(r.stats.paced_at_step == 0);
+  const std::vector<double> reference = steps_of(r, 60);
+  r.request.pace_min_mc_samples = 8;
+  r.request.deadline_ns = hgp_test::monotonic_ns() + 60000000000LL;
+  REQUIRE(r.run() == HGP_OK);
+  CHECK(r.stats.paced_at_step == 0);
+  CHECK(r.stats.mc_samples == 256);
+  CHECK(r.stats.max_segments_used == 4);
+  CHECK(r.stats.variance_at_centre_used == 0);
+  CHECK(steps_of(r, 60) == reference);
+}
+
+TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps",
+          "[lib][rollout][pacing]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  REQUIRE(loaded.status == HGP_OK);
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
+  REQUIRE(r.create_status == HGP_OK);
+  setup(r);
+  // The unpaced reference, and its typical duration (median of 3).
+  std::vector<double> seconds;
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(r.run() == HGP_OK);
+    seconds.push_back(r.stats.elapsed_seconds);
+  }
+  std::sort(seconds.begin(), seconds.end());
+  const int64_t budget_ns = int64_t(0.4 * seconds[1] * 1e9);
+  REQUIRE(r.stats.segments_max > 1);  // the guard splits: the component cap matters
+  const std::vector<double> reference = steps_of(r, 60);
+
+  // Without pacing, 40 % of the time stops the rollout short.
+  r.request.deadline_ns = hgp_test::monotonic_ns() + budget_ns;
+  CHECK(r.run() == HGP_ERR_DEADLINE);
+  CHECK(r.stats.steps_completed < 60);
+
+  // With pacing it finishes. A machine stall can still make an attempt miss: 3 tries.
+  r.request.pace_min_mc_samples = 8;
+  hgp_status status = HGP_ERR_DEADLINE;
+  for (int attempt = 0; attempt < 3 && status != HGP_OK; ++attempt) {
+    r.request.deadline_ns = hgp_test::monotonic_ns() + budget_ns;
+    status = r.run();
+  }
+  REQUIRE(status == HGP_OK);
+  CHECK(r.stats.steps_completed == 60);
+  const int paced = r.stats.paced_at_step;
+  REQUIRE(paced >= 1);
+  REQUIRE(paced <= 60);
+  CHECK((r.stats.mc_samples < 256 || r.stats.variance_at_centre_used == 1 ||
+         r.stats.max_segments_used < 4));
+  CHECK(r.stats.mc_samples >= 8);
+  // Steps 0..paced-1 were computed as in the unpaced rollout: bit for bit.
+  const std::vector<double> before = steps_of(r, paced - 1);
+  CHECK(std::equal(before.begin(), before.end(), reference.begin()));
+  // Every step a mixture: weights sum to 1, within the final cap, PSD diagonals.
+  for (int t = 0; t <= 60; ++t) {
+    INFO("step " << t);
+    REQUIRE(r.result.n_components[t] >= 1);
+    REQUIRE(r.result.n_components[t] <= 4);
+    double total = 0;
+    for (int c = 0; c < r.result.n_components[t]; ++c) {
+      total += r.weight(t, c);
+      for (int i = 0; i < r.n_x; ++i) CHECK(r.cov(t, c, i, i) > 0);
+    }
+    CHECK(total == Approx(1.0).epsilon(1e-12));
+  }
+  CHECK(r.result.n_components[60] <= r.stats.max_segments_used);
+}
+
+TEST_CASE("a negative pacing floor is a bad request", "[lib][rollout][pacing]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{5, 2, 16});
+  setup(r);
+  r.request.pace_min_mc_samples = -1;
+  CHECK(r.run() == HGP_ERR_BAD_REQUEST);
+}
