@@ -90,6 +90,8 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
   }
   const double lo[3] = {-0.2, -0.2, -0.2}, hi[3] = {0.2, 0.2, 0.2};
   REQUIRE(r.run() == HGP_OK);  // warm-up (first-call statics in libm / Eigen)
+  // Half a full rollout's time: the paced ones below must change rungs (any build's speed).
+  const int64_t tight_ns = int64_t(0.5 * r.stats.elapsed_seconds * 1e9);
   std::vector<double> xu(9, 0.1), mean(6), var(6), decisions(6);
   int32_t mode = 0;
 
@@ -105,7 +107,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     // Every fifth rollout paced against a deadline it cannot meet at full size.
     const bool paced = i % 5 == 4;
     r.request.pace_min_mc_samples = paced ? 8 : 0;
-    r.request.deadline_ns = paced ? hgp_test::monotonic_ns() + 300000 : 0;
+    r.request.deadline_ns = paced ? hgp_test::monotonic_ns() + tight_ns : 0;
     const hgp_status status = r.run();
     ok += status == HGP_OK || (paced && status == HGP_ERR_DEADLINE);
     paced_runs += r.stats.paced_at_step > 0;
