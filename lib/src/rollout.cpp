@@ -106,9 +106,12 @@ struct Rollout {
   bool centre_variance = false;
   int n_segments = 0;
   // Pacing (request.pace_min_mc_samples): when and at which step the current rung began,
-  // the end of the last step, and the smoothed time of the recent steps of this rung.
+  // the propagations (a component's UT through one GP, the unit of a step's work) done so
+  // far and in it, the end of the last step, and the smoothed time per propagation of the
+  // recent steps of this rung.
   int64_t rung_start_ns = 0, last_step_ns = 0;
-  double recent_step_ns = 0;
+  int64_t propagations = 0, rung_start_propagations = 0, last_step_propagations = 0;
+  double recent_propagation_ns = 0;
   int rung_start_step = 0, paced_at_step = 0;
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
@@ -266,6 +269,7 @@ void Rollout::write_step(int t) {
 // Propagates the split in a.split_mean / a.split_cov (n_xu) from mode `from_mode` into
 // mode `to_mode` and stores it as an arrival of weight `weight`.
 hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
+  ++propagations;
   if (!factor_covariance(d, a.split_cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
   ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
   const bool stays = to_mode == from_mode;
@@ -410,22 +414,35 @@ hgp_status Rollout::step(int t) {
   return HGP_OK;
 }
 
-// After `done` steps at `now`: when the steps of the current rung would not finish the
-// rest by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
-// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the larger
-// of the rung's mean and its recent steps' (a step costs more as components multiply, and
-// more when the machine gets busy), with 25 % to spare. Each rung is measured for a step
-// before the next.
+// After `done` steps at `now`: when the rest, at this rung's time per propagation and with
+// one propagation per component now alive (at least: a split adds more), would not be
+// done by the deadline (10 % to spare), the remaining steps go one rung cheaper, in the
+// order of hgpd's admission (the cheapest loss of accuracy first, BENCHMARKS.md). The
+// rate is the larger of the rung's mean and its recent steps' (smoothed, so that one slow
+// step does not decide but a machine that got busy mid-rollout does). The first
+// kWarmUpSteps steps are not measured: they run on cold caches (1.2-2x slower per
+// propagation on the arm model) and would pace rollouts that are on time. Each later
+// rung is measured for a step before the next.
 void Rollout::keep_pace(int done, int64_t now) {
+  constexpr int kWarmUpSteps = 2;
   if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
-  const int left = request.horizon - done, measured = done - rung_start_step;
-  const double last = double(now - last_step_ns);
+  const int64_t in_step = propagations - last_step_propagations;
+  const double last = double(now - last_step_ns) / double(in_step > 0 ? in_step : 1);
   last_step_ns = now;
-  recent_step_ns = measured <= 1 ? last : 0.5 * recent_step_ns + 0.5 * last;
+  last_step_propagations = propagations;
+  if (done <= kWarmUpSteps) {
+    rung_start_step = done;
+    rung_start_ns = now;
+    rung_start_propagations = propagations;
+    return;
+  }
+  const int left = request.horizon - done, measured = done - rung_start_step;
+  recent_propagation_ns = measured <= 1 ? last : 0.75 * recent_propagation_ns + 0.25 * last;
   if (left <= 0 || measured < 1) return;
-  const double mean_step_ns = double(now - rung_start_ns) / measured;
-  const double per_step_ns = mean_step_ns > recent_step_ns ? mean_step_ns : recent_step_ns;
-  if (double(now) + 1.25 * per_step_ns * left <= double(request.deadline_ns)) return;
+  const int64_t in_rung = propagations - rung_start_propagations;
+  const double mean_ns = double(now - rung_start_ns) / double(in_rung > 0 ? in_rung : 1);
+  const double per_propagation_ns = mean_ns > recent_propagation_ns ? mean_ns : recent_propagation_ns;
+  if (double(now) + 1.1 * per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
   if (n_samples > request.pace_min_mc_samples)
     n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
   else if (!centre_variance)
@@ -437,6 +454,7 @@ void Rollout::keep_pace(int done, int64_t now) {
   if (paced_at_step == 0) paced_at_step = done + 1;
   rung_start_step = done;
   rung_start_ns = now;
+  rung_start_propagations = propagations;
 }
 
 }  // namespace

@@ -70,6 +70,7 @@ struct ClientResult {
   std::map<std::string, long> rungs;       // served replies by what they were computed with
   long sent = 0, received = 0, ok = 0, degraded = 0, truncated = 0, refused = 0, errors = 0;
   long late = 0, malformed = 0, send_failures = 0, unknown_ids = 0;
+  long paced = 0;  // served replies whose rollout made its later steps cheaper to keep pace
   std::string error;
 };
 
@@ -176,7 +177,8 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
           out->refusal_latency_ms.push_back(ms);
         } else {
           out->latency_ms.push_back(ms);
-          const bool centre = it->second.message.find("centre point") != std::string::npos;
+          const bool centre = it->second.message.find("centre") != std::string::npos;
+          out->paced += it->second.message.find("paced from step") != std::string::npos ? 1 : 0;
           ++out->rungs[std::to_string(it->second.mc_samples) + " samples, " +
                        std::to_string(it->second.max_components) + " components" +
                        (centre ? ", centre variance" : "")];
@@ -467,6 +469,7 @@ int bench_daemon(int argc, char** argv) {
     total.refused += r.refused;
     total.errors += r.errors;
     total.late += r.late;
+    total.paced += r.paced;
     total.malformed += r.malformed;
     total.send_failures += r.send_failures;
     total.unknown_ids += r.unknown_ids;
@@ -516,7 +519,8 @@ int bench_daemon(int argc, char** argv) {
     rungs_text += (rungs_text.empty() ? "" : "; ") + rung + ": " + std::to_string(count);
     rungs_json += std::string(rungs_json.empty() ? "" : ",") + "\"" + rung + "\":" + std::to_string(count);
   }
-  std::printf("served with: %s\n", rungs_text.empty() ? "-" : rungs_text.c_str());
+  std::printf("served with: %s; paced mid-rollout: %ld\n", rungs_text.empty() ? "-" : rungs_text.c_str(),
+              total.paced);
   std::printf("hgpd: CPU %.2f s over %.2f s wall (%.0f%% of one core), RSS %ld -> %ld kB, peak %ld kB; "
               "load average %.2f\n",
               cpu, wall, 100 * cpu / wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0]);
@@ -529,14 +533,15 @@ int bench_daemon(int argc, char** argv) {
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
-                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"served_with\":{%s}}\n",
+                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
                    json_number(pmax).c_str(), cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0],
                    json_number(refusal_p99).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
                    json_number(outside_p50).c_str(),
-                   json_number(outside_p99).c_str(), json_number(outside_max).c_str(), rungs_json.c_str());
+                   json_number(outside_p99).c_str(), json_number(outside_max).c_str(), total.paced,
+                   rungs_json.c_str());
       std::fclose(f);
     }
   }
