@@ -131,9 +131,13 @@ void Worker::serve(const RequestSlot& slot) {
   request.pace_min_mc_samples = options_.min_mc_samples;
   hgp_rollout_result* result = model->result(options_.index);
   hgp_rollout_stats rollout_stats;
+  const int64_t cpu_start_ns = thread_cpu_ns();
   const hgp_status status =
       hgp_rollout(model->model(), model->workspace(options_.index), &request, result, &rollout_stats);
   const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
+  // On CPU vs wall: a truncated rollout that ran all along was slowed by the machine, one
+  // with much less CPU than wall time was kept off its core.
+  const int64_t compute_cpu_us = (thread_cpu_ns() - cpu_start_ns) / 1000;
   const bool paced = rollout_stats.paced_at_step > 0;
   if (status == HGP_OK || status == HGP_ERR_DEADLINE) {
     // Step t ran the components alive at t (result->n_components[t]); paced steps are
@@ -175,11 +179,13 @@ void Worker::serve(const RequestSlot& slot) {
     }
   } else if (status == HGP_ERR_DEADLINE) {
     reply_status = ResponseStatus::kDeadlineTruncated;
-    std::snprintf(message, sizeof(message), "deadline of %lld us reached after %d of %d steps%s%s%s%s",
+    // The admission's message last: the encoder cuts at kMaxMessageLength.
+    std::snprintf(message, sizeof(message),
+                  "deadline of %lld us reached after %d of %d steps (%.1f ms, %.1f on CPU)%s%s%s%s",
                   static_cast<long long>(deadline_us), rollout_stats.steps_completed, view.horizon,
+                  double(compute_us) * 1e-3, double(compute_cpu_us) * 1e-3, paced ? "; " : "", paced_note,
                   admission.decision == Admission::kDegraded ? "; " : "",
-                  admission.decision == Admission::kDegraded ? admission.message : "",
-                  paced ? "; " : "", paced_note);
+                  admission.decision == Admission::kDegraded ? admission.message : "");
     reply_message = message;
   } else if (status != HGP_OK) {
     mixture = nullptr;

@@ -431,6 +431,7 @@ int bench_daemon(int argc, char** argv) {
     }
   }
   const ProcSample before = sample_process(daemon_pid);
+  const ProcSample clients_before = sample_process(getpid());
   std::vector<ClientResult> results(o.clients);
   std::vector<std::thread> threads;
   const auto start = Clock::now() + std::chrono::milliseconds(200);
@@ -442,6 +443,7 @@ int bench_daemon(int argc, char** argv) {
   probe.stop();
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const ProcSample after = sample_process(daemon_pid);
+  const ProcSample clients_after = sample_process(getpid());
   if (start_daemon) {
     kill(daemon_pid, SIGTERM);
     int status = 0;
@@ -524,6 +526,11 @@ int bench_daemon(int argc, char** argv) {
   std::printf("hgpd: CPU %.2f s over %.2f s wall (%.0f%% of one core), RSS %ld -> %ld kB, peak %ld kB; "
               "load average %.2f\n",
               cpu, wall, 100 * cpu / wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0]);
+  // The clients share the cores with hgpd: each one's LCM receive thread reads every
+  // datagram on the group (all requests and all replies), not only its own replies.
+  const double clients_cpu = clients_after.cpu_s - clients_before.cpu_s;
+  std::printf("clients (this process, incl. LCM receive threads): CPU %.2f s (%.0f%% of one core)\n", clients_cpu,
+              100 * clients_cpu / wall);
   if (!o.json.empty()) {
     FILE* f = std::fopen(o.json.c_str(), "w");
     if (f) {
@@ -533,7 +540,7 @@ int bench_daemon(int argc, char** argv) {
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
-                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"served_with\":{%s}}\n",
+                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"clients_cpu_s\":%.3f,\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
@@ -541,7 +548,7 @@ int bench_daemon(int argc, char** argv) {
                    json_number(refusal_p99).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
                    json_number(outside_p50).c_str(),
                    json_number(outside_p99).c_str(), json_number(outside_max).c_str(), total.paced,
-                   rungs_json.c_str());
+                   clients_cpu, rungs_json.c_str());
       std::fclose(f);
     }
   }
