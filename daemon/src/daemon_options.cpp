@@ -24,6 +24,8 @@ const char* daemon_usage() {
          "  --workers N            worker threads, each with its own workspace (default: cores)\n"
          "  --queue N              bounded queue length (default 4 x workers)\n"
          "  --deadline-ms MS       deadline of requests that give none (default 1000)\n"
+         "  --delivery-margin-ms MS  time kept free after publishing a reply for its transit\n"
+         "                         and the client's decoding (default 1; more for remote clients)\n"
          "  --status-period S      seconds between HGP_STATUS messages (default 1)\n"
          "  --pin-workers          worker i runs on the i-th CPU hgpd may use (taskset\n"
          "                         chooses them), so two workers never share a core\n"
@@ -46,6 +48,7 @@ int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* e
             flags.get_int("workers", 1, 256, &workers) &&
             flags.get_int("queue", 1, 100000, &queue) &&
             flags.get_int("deadline-ms", 1, 3600000, &o->deadline_ms) &&
+            flags.get_double("delivery-margin-ms", 0, 60000, &o->delivery_margin_ms) &&
             flags.get_double("status-period", 0.01, 3600, &o->status_period_s) &&
             flags.get_switch("quiet", &o->quiet) && flags.get_switch("pin-workers", &o->pin_workers);
   if (ok) ok = flags.finish();

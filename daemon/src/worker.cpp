@@ -111,8 +111,11 @@ void Worker::serve(const RequestSlot& slot) {
   in.tracker = &model->tracker();
   in.now_ns = start_ns;
   const CostModel& cost = model->cost();
+  // The reply must reach the client by the deadline: publishing it (estimated) and its
+  // way to the client and decoding there (--delivery-margin-ms) come off the budget.
   const double publish_s =
-      cost.publish_s(max_response_bytes(limits.n_x, view.horizon, in.components));
+      cost.publish_s(max_response_bytes(limits.n_x, view.horizon, in.components)) +
+      double(options_.delivery_margin_us) * 1e-6;
   in.budget_s = double(deadline_ns_ - start_ns) * 1e-9 - publish_s;
   const Admission admission = admit(cost, in);
   if (admission.decision == Admission::kRefuse) {

@@ -19,6 +19,7 @@ struct WorkerOptions {
   int index = 0;                 // which of the serving model's workspaces is ours
   int64_t default_deadline_us = 1000000;
   int min_mc_samples = 32;
+  int64_t delivery_margin_us = 1000;  // kept free after publishing: transit and the client's decode
 };
 
 class Worker {

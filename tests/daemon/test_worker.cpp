@@ -262,12 +262,14 @@ TEST_CASE("a deadline that cannot be met is refused or degraded, never silently 
   CHECK(reply.status == ResponseStatus::kOverloaded);
   CHECK(reply.message.find("deadline") != std::string::npos);
 
-  // Enough time at the lowest sample count but not at the full one.
+  // Enough time at the lowest sample count but not at the full one (after publishing and
+  // the delivery margin).
   const hgpd::CostModel& cost = server.holder.get()->cost();
   const double floor_s = cost.rollout_s(30, 3, 8), full_s = cost.rollout_s(30, 3, 1024);
+  const double margin_s = double(hgpd::WorkerOptions().delivery_margin_us) * 1e-6;
   INFO("floor " << floor_s * 1e6 << " us, full " << full_s * 1e6 << " us");
   if (full_s > 4 * floor_s) {
-    r.deadline_us = int32_t((2 * floor_s + cost.publish_s(100000)) * 1e6) + 1;
+    r.deadline_us = int32_t((2 * floor_s + cost.publish_s(100000) + margin_s) * 1e6) + 1;
     reply = server.one(r);
     CHECK((reply.status == ResponseStatus::kDegraded ||
            reply.status == ResponseStatus::kDeadlineTruncated));
