@@ -61,4 +61,12 @@ for model in sm arm; do
     done
   done
 done
+# The target point (arm D40, 4 clients x 20 Hz) four more times: on a shared machine one run
+# says little about a count of rare misses.
+for k in 2 3 4 5; do
+  log "daemon arm: 4 clients x 20 Hz, run $k"
+  "$B/hgp-bench" daemon --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" \
+    --clients 4 --rate 20 --duration "$DURATION" --deadline-ms 20 --workers 2 --pin \
+    --json "$OUT/daemon_arm_4x20_run$k.json" | tee -a "$OUT/daemon.txt"
+done
 log "done: $(uptime)"

@@ -49,9 +49,11 @@ class CostTracker {
   static constexpr double kMinRatio = 0.5, kMaxRatio = 2.0;
   // e-folding time of the relaxation toward the calibration without new measurements.
   static constexpr double kRelaxSeconds = 1.0;
-  // Typical deviations planned for (3: fewer deadline truncations under load on 2 cores
-  // than 2, at the price of some more refusals; BENCHMARKS.md section 5).
-  static constexpr double kSpreadMargin = 3.0;
+  // Typical deviations planned for. 1 since rollouts keep pace with their deadline (a slow
+  // one cheapens its later steps instead of stopping short): 6 runs of arm D40 at 4 x 20 Hz
+  // gave as many misses as with 3 (16 vs 13 of 3840, within run-to-run noise) and 3169
+  // instead of 2251 replies at 2 components (BENCHMARKS.md section 5).
+  static constexpr double kSpreadMargin = 1.0;
 
  private:
   int max_components_;

@@ -416,15 +416,16 @@ hgp_status Rollout::step(int t) {
 
 // After `done` steps at `now`: when the rest, at this rung's time per propagation and with
 // one propagation per component now alive (at least: a split adds more), would not be
-// done by the deadline (10 % to spare), the remaining steps go one rung cheaper, in the
-// order of hgpd's admission (the cheapest loss of accuracy first, BENCHMARKS.md). The
-// rate is the larger of the rung's mean and its recent steps' (smoothed, so that one slow
-// step does not decide but a machine that got busy mid-rollout does). The first
-// kWarmUpSteps steps are not measured: they run on cold caches (1.2-2x slower per
-// propagation on the arm model) and would pace rollouts that are on time. Each later
-// rung is measured for a step before the next.
+// done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
+// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the larger
+// of the rung's mean and its recent steps' (smoothed, so that one slow step does not
+// decide but a machine that got busy mid-rollout does). The first kWarmUpSteps steps are
+// not measured: they run on cold caches (up to 2x slower per propagation on the arm model)
+// and paced rollouts that were on time (with 2 warm-up steps and 10 % to spare, 30 % of the
+// arm rollouts at 4 x 20 Hz were paced; with 4 and none, 16 %, misses unchanged). Each
+// later rung is measured for a step before the next.
 void Rollout::keep_pace(int done, int64_t now) {
-  constexpr int kWarmUpSteps = 2;
+  constexpr int kWarmUpSteps = 4;
   if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
   const int64_t in_step = propagations - last_step_propagations;
   const double last = double(now - last_step_ns) / double(in_step > 0 ? in_step : 1);
@@ -442,7 +443,7 @@ void Rollout::keep_pace(int done, int64_t now) {
   const int64_t in_rung = propagations - rung_start_propagations;
   const double mean_ns = double(now - rung_start_ns) / double(in_rung > 0 ? in_rung : 1);
   const double per_propagation_ns = mean_ns > recent_propagation_ns ? mean_ns : recent_propagation_ns;
-  if (double(now) + 1.1 * per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
+  if (double(now) + per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
   if (n_samples > request.pace_min_mc_samples)
     n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
   else if (!centre_variance)

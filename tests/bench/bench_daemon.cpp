@@ -71,6 +71,7 @@ struct ClientResult {
   long sent = 0, received = 0, ok = 0, degraded = 0, truncated = 0, refused = 0, errors = 0;
   long late = 0, malformed = 0, send_failures = 0, unknown_ids = 0;
   long paced = 0;  // served replies whose rollout made its later steps cheaper to keep pace
+  std::vector<double> paced_from;  // the step each of them began at
   std::string error;
 };
 
@@ -178,7 +179,11 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
         } else {
           out->latency_ms.push_back(ms);
           const bool centre = it->second.message.find("centre") != std::string::npos;
-          out->paced += it->second.message.find("paced from step") != std::string::npos ? 1 : 0;
+          const size_t at = it->second.message.find("paced from step ");
+          if (at != std::string::npos) {
+            ++out->paced;
+            out->paced_from.push_back(std::atof(it->second.message.c_str() + at + 16));
+          }
           ++out->rungs[std::to_string(it->second.mc_samples) + " samples, " +
                        std::to_string(it->second.max_components) + " components" +
                        (centre ? ", centre variance" : "")];
@@ -472,6 +477,7 @@ int bench_daemon(int argc, char** argv) {
     total.errors += r.errors;
     total.late += r.late;
     total.paced += r.paced;
+    total.paced_from.insert(total.paced_from.end(), r.paced_from.begin(), r.paced_from.end());
     total.malformed += r.malformed;
     total.send_failures += r.send_failures;
     total.unknown_ids += r.unknown_ids;
@@ -521,8 +527,13 @@ int bench_daemon(int argc, char** argv) {
     rungs_text += (rungs_text.empty() ? "" : "; ") + rung + ": " + std::to_string(count);
     rungs_json += std::string(rungs_json.empty() ? "" : ",") + "\"" + rung + "\":" + std::to_string(count);
   }
-  std::printf("served with: %s; paced mid-rollout: %ld\n", rungs_text.empty() ? "-" : rungs_text.c_str(),
+  std::printf("served with: %s; paced mid-rollout: %ld", rungs_text.empty() ? "-" : rungs_text.c_str(),
               total.paced);
+  const double paced_p50 = percentile(total.paced_from, 0.5);
+  if (total.paced > 0)
+    std::printf(" (from step p10 %.0f, p50 %.0f, p90 %.0f)", percentile(total.paced_from, 0.1), paced_p50,
+                percentile(total.paced_from, 0.9));
+  std::printf("\n");
   std::printf("hgpd: CPU %.2f s over %.2f s wall (%.0f%% of one core), RSS %ld -> %ld kB, peak %ld kB; "
               "load average %.2f\n",
               cpu, wall, 100 * cpu / wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0]);
@@ -540,7 +551,7 @@ int bench_daemon(int argc, char** argv) {
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
-                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"clients_cpu_s\":%.3f,\"served_with\":{%s}}\n",
+                   "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"paced_from_p50\":%s,\"clients_cpu_s\":%.3f,\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
@@ -548,6 +559,7 @@ int bench_daemon(int argc, char** argv) {
                    json_number(refusal_p99).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
                    json_number(outside_p50).c_str(),
                    json_number(outside_p99).c_str(), json_number(outside_max).c_str(), total.paced,
+                   json_number(paced_p50).c_str(),
                    clients_cpu, rungs_json.c_str());
       std::fclose(f);
     }
