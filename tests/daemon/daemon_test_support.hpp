@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -20,6 +21,24 @@
 #include "synthetic_model.hpp"
 
 namespace hgpd_test {
+
+// True in a private network namespace (only `lo` in /proc/net/dev): the only place the
+// tests may send multicast.
+inline bool only_loopback_interfaces() {
+  std::ifstream dev("/proc/net/dev");
+  std::string line;
+  int interfaces = 0;
+  bool only_loopback = true;
+  while (std::getline(dev, line)) {
+    const size_t colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    ++interfaces;
+    std::string name = line.substr(0, colon);
+    name.erase(0, name.find_first_not_of(' '));
+    if (name != "lo") only_loopback = false;
+  }
+  return interfaces > 0 && only_loopback;
+}
 
 // 2-D state, 1-D action, 3 modes: small enough that a rollout takes well under 1 ms.
 inline hgp_test::SyntheticSizes small_sizes() {

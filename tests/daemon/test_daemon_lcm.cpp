@@ -31,19 +31,7 @@ const char* const kUrl = [] {
 // Refuses to run where multicast could leave the machine: a fresh network namespace has
 // only the loopback interface.
 void require_private_network_namespace() {
-  std::ifstream dev("/proc/net/dev");
-  std::string line;
-  int interfaces = 0;
-  bool only_loopback = true;
-  while (std::getline(dev, line)) {
-    const size_t colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    ++interfaces;
-    std::string name = line.substr(0, colon);
-    name.erase(0, name.find_first_not_of(' '));
-    if (name != "lo") only_loopback = false;
-  }
-  if (!only_loopback || interfaces == 0)
+  if (!hgpd_test::only_loopback_interfaces())
     FAIL("LCM tests send multicast: run them inside `unshare --net` (see tests/daemon/CMakeLists.txt)");
 }
 

@@ -10,12 +10,12 @@
 
 #include <atomic>
 #include <cstring>
-#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "clock.hpp"
+#include "daemon_test_support.hpp"
 #include "lcm_url.hpp"
 #include "udpm_receiver.hpp"
 #include "wire.hpp"
@@ -94,22 +94,6 @@ TEST_CASE("a fragmented message carries its first fragment's arrival time", "[ud
 
 namespace {
 
-bool only_loopback() {
-  std::ifstream dev("/proc/net/dev");
-  std::string line;
-  int interfaces = 0;
-  bool only_lo = true;
-  while (std::getline(dev, line)) {
-    const size_t colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    ++interfaces;
-    std::string name = line.substr(0, colon);
-    name.erase(0, name.find_first_not_of(' '));
-    if (name != "lo") only_lo = false;
-  }
-  return interfaces > 0 && only_lo;
-}
-
 struct Recorder : hgpd::UdpmReceiver::Handler {
   void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) override {
     payload.assign(reinterpret_cast<const char*>(data), size);
@@ -126,7 +110,7 @@ struct Recorder : hgpd::UdpmReceiver::Handler {
 
 TEST_CASE("a request waiting in the socket is dated by its arrival, not by when it was read",
           "[.][lcm]") {
-  if (!only_loopback())
+  if (!hgpd_test::only_loopback_interfaces())
     FAIL("sends multicast: run inside `unshare --net` (see tests/daemon/CMakeLists.txt)");
   hgpd::UdpmUrl url;
   std::string error;
