@@ -511,6 +511,12 @@ int bench_daemon(int argc, char** argv) {
               "deadline misses during one: %ld of %ld\n",
               probe.realtime() ? "SCHED_FIFO" : "normal-priority", probe.stalls().size(), probe.max_ms(),
               misses_in_stalls, total.late);
+  // On a shared virtual machine the host sometimes deschedules the vCPUs for tens of ms,
+  // many times a second: then the run measures the host.
+  if (probe.stalls().size() > size_t(2 * wall) || probe.max_ms() > 50)
+    std::printf("warning: the machine itself stalled %zu times (longest %.0f ms) in %.0f s: these figures "
+                "measure the host more than hgpd; rerun when `hgp-bench daemon` reports few stalls\n",
+                probe.stalls().size(), probe.max_ms(), wall);
   for (size_t i = 0; i < total.misses.size() && i < 5; ++i) {
     const Miss& m = total.misses[i];
     std::printf("  miss: %.2f ms = queue %.2f + compute %.2f + outside %.2f%s%s\n    hgpd: %s\n", m.latency_ms,
