@@ -105,13 +105,13 @@ struct Rollout {
   int n = 0, nu = 0, d = 0, n_points = 0, n_samples = 0, max_segments = 0;
   bool centre_variance = false;
   int n_segments = 0;
-  // Pacing (request.pace_min_mc_samples): when and at which step the current rung began,
-  // the propagations (a component's UT through one GP, the unit of a step's work) done so
-  // far and in it, the end of the last step, and the smoothed time per propagation of the
-  // recent steps of this rung.
-  int64_t rung_start_ns = 0, last_step_ns = 0;
-  int64_t propagations = 0, rung_start_propagations = 0, last_step_propagations = 0;
-  double recent_propagation_ns = 0;
+  // Pacing (request.pace_min_mc_samples): the step the current rung began at, the
+  // propagations (a component's UT through one GP, the unit of a step's work) so far and
+  // at the end of the last step, when that was, and the time per propagation of the
+  // rung's last kPaceWindow steps (a ring).
+  static constexpr int kPaceWindow = 8;
+  int64_t last_step_ns = 0, propagations = 0, last_step_propagations = 0;
+  double step_rate_ns[kPaceWindow] = {};
   int rung_start_step = 0, paced_at_step = 0;
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
@@ -417,32 +417,39 @@ hgp_status Rollout::step(int t) {
 // After `done` steps at `now`: when the rest, at this rung's time per propagation and with
 // one propagation per component now alive (at least: a split adds more), would not be
 // done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
-// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the larger
-// of the rung's mean and its recent steps' (smoothed, so that one slow step does not
-// decide but a machine that got busy mid-rollout does). The first kWarmUpSteps steps are
-// not measured: they run on cold caches (up to 2x slower per propagation on the arm model)
-// and paced rollouts that were on time (with 2 warm-up steps and 10 % to spare, 30 % of the
-// arm rollouts at 4 x 20 Hz were paced; with 4 and none, 16 %, misses unchanged). Each
-// later rung is measured for a step before the next.
+// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the median
+// over the rung's last kPaceWindow steps: it follows a machine that got slower within a
+// few steps, while one step stretched by a stall (100 ms seen in CI) does not decide; a
+// mean or a smoothed rate would pace a 1000-step rollout with seconds to spare. The
+// first kWarmUpSteps steps are not measured: they run on cold caches (up to 2x slower per
+// propagation on the arm model) and paced rollouts that were on time (with 2 warm-up
+// steps and 10 % to spare, 30 % of the arm rollouts at 4 x 20 Hz were paced; with 4 and
+// none, 16 %, misses unchanged). Each later rung is measured for a step before the next.
 void Rollout::keep_pace(int done, int64_t now) {
   constexpr int kWarmUpSteps = 4;
   if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
   const int64_t in_step = propagations - last_step_propagations;
-  const double last = double(now - last_step_ns) / double(in_step > 0 ? in_step : 1);
+  const double rate = double(now - last_step_ns) / double(in_step > 0 ? in_step : 1);
   last_step_ns = now;
   last_step_propagations = propagations;
   if (done <= kWarmUpSteps) {
     rung_start_step = done;
-    rung_start_ns = now;
-    rung_start_propagations = propagations;
     return;
   }
-  const int left = request.horizon - done, measured = done - rung_start_step;
-  recent_propagation_ns = measured <= 1 ? last : 0.75 * recent_propagation_ns + 0.25 * last;
-  if (left <= 0 || measured < 1) return;
-  const int64_t in_rung = propagations - rung_start_propagations;
-  const double mean_ns = double(now - rung_start_ns) / double(in_rung > 0 ? in_rung : 1);
-  const double per_propagation_ns = mean_ns > recent_propagation_ns ? mean_ns : recent_propagation_ns;
+  const int measured = done - rung_start_step, left = request.horizon - done;
+  step_rate_ns[(measured - 1) % kPaceWindow] = rate;
+  if (left <= 0) return;
+  const int window = measured < kPaceWindow ? measured : kPaceWindow;
+  double sorted[kPaceWindow];
+  for (int k = 0; k < window; ++k) sorted[k] = step_rate_ns[k];
+  for (int k = 1; k < window; ++k)  // insertion sort of <= 8
+    for (int m = k; m > 0 && sorted[m - 1] > sorted[m]; --m) {
+      const double swap = sorted[m];
+      sorted[m] = sorted[m - 1];
+      sorted[m - 1] = swap;
+    }
+  const double per_propagation_ns =
+      window % 2 == 1 ? sorted[window / 2] : 0.5 * (sorted[window / 2 - 1] + sorted[window / 2]);
   if (double(now) + per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
   if (n_samples > request.pace_min_mc_samples)
     n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
@@ -454,8 +461,6 @@ void Rollout::keep_pace(int done, int64_t now) {
     return;  // nothing cheaper left: the deadline check decides
   if (paced_at_step == 0) paced_at_step = done + 1;
   rung_start_step = done;
-  rung_start_ns = now;
-  rung_start_propagations = propagations;
 }
 
 }  // namespace
@@ -518,7 +523,7 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
   if (status == HGP_OK) {
     rollout.initial_segments();
     rollout.write_step(0);
-    rollout.rung_start_ns = rollout.last_step_ns = hgp::monotonic_ns();
+    rollout.last_step_ns = hgp::monotonic_ns();
     for (int t = 0; t < request->horizon; ++t) {
       status = rollout.step(t);
       if (status != HGP_OK) break;

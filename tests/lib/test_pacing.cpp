@@ -4,8 +4,13 @@
 // change, identical up to the step pacing began, then a complete, valid mixture.
 #include <catch2/catch.hpp>
 
+#include <signal.h>
+#include <sys/time.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <ctime>
 #include <vector>
 
 #include "hgp/hgp.h"
@@ -49,6 +54,15 @@ std::vector<double> steps_of(const hgp_test::RolloutRunner& r, int last) {
     }
   }
   return out;
+}
+
+// A stall of the rollout's own thread, 300 ms, from a SIGALRM handler (nanosleep is
+// async-signal-safe): what a host descheduling the vCPU looks like to the rollout.
+std::atomic<bool> g_stalled{false};
+void stall_handler(int) {
+  const timespec t{0, 300000000};
+  nanosleep(&t, nullptr);
+  g_stalled = true;
 }
 
 }  // namespace
@@ -134,4 +148,45 @@ TEST_CASE("a negative pacing floor is a bad request", "[lib][rollout][pacing]") 
   setup(r);
   r.request.pace_min_mc_samples = -1;
   CHECK(r.run() == HGP_ERR_BAD_REQUEST);
+}
+
+TEST_CASE("one stalled step does not pace a rollout that has time left", "[lib][rollout][pacing]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  REQUIRE(loaded.status == HGP_OK);
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
+  REQUIRE(r.create_status == HGP_OK);
+  setup(r);
+  REQUIRE(r.run() == HGP_OK);
+  const double full_s = r.stats.elapsed_seconds;
+  // Time for the stall and the whole rollout 10 times over, with 150 ms to spare: pacing on
+  // the steps' typical rate never fires; on their mean (300 ms over the ~20 steps before
+  // the stall, times the ~40 left) it would.
+  struct sigaction action {}, previous {};
+  action.sa_handler = stall_handler;
+  sigemptyset(&action.sa_mask);
+  REQUIRE(sigaction(SIGALRM, &action, &previous) == 0);
+  r.request.pace_min_mc_samples = 8;
+  hgp_status status = HGP_ERR_DEADLINE;
+  int paced = -1;
+  double elapsed = 0;
+  // A real machine stall can still push an attempt past its deadline: 3 tries.
+  for (int attempt = 0; attempt < 3 && !(status == HGP_OK && paced == 0); ++attempt) {
+    g_stalled = false;
+    itimerval timer{};
+    timer.it_value.tv_usec = long(0.3 * full_s * 1e6) + 1;
+    r.request.deadline_ns = hgp_test::monotonic_ns() + int64_t((0.45 + 10 * full_s) * 1e9);
+    REQUIRE(setitimer(ITIMER_REAL, &timer, nullptr) == 0);
+    status = r.run();
+    const itimerval off{};
+    setitimer(ITIMER_REAL, &off, nullptr);
+    paced = r.stats.paced_at_step;
+    elapsed = r.stats.elapsed_seconds;
+    REQUIRE(g_stalled.load());  // the stall happened, inside the rollout
+  }
+  sigaction(SIGALRM, &previous, nullptr);
+  INFO("full rollout " << full_s * 1e3 << " ms, stalled one " << elapsed * 1e3 << " ms");
+  CHECK(elapsed >= 0.3);
+  CHECK(status == HGP_OK);
+  CHECK(paced == 0);
+  CHECK(r.stats.mc_samples == 256);
 }
