@@ -40,6 +40,18 @@ void setup(hgp_test::RolloutRunner& r) {
   r.request.initial_mode = -1;
 }
 
+// The small synthetic model and a runner for 60 steps, 4 components, 256 samples, set up.
+struct PacingSetup {
+  PacingSetup()
+      : loaded(hgp_test::synthetic_model(small_sizes(), 3)), runner(loaded.model, hgp_limits{60, 4, 256}) {
+    REQUIRE(loaded.status == HGP_OK);
+    REQUIRE(runner.create_status == HGP_OK);
+    setup(runner);
+  }
+  hgp_test::LoadedModel loaded;
+  hgp_test::RolloutRunner runner;
+};
+
 // The result's arrays of steps 0..last.
 std::vector<double> steps_of(const hgp_test::RolloutRunner& r, int last) {
   std::vector<double> out;
@@ -68,11 +80,8 @@ void stall_handler(int) {
 }  // namespace
 
 TEST_CASE("pacing changes nothing when the deadline is far", "[lib][rollout][pacing]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
-  REQUIRE(loaded.status == HGP_OK);
-  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
-  REQUIRE(r.create_status == HGP_OK);
-  setup(r);
+  PacingSetup setup_60;
+  hgp_test::RolloutRunner& r = setup_60.runner;
   REQUIRE(r.run() == HGP_OK);
   CHECK(r.stats.paced_at_step == 0);
   const std::vector<double> reference = steps_of(r, 60);
@@ -88,11 +97,8 @@ TEST_CASE("pacing changes nothing when the deadline is far", "[lib][rollout][pac
 
 TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps",
           "[lib][rollout][pacing]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
-  REQUIRE(loaded.status == HGP_OK);
-  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
-  REQUIRE(r.create_status == HGP_OK);
-  setup(r);
+  PacingSetup setup_60;
+  hgp_test::RolloutRunner& r = setup_60.runner;
   // The unpaced reference, and its typical duration (median of 3).
   std::vector<double> seconds;
   for (int i = 0; i < 3; ++i) {
@@ -151,11 +157,8 @@ TEST_CASE("a negative pacing floor is a bad request", "[lib][rollout][pacing]") 
 }
 
 TEST_CASE("one stalled step does not pace a rollout that has time left", "[lib][rollout][pacing]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
-  REQUIRE(loaded.status == HGP_OK);
-  hgp_test::RolloutRunner r(loaded.model, hgp_limits{60, 4, 256});
-  REQUIRE(r.create_status == HGP_OK);
-  setup(r);
+  PacingSetup setup_60;
+  hgp_test::RolloutRunner& r = setup_60.runner;
   REQUIRE(r.run() == HGP_OK);
   const double full_s = r.stats.elapsed_seconds;
   // Time for the stall and the whole rollout 10 times over, with 150 ms to spare: pacing on
