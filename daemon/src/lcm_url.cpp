@@ -58,10 +58,20 @@ bool parse_udpm_url(const std::string& url, UdpmUrl* out, std::string* error) {
   return true;
 }
 
-int64_t granted_recv_buffer(const UdpmUrl& url) {
+void request_recv_buffer(int fd, int64_t bytes) {
+  const int size = bytes > 0x7fffffff ? 0x7fffffff : int(bytes);
+  if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &size, sizeof(size)) != 0)
+    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, sizeof(size));
+}
+
+namespace {
+
+// Calls visit(fd) for each of this process's UDP sockets bound to the URL's port and
+// group (or any address).
+template <typename Visit>
+void for_url_sockets(const UdpmUrl& url, Visit visit) {
   DIR* dir = opendir("/proc/self/fd");
-  if (!dir) return -1;
-  int64_t granted = -1;
+  if (!dir) return;
   while (dirent* entry = readdir(dir)) {
     const int fd = std::atoi(entry->d_name);
     struct stat st;
@@ -76,11 +86,26 @@ int64_t granted_recv_buffer(const UdpmUrl& url) {
       continue;
     const uint32_t bound = ntohl(address.sin_addr.s_addr);
     if (bound != url.group && bound != INADDR_ANY) continue;
-    int size = 0;
-    length = sizeof(size);
-    if (getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, &length) == 0) granted = size;
+    visit(fd);
   }
   closedir(dir);
+}
+
+}  // namespace
+
+int64_t claim_recv_buffer(const UdpmUrl& url) {
+  if (url.recv_buf_size > 0)
+    for_url_sockets(url, [&](int fd) { request_recv_buffer(fd, url.recv_buf_size); });
+  return granted_recv_buffer(url);
+}
+
+int64_t granted_recv_buffer(const UdpmUrl& url) {
+  int64_t granted = -1;
+  for_url_sockets(url, [&](int fd) {
+    int size = 0;
+    socklen_t length = sizeof(size);
+    if (getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, &length) == 0) granted = size;
+  });
   return granted;
 }
 

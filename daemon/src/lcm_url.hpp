@@ -25,6 +25,16 @@ bool parse_udpm_url(const std::string& url, UdpmUrl* out, std::string* error);
 // capped at twice net.core.rmem_max); -1 if none is found.
 int64_t granted_recv_buffer(const UdpmUrl& url);
 
+// The same after asking for the URL's recv_buf_size once more with SO_RCVBUFFORCE, which
+// is not capped by net.core.rmem_max (a host-wide sysctl, not settable inside a network
+// namespace) for a process with CAP_NET_ADMIN (root; the tests' namespaces). Without the
+// capability the kernel refuses and nothing changes.
+int64_t claim_recv_buffer(const UdpmUrl& url);
+
+// Asks for `bytes` on `fd`: SO_RCVBUFFORCE, or SO_RCVBUF (capped at rmem_max) without the
+// capability.
+void request_recv_buffer(int fd, int64_t bytes);
+
 // net.core.rmem_max, or -1 if unreadable.
 int64_t kernel_rmem_max();
 

@@ -47,7 +47,7 @@ bool RolloutClient::open(const std::string& url, const std::string& reply_url,
     return false;
   }
   lcm_subscription_set_queue_capacity(subscription_, 4096);
-  recv_buf_granted_ = granted_recv_buffer(parsed);
+  recv_buf_granted_ = claim_recv_buffer(parsed);
   return true;
 }
 

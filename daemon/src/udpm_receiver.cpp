@@ -258,10 +258,7 @@ bool UdpmReceiver::open(const UdpmUrl& url, std::string* error) {
   address.sin_addr.s_addr = htonl(INADDR_ANY);
   address.sin_port = htons(url.port);
   if (bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) return fail("bind");
-  if (url.recv_buf_size > 0) {
-    const int size = url.recv_buf_size > 0x7fffffff ? 0x7fffffff : int(url.recv_buf_size);
-    setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof(size));  // capped by rmem_max
-  }
+  if (url.recv_buf_size > 0) request_recv_buffer(fd_, url.recv_buf_size);
   // The kernel stamps each datagram as it arrives: the deadline runs from then, not from
   // whenever this thread next got a CPU.
   kernel_timestamps_ = setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) == 0;

@@ -5,6 +5,15 @@
 BIN=$1 FIXTURE=$2 TOOL=$3
 . "$(dirname "$0")/test_fault_common.sh"
 N=${HGP_BURST_REQUESTS:-10000}
+# Socket buffers that hold the whole burst: 10,000 small datagrams take ~11 MB of kernel
+# accounting in hgpd's receive buffer (which also hears every reply on this URL) and as much
+# in the tool's. With 8 MB each, everything rested on both receive threads draining during
+# the 30 ms burst; when the host deschedules the vCPUs for 100 ms (seen in CI and in a
+# clean-clone run, 2026-12-12) 2,500-4,000 datagrams were dropped by the kernel before
+# hgpd could see them. hgpd and RolloutClient take the URL's size with SO_RCVBUFFORCE
+# (root, as here in the test's namespace); what is tested stays the same: every request
+# that reaches hgpd is answered.
+URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=33554432'
 
 start_hgpd
 # A warm-up burst brings every buffer and LCM's own state to its working size.
