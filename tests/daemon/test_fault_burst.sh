@@ -12,14 +12,18 @@ N=${HGP_BURST_REQUESTS:-10000}
 # clean-clone run, 2026-12-12) 2,500-4,000 datagrams were dropped by the kernel before
 # hgpd could see them. hgpd and RolloutClient take the URL's size with SO_RCVBUFFORCE
 # (root, as here in the test's namespace); what is tested stays the same: every request
-# that reaches hgpd is answered.
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=33554432'
+# that reaches hgpd is answered. 64 MB asked (128 MB granted): with 32 MB an ASan run
+# still lost 1,243 of 10,000 (hgpd hears its own replies on this URL too, and a small
+# loopback datagram costs 2-4 KB of buffer accounting).
+URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=67108864'
+# On a failure, the namespace's UDP counters and the softnet backlog say which queue dropped.
+udp_counters() { grep Udp: /proc/net/snmp | tr '\n' ' '; echo; sed 's/^/softnet: /' /proc/net/softnet_stat; }
 
 start_hgpd
 # A warm-up burst brings every buffer and LCM's own state to its working size.
 "$TOOL" burst "$URL" "$T/scenario.json" 1000 20000 >"$T/warm" || fail "warm-up: $(cat "$T/warm")"
 before=$(rss_kb "$PID")
-"$TOOL" burst "$URL" "$T/scenario.json" "$N" 60000 >"$T/burst" || fail "burst: $(cat "$T/burst")"
+"$TOOL" burst "$URL" "$T/scenario.json" "$N" 60000 >"$T/burst" || fail "burst: $(cat "$T/burst"); $(udp_counters)"
 cat "$T/burst"
 kill -0 "$PID" 2>/dev/null || fail "hgpd died in the burst"
 after=$(rss_kb "$PID")
