@@ -3,7 +3,8 @@
 // The workspace is one block of caller memory; hgp_workspace_create carves its
 // persistent arrays out of it once (one table of sizes, workspace.hpp) and leaves a scratch region that the
 // numerical kernels push and pop during a call (ScratchArena). Nothing here ever calls
-// the heap; a push that does not fit returns nullptr (a sizing bug the caller reports).
+// the heap; a push that does not fit returns nullptr, and so does every later push until
+// the scope is released (a sizing bug the caller reports).
 #pragma once
 
 #include <cstddef>
@@ -35,7 +36,12 @@ class ScratchArena {
   template <class T>
   T* push(size_t count) {
     const size_t bytes = aligned_bytes<T>(count);
-    if (bytes > capacity_ - used_) return nullptr;
+    if (bytes > capacity_ - used_) {
+      // Every later push of the scope fails too (until release()), so a caller that
+      // pushes several arrays may check only the last one.
+      used_ = capacity_;
+      return nullptr;
+    }
     T* result = reinterpret_cast<T*>(base_ + used_);
     used_ += bytes;
     if (used_ > high_water_) high_water_ = used_;
