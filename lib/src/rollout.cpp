@@ -57,12 +57,12 @@
 // -------------------------------------------------------------------------------------
 #include <cmath>
 #include <cstring>
-#include <ctime>
 
 #include "gaussian_merge.hpp"
 #include "gp_predict.hpp"
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
+#include "monotonic_clock.hpp"
 #include "policy.hpp"
 #include "sampler.hpp"
 #include "svm_guard.hpp"
@@ -71,12 +71,6 @@
 
 namespace hgp {
 namespace {
-
-int64_t monotonic_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
 
 bool all_finite(const double* values, size_t count) {
   for (size_t i = 0; i < count; ++i)

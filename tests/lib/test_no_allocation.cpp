@@ -107,7 +107,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     // Every fifth rollout paced against a deadline it cannot meet at full size.
     const bool paced = i % 5 == 4;
     r.request.pace_min_mc_samples = paced ? 8 : 0;
-    r.request.deadline_ns = paced ? hgp_test::monotonic_ns() + tight_ns : 0;
+    r.request.deadline_ns = paced ? hgp::monotonic_ns() + tight_ns : 0;
     const hgp_status status = r.run();
     ok += status == HGP_OK || (paced && status == HGP_ERR_DEADLINE);
     paced_runs += r.stats.paced_at_step > 0;

@@ -86,7 +86,7 @@ TEST_CASE("pacing changes nothing when the deadline is far", "[lib][rollout][pac
   CHECK(r.stats.paced_at_step == 0);
   const std::vector<double> reference = steps_of(r, 60);
   r.request.pace_min_mc_samples = 8;
-  r.request.deadline_ns = hgp_test::monotonic_ns() + 60000000000LL;
+  r.request.deadline_ns = hgp::monotonic_ns() + 60000000000LL;
   REQUIRE(r.run() == HGP_OK);
   CHECK(r.stats.paced_at_step == 0);
   CHECK(r.stats.mc_samples == 256);
@@ -111,7 +111,7 @@ TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps
   const std::vector<double> reference = steps_of(r, 60);
 
   // Without pacing, 40 % of the time stops the rollout short.
-  r.request.deadline_ns = hgp_test::monotonic_ns() + budget_ns;
+  r.request.deadline_ns = hgp::monotonic_ns() + budget_ns;
   CHECK(r.run() == HGP_ERR_DEADLINE);
   CHECK(r.stats.steps_completed < 60);
 
@@ -119,7 +119,7 @@ TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps
   r.request.pace_min_mc_samples = 8;
   hgp_status status = HGP_ERR_DEADLINE;
   for (int attempt = 0; attempt < 3 && status != HGP_OK; ++attempt) {
-    r.request.deadline_ns = hgp_test::monotonic_ns() + budget_ns;
+    r.request.deadline_ns = hgp::monotonic_ns() + budget_ns;
     status = r.run();
   }
   REQUIRE(status == HGP_OK);
@@ -177,7 +177,7 @@ TEST_CASE("one stalled step does not pace a rollout that has time left", "[lib][
     g_stalled = false;
     itimerval timer{};
     timer.it_value.tv_usec = long(0.3 * full_s * 1e6) + 1;
-    r.request.deadline_ns = hgp_test::monotonic_ns() + int64_t((0.45 + 10 * full_s) * 1e9);
+    r.request.deadline_ns = hgp::monotonic_ns() + int64_t((0.45 + 10 * full_s) * 1e9);
     REQUIRE(setitimer(ITIMER_REAL, &timer, nullptr) == 0);
     status = r.run();
     const itimerval off{};

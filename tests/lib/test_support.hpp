@@ -9,22 +9,15 @@
 #include <memory>
 #include <random>
 #include <string>
-#include <ctime>
 #include <vector>
 
 #include "arena.hpp"
+#include "monotonic_clock.hpp"
 #include "hgp/hgp.h"
 #include "hgp/model_spec.hpp"
 #include "model_view.hpp"
 
 namespace hgp_test {
-
-// CLOCK_MONOTONIC nanoseconds: the clock of hgp_rollout_request.deadline_ns.
-inline int64_t monotonic_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
 
 // 64-byte-aligned heap memory for scratch arenas and workspaces (allocated before any
 // measured call).

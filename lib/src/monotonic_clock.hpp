@@ -1,0 +1,17 @@
+// monotonic_clock.hpp - CLOCK_MONOTONIC nanoseconds: the clock of
+// hgp_rollout_request.deadline_ns (the rollout's deadline checks and pacing, and the tests
+// that set deadlines).
+#pragma once
+
+#include <cstdint>
+#include <ctime>
+
+namespace hgp {
+
+inline int64_t monotonic_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+}  // namespace hgp
