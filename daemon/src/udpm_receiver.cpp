@@ -217,18 +217,27 @@ UdpmReceiver::~UdpmReceiver() {
 
 // The probe is "LC02", a sequence number with the top bit set, the channel, then 8 bytes
 // that name this receiver (pid and object address), so another hgpd's probe is not ours.
-void UdpmReceiver::send_probe(int fd) {
+int open_multicast_sender(const UdpmUrl& url, sockaddr_in* group) {
+  *group = sockaddr_in{};
+  group->sin_family = AF_INET;
+  group->sin_addr.s_addr = htonl(url.group);
+  group->sin_port = htons(url.port);
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  const unsigned char ttl = (unsigned char)(url.ttl > 0 ? url.ttl : 0), loop = 1;
+  setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
+  setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
+  return fd;
+}
+
+void UdpmReceiver::send_probe(int fd, const sockaddr_in& group) {
   uint8_t probe[8 + 32 + 8];
   const size_t channel = std::strlen(kProbeChannel);
   store_be32(probe, kLcmMagicShort);
   store_be32(probe + 4, 0x80000000u | probe_seqno_++);
   std::memcpy(probe + 8, kProbeChannel, channel + 1);
   store_be64(probe + 8 + channel + 1, (uint64_t(getpid()) << 48) ^ uint64_t(uintptr_t(this)));
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_addr.s_addr = htonl(url_.group);
-  to.sin_port = htons(url_.port);
-  sendto(fd, probe, 8 + channel + 1 + 8, 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  sendto(fd, probe, 8 + channel + 1 + 8, 0, reinterpret_cast<const sockaddr*>(&group), sizeof(group));
 }
 
 bool UdpmReceiver::is_own_probe(const uint8_t* d, size_t size) const {
@@ -288,17 +297,13 @@ int64_t UdpmReceiver::arrival_from(msghdr& header) {
 }
 
 void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int poll_ms) {
-  int probe_fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (probe_fd >= 0) {
-    const unsigned char ttl = (unsigned char)(url_.ttl > 0 ? url_.ttl : 0), loop = 1;
-    setsockopt(probe_fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
-    setsockopt(probe_fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
-  }
+  sockaddr_in group;
+  int probe_fd = open_multicast_sender(url_, &group);
   int probes_left = 500;  // 10 s; then give up probing (hearing() stays false)
   while (running.load()) {
     if (!hearing_.load() && probe_fd >= 0) {
       if (probes_left-- > 0) {
-        send_probe(probe_fd);
+        send_probe(probe_fd, group);
       } else {
         close(probe_fd);
         probe_fd = -1;

@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include <netinet/in.h>
+
 #include "lcm_url.hpp"
 
 struct msghdr;
@@ -95,6 +97,10 @@ class LcmFrameAssembler {
       oversized_{0}, stray_{0}, evicted_{0};
 };
 
+// A UDP socket that sends to the URL's group and port (*group) on this host's loopback
+// too: the URL's ttl (0 if it gives none), IP_MULTICAST_LOOP on. -1 if no socket.
+int open_multicast_sender(const UdpmUrl& url, sockaddr_in* group);
+
 // Receives the URL's group and port on a socket of its own (SO_REUSEADDR, like LCM, so
 // other LCM processes on the host keep receiving too) and hands complete messages on.
 class UdpmReceiver {
@@ -129,7 +135,7 @@ class UdpmReceiver {
   static constexpr const char* kProbeChannel = "HGPD_RECEIVER_PROBE";
 
  private:
-  void send_probe(int fd);
+  void send_probe(int fd, const sockaddr_in& group);
   static int64_t arrival_from(msghdr& header);
   bool is_own_probe(const uint8_t* datagram, size_t size) const;
 

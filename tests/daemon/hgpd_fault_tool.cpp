@@ -36,6 +36,7 @@
 #include "response_encoder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
+#include "udpm_receiver.hpp"
 #include "wire.hpp"
 
 namespace {
@@ -69,14 +70,8 @@ bool private_url(const std::string& url, hgpd::UdpmUrl* parsed) {
 int lc03_crash(const std::string& url) {
   hgpd::UdpmUrl u;
   if (!private_url(url, &u)) return 2;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  const unsigned char ttl = 0, loop = 1;
-  setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
-  setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_addr.s_addr = htonl(u.group);
-  to.sin_port = htons(u.port);
+  sockaddr_in to;
+  const int fd = hgpd::open_multicast_sender(u, &to);  // private_url: ttl=0
   const uint32_t seqno = 4242;
   const size_t channel = std::strlen(kRequestChannel);
   std::vector<uint8_t> first(20 + channel + 1 + 6, 0xAB);

@@ -130,15 +130,9 @@ TEST_CASE("a request waiting in the socket is dated by its arrival, not by when 
   }
   REQUIRE(receiver.hearing());
 
-  const int out = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in group;
+  const int out = hgpd::open_multicast_sender(url, &group);
   REQUIRE(out >= 0);
-  const unsigned char ttl = 0, loop = 1;
-  setsockopt(out, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
-  setsockopt(out, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
-  sockaddr_in group{};
-  group.sin_family = AF_INET;
-  group.sin_addr.s_addr = htonl(url.group);
-  group.sin_port = htons(url.port);
   const std::vector<uint8_t> d = short_message(1, "late read");
   const int64_t sent = hgpd::monotonic_ns();
   REQUIRE(sendto(out, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&group), sizeof(group)) ==
