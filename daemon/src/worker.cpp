@@ -113,10 +113,10 @@ void Worker::serve(const RequestSlot& slot) {
   const CostModel& cost = model->cost();
   // The reply must reach the client by the deadline: publishing it (estimated) and its
   // way to the client and decoding there (--delivery-margin-ms) come off the budget.
-  const double publish_s =
+  const double reserve_s =
       cost.publish_s(max_response_bytes(limits.n_x, view.horizon, in.components)) +
       double(options_.delivery_margin_us) * 1e-6;
-  in.budget_s = double(deadline_ns_ - start_ns) * 1e-9 - publish_s;
+  in.budget_s = double(deadline_ns_ - start_ns) * 1e-9 - reserve_s;
   const Admission admission = admit(cost, in);
   if (admission.decision == Admission::kRefuse) {
     reply(slot, *model, ResponseStatus::kOverloaded, admission.message, nullptr, queue_us, 0,
@@ -130,7 +130,7 @@ void Worker::serve(const RequestSlot& slot) {
   // Finish computing in time to publish before the deadline; a rollout that falls behind
   // (the estimate was wrong, the machine got busy) makes its remaining steps cheaper,
   // down the admission's ladder, rather than stopping short.
-  request.deadline_ns = deadline_ns_ - int64_t(publish_s * 1e9);
+  request.deadline_ns = deadline_ns_ - int64_t(reserve_s * 1e9);
   request.pace_min_mc_samples = options_.min_mc_samples;
   hgp_rollout_result* result = model->result(options_.index);
   hgp_rollout_stats rollout_stats;
