@@ -39,6 +39,11 @@ log "runtime (synthetic arm-size model)"
 log "runtime (trained models, their scenarios, 256 samples as hgpd)"
 "$B/hgp-bench" rollout --model "$OUT/sm_d40.hgp" --scenario "$OUT/sm/scenario.json" --samples 256 --rollouts 50 | tee "$OUT/rollout_sm.txt"
 "$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 256 --rollouts 20 | tee "$OUT/rollout_arm.txt"
+log "guard and GPs of the trained models (against svm_predict and the direct GP equations)"
+for model in sm arm; do
+  "$B/hgp-bench" guard --model "$OUT/${model}_d40.hgp" | tee "$OUT/guard_$model.txt"
+  "$B/hgp-bench" gp --model "$OUT/${model}_d40.hgp" --repeats 1000 | tee "$OUT/gp_$model.txt"
+done
 log "runtime (arm D40 at hgpd's degradation rungs: 32 samples, centre-point variance, 2 and 1 components)"
 for segments in 2 1; do
   "$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 32 \

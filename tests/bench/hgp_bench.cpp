@@ -1,7 +1,7 @@
-// hgp-bench - latency of the runtime's hot paths on synthetic models.
+// hgp-bench - latency of the runtime's hot paths, on synthetic models or a model file.
 //   hgp-bench rollout [--rollouts N] [--horizon T] [--samples N] [--segments S] [--seed S]
-//   hgp-bench guard   [--points N]
-//   hgp-bench gp      [--repeats N]
+//   hgp-bench guard   [--points N] [--model M]
+//   hgp-bench gp      [--repeats N] [--model M]
 // Single thread, pinned to one core. Prints hgp_build_info() first so every figure
 // says which build produced it. FLOP counts are analytic (gp_predict_flops,
 // svm_flops_per_point): a multiply-add counts 2, an exp 1.
@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "gp_predict.hpp"
+#include "gp_reference.hpp"
 #include "hgp/gp_builder.hpp"
 #include "hgp/hgp.h"
 #include "libsvm_convert.hpp"
@@ -62,8 +63,10 @@ void usage(FILE* out) {
                "           --model M --scenario S.json: a model file and its scenario instead\n"
                "  guard    flat guard vs libsvm svm_predict on the same points: labels, speed\n"
                "           --points N (20000)\n"
+               "           --model M: the guard of a model file, at points near its support vectors\n"
                "  gp       batched sparse GP vs a dense exact evaluation\n"
                "           --repeats N (2000)\n"
+               "           --model M: every GP of a model file vs the direct evaluation of its equations\n"
                "  daemon   hgpd end to end over LCM (hgp-bench daemon --help)\n"
                "  --help   this text\n");
 }
@@ -82,6 +85,16 @@ bool parse_int(int argc, char** argv, int* i, const char* name, int* value) {
   }
   *value = int(v);
   *i += 1;
+  return true;
+}
+
+bool parse_path(int argc, char** argv, int* i, const char* name, std::string* value) {
+  if (std::strcmp(argv[*i], name) != 0) return false;
+  if (*i + 1 >= argc || !argv[*i + 1][0]) {
+    std::fprintf(stderr, "hgp-bench: %s needs a file name\n", name);
+    std::exit(2);
+  }
+  *value = argv[++*i];
   return true;
 }
 
@@ -125,14 +138,8 @@ int bench_rollout(int argc, char** argv) {
       centre_variance = true;
       continue;
     }
-    if (!std::strcmp(argv[i], "--model") && i + 1 < argc) {
-      model_path = argv[++i];
-      continue;
-    }
-    if (!std::strcmp(argv[i], "--scenario") && i + 1 < argc) {
-      scenario_path = argv[++i];
-      continue;
-    }
+    if (parse_path(argc, argv, &i, "--model", &model_path)) continue;
+    if (parse_path(argc, argv, &i, "--scenario", &scenario_path)) continue;
     if (!std::strcmp(argv[i], "--horizon")) horizon_given = true;
     if (parse_int(argc, argv, &i, "--rollouts", &rollouts) || parse_int(argc, argv, &i, "--horizon", &horizon) ||
         parse_int(argc, argv, &i, "--samples", &samples) || parse_int(argc, argv, &i, "--segments", &segments) ||
@@ -254,13 +261,141 @@ int bench_rollout(int argc, char** argv) {
 
 void silent(const char*) {}
 
+// The flat guard against libsvm's svm_predict on the same points x (raw inputs,
+// n_in x points): labels and speed, exact and fast batches and one point per
+// hgp_guard_predict call on model (which holds this guard). Returns the exit status.
+int compare_guard(const hgp::SvmView& view, const svm_model* libsvm, const hgp_model* model,
+                  const std::vector<double>& x, int points) {
+  const int d = view.n_in;
+  std::vector<std::vector<svm_node>> queries(points, std::vector<svm_node>(d + 1));
+  for (int p = 0; p < points; ++p) {
+    for (int i = 0; i < d; ++i)
+      queries[p][i] = svm_node{i + 1, (x[size_t(p) * d + i] - view.input_mean[i]) / view.input_std[i]};
+    queries[p][d].index = -1;
+  }
+  std::vector<int32_t> ours(points), theirs(points), exact(points);
+  auto start = Clock::now();
+  double cpu0 = thread_cpu_seconds();
+  for (int p = 0; p < points; ++p) theirs[p] = int32_t(svm_predict(libsvm, queries[p].data()));
+  const double t_libsvm = seconds_since(start), c_libsvm = thread_cpu_seconds() - cpu0;
+
+  std::vector<double> sv_rows(size_t(view.n_sv) * d);
+  hgp::transpose_support_vectors(view, sv_rows.data());
+  hgp_test::AlignedBuffer memory(hgp::svm_scratch_bytes(view));
+  hgp::ScratchArena scratch(memory.data, memory.size);
+  // Rollout-sized batches (210 points, one segment-step's MC samples).
+  const int batch = 210;
+  auto run_batches = [&](bool fast, int32_t* out) {
+    for (int first = 0; first < points; first += batch) {
+      const int count = std::min(batch, points - first);
+      if (fast)
+        hgp::svm_classify_fast(view, sv_rows.data(), x.data() + size_t(first) * d, count, out + first, scratch);
+      else
+        hgp::svm_classify_exact(view, sv_rows.data(), x.data() + size_t(first) * d, count, out + first, nullptr,
+                                scratch);
+    }
+  };
+  start = Clock::now();
+  cpu0 = thread_cpu_seconds();
+  run_batches(false, exact.data());
+  const double t_exact = seconds_since(start), c_exact = thread_cpu_seconds() - cpu0;
+  hgp::reset_guard_fast_counts();
+  start = Clock::now();
+  cpu0 = thread_cpu_seconds();
+  run_batches(true, ours.data());
+  const double t_batch = seconds_since(start), c_batch = thread_cpu_seconds() - cpu0;
+  const hgp::GuardFastCounts counts = hgp::guard_fast_counts();
+  int mismatches = 0, exact_mismatches = 0;
+  std::vector<int> label_count(view.n_class, 0);
+  for (int p = 0; p < points; ++p) {
+    mismatches += ours[p] != theirs[p];
+    exact_mismatches += exact[p] != theirs[p];
+    for (int c = 0; c < view.n_class; ++c) label_count[c] += theirs[p] == view.labels[c];
+  }
+
+  hgp_workspace* ws = nullptr;
+  const hgp_limits limits{1, 1, 1};
+  double t_single = 0;
+  int single_mismatches = points;
+  if (hgp_workspace_new(model, &limits, &ws) == HGP_OK) {
+    single_mismatches = 0;
+    start = Clock::now();
+    for (int p = 0; p < points; ++p) {
+      int32_t mode = -1;
+      hgp_guard_predict(model, ws, x.data() + size_t(p) * d, &mode, nullptr);
+      single_mismatches += mode != theirs[p];
+    }
+    t_single = seconds_since(start);
+    hgp_workspace_free(ws);
+  }
+  std::printf("points per label (libsvm):");
+  for (int c = 0; c < view.n_class; ++c) std::printf(" %d: %d", view.labels[c], label_count[c]);
+  std::printf("\n");
+  const double per_point = hgp::svm_flops_per_point(view);
+  const double per_point_fast = hgp::svm_fast_flops_per_point(view);
+  const bool identical = mismatches == 0 && exact_mismatches == 0 && single_mismatches == 0;
+  std::printf("labels identical to svm_predict: %s (%d mismatches fast batch, %d exact batch, %d single)\n",
+              identical ? "yes" : "NO", mismatches, exact_mismatches, single_mismatches);
+  std::printf("rollout default path in this build: %s\n", hgp::kGuardFastDefault ? "fast + fallback" : "exact");
+  std::printf("fast path: %ld points, %ld exact fallbacks (%.3f%%)\n", counts.points, counts.fallbacks,
+              counts.points ? 100.0 * counts.fallbacks / counts.points : 0.0);
+  std::printf("                             wall us/pt  CPU us/pt  speed vs libsvm (CPU)  GFLOP/s (CPU)\n");
+  std::printf("libsvm svm_predict:          %9.2f  %9.2f  %8.2fx\n", t_libsvm / points * 1e6,
+              c_libsvm / points * 1e6, 1.0);
+  std::printf("hgp exact, batches of %d:   %9.2f  %9.2f  %8.2fx  %12.2f\n", batch, t_exact / points * 1e6,
+              c_exact / points * 1e6, c_libsvm / c_exact, per_point * points / c_exact * 1e-9);
+  std::printf("hgp fast+fallback, %d:      %9.2f  %9.2f  %8.2fx  %12.2f\n", batch, t_batch / points * 1e6,
+              c_batch / points * 1e6, c_libsvm / c_batch, per_point_fast * points / c_batch * 1e-9);
+  std::printf("hgp_guard_predict (1 pt):    %9.2f  %9s  %8.2fx (wall)\n", t_single / points * 1e6, "-",
+              t_single > 0 ? t_libsvm / t_single : 0.0);
+  std::printf("Eigen GEMM (256x256, same flags, per CPU second): %.2f GFLOP/s\n", eigen_gemm_gflops(256));
+  return identical ? 0 : 1;
+}
+
+// A model file's guard at points near its support vectors (where the classes meet):
+// a random support vector plus N(0, 0.5^2) per standardised input, back in raw units.
+int bench_guard_of_model(const std::string& path, int points) {
+  hgp_model* model = nullptr;
+  char error[256] = "";
+  if (hgp_model_load_file(path.c_str(), &model, error, sizeof(error)) != HGP_OK) {
+    std::fprintf(stderr, "hgp-bench guard: %s\n", error);
+    return 1;
+  }
+  const hgp::SvmView& view = model->view.guard;
+  std::printf("guard of %s: %d classes, %d support vectors, %d inputs, %d points near support vectors\n",
+              path.c_str(), view.n_class, view.n_sv, view.n_in, points);
+  int status = 0;
+  if (view.n_class < 2) {
+    std::printf("the guard has one class (always mode %d): nothing to compare with libsvm\n", view.labels[0]);
+  } else {
+    const hgp::LibsvmModelOfGuard libsvm(view);
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> normal(0, 1);
+    std::uniform_int_distribution<int> pick(0, view.n_sv - 1);
+    std::vector<double> x(size_t(points) * view.n_in);
+    for (int p = 0; p < points; ++p) {
+      const int sv = pick(rng);
+      for (int i = 0; i < view.n_in; ++i) {
+        const double z = view.support_vectors[size_t(i) * view.n_sv + sv] + 0.5 * normal(rng);
+        x[size_t(p) * view.n_in + i] = view.input_mean[i] + view.input_std[i] * z;
+      }
+    }
+    status = compare_guard(view, libsvm.model(), model, x, points);
+  }
+  hgp_model_free(model);
+  return status;
+}
+
 int bench_guard(int argc, char** argv) {
   int points = 20000;
+  std::string model_path;
   for (int i = 2; i < argc; ++i) {
+    if (parse_path(argc, argv, &i, "--model", &model_path)) continue;
     if (parse_int(argc, argv, &i, "--points", &points)) continue;
     std::fprintf(stderr, "hgp-bench guard: unknown option '%s'\n", argv[i]);
     return 2;
   }
+  if (!model_path.empty()) return bench_guard_of_model(model_path, points);
   // An 8-class RBF C-SVC in 21-D trained here with libsvm on clustered data.
   const int d = 21, n_class = 8, n_train = 1600;
   std::mt19937_64 rng(7);
@@ -288,107 +423,113 @@ int bench_guard(int argc, char** argv) {
   param.eps = 1e-3;
   param.shrinking = 1;
   svm_set_print_string_function(&silent);
-  svm_model* model = svm_train(&problem, &param);
+  svm_model* libsvm = svm_train(&problem, &param);
   const std::vector<double> zero(d, 0.0), one(d, 1.0);
-  const hgp::SvmSpec spec = hgp::svm_spec_from_libsvm(model, d, zero, one);
-  hgp_test::SvmViewHolder holder(spec);
-  std::printf("guard: %d classes, %d support vectors, %d inputs, %d points\n", spec.n_class, spec.n_sv, d, points);
-
-  std::vector<double> x(size_t(points) * d);
-  for (double& v : x) v = 1.1 * normal(rng);
-  std::vector<std::vector<svm_node>> queries(points, std::vector<svm_node>(d + 1));
-  for (int p = 0; p < points; ++p) {
-    for (int i = 0; i < d; ++i) queries[p][i] = svm_node{i + 1, (x[size_t(p) * d + i] - 0.0) / 1.0};
-    queries[p][d].index = -1;
-  }
-  std::vector<int32_t> ours(points), theirs(points), exact(points);
-  auto start = Clock::now();
-  double cpu0 = thread_cpu_seconds();
-  for (int p = 0; p < points; ++p) theirs[p] = int32_t(svm_predict(model, queries[p].data()));
-  const double t_libsvm = seconds_since(start), c_libsvm = thread_cpu_seconds() - cpu0;
-
-  std::vector<double> sv_rows(size_t(spec.n_sv) * d);
-  hgp::transpose_support_vectors(holder.view, sv_rows.data());
-  hgp_test::AlignedBuffer memory(hgp::svm_scratch_bytes(holder.view));
-  hgp::ScratchArena scratch(memory.data, memory.size);
-  // Rollout-sized batches (210 points, one segment-step's MC samples).
-  const int batch = 210;
-  auto run_batches = [&](bool fast, int32_t* out) {
-    for (int first = 0; first < points; first += batch) {
-      const int count = std::min(batch, points - first);
-      if (fast)
-        hgp::svm_classify_fast(holder.view, sv_rows.data(), x.data() + size_t(first) * d, count, out + first,
-                               scratch);
-      else
-        hgp::svm_classify_exact(holder.view, sv_rows.data(), x.data() + size_t(first) * d, count,
-                                out + first, nullptr, scratch);
-    }
-  };
-  start = Clock::now();
-  cpu0 = thread_cpu_seconds();
-  run_batches(false, exact.data());
-  const double t_exact = seconds_since(start), c_exact = thread_cpu_seconds() - cpu0;
-  hgp::reset_guard_fast_counts();
-  start = Clock::now();
-  cpu0 = thread_cpu_seconds();
-  run_batches(true, ours.data());
-  const double t_batch = seconds_since(start), c_batch = thread_cpu_seconds() - cpu0;
-  const hgp::GuardFastCounts counts = hgp::guard_fast_counts();
-  int mismatches = 0, exact_mismatches = 0;
-  for (int p = 0; p < points; ++p) {
-    mismatches += ours[p] != theirs[p];
-    exact_mismatches += exact[p] != theirs[p];
-  }
-
-  // The same guard in a loaded model, one point per hgp_guard_predict call.
+  // The same guard in a loaded model (synthetic dynamics), as a rollout sees it.
   hgp_test::SyntheticSizes sizes;
   sizes.n_inducing = 8;
   hgp::ModelSpec model_spec = hgp_test::synthetic_model(sizes, 5);
-  model_spec.guard = spec;
+  model_spec.guard = hgp::svm_spec_from_libsvm(libsvm, d, zero, one);
   hgp_test::LoadedModel loaded(model_spec);
-  hgp_workspace* ws = nullptr;
-  const hgp_limits limits{1, 1, 1};
-  double t_single = 0;
-  int single_mismatches = 0;
-  if (loaded.status == HGP_OK && hgp_workspace_new(loaded.model, &limits, &ws) == HGP_OK) {
-    start = Clock::now();
-    for (int p = 0; p < points; ++p) {
-      int32_t mode = -1;
-      hgp_guard_predict(loaded.model, ws, x.data() + size_t(p) * d, &mode, nullptr);
-      single_mismatches += mode != theirs[p];
-    }
-    t_single = seconds_since(start);
-    hgp_workspace_free(ws);
+  if (loaded.status != HGP_OK) {
+    std::fprintf(stderr, "hgp-bench guard: synthetic model did not load: %s\n", loaded.error.c_str());
+    return 1;
   }
-  const double per_point = hgp::svm_flops_per_point(holder.view);
-  const double per_point_fast = hgp::svm_fast_flops_per_point(holder.view);
-  std::printf("labels identical to svm_predict: %s (%d mismatches fast batch, %d exact batch, %d single)\n",
-              mismatches == 0 && exact_mismatches == 0 && single_mismatches == 0 ? "yes" : "NO", mismatches,
-              exact_mismatches, single_mismatches);
-  std::printf("rollout default path in this build: %s\n", hgp::kGuardFastDefault ? "fast + fallback" : "exact");
-  std::printf("fast path: %ld points, %ld exact fallbacks (%.3f%%)\n", counts.points, counts.fallbacks,
-              counts.points ? 100.0 * counts.fallbacks / counts.points : 0.0);
-  std::printf("                             wall us/pt  CPU us/pt  speed vs libsvm (CPU)  GFLOP/s (CPU)\n");
-  std::printf("libsvm svm_predict:          %9.2f  %9.2f  %8.2fx\n", t_libsvm / points * 1e6,
-              c_libsvm / points * 1e6, 1.0);
-  std::printf("hgp exact, batches of %d:   %9.2f  %9.2f  %8.2fx  %12.2f\n", batch, t_exact / points * 1e6,
-              c_exact / points * 1e6, c_libsvm / c_exact, per_point * points / c_exact * 1e-9);
-  std::printf("hgp fast+fallback, %d:      %9.2f  %9.2f  %8.2fx  %12.2f\n", batch, t_batch / points * 1e6,
-              c_batch / points * 1e6, c_libsvm / c_batch, per_point_fast * points / c_batch * 1e-9);
-  std::printf("hgp_guard_predict (1 pt):    %9.2f  %9s  %8.2fx (wall)\n", t_single / points * 1e6, "-",
-              t_single > 0 ? t_libsvm / t_single : 0.0);
-  std::printf("Eigen GEMM (256x256, same flags, per CPU second): %.2f GFLOP/s\n", eigen_gemm_gflops(256));
-  svm_free_and_destroy_model(&model);
-  return mismatches == 0 && exact_mismatches == 0 && single_mismatches == 0 ? 0 : 1;
+  const hgp::SvmView& view = loaded.model->view.guard;
+  std::printf("guard: %d classes, %d support vectors, %d inputs, %d points\n", view.n_class, view.n_sv, d, points);
+  std::vector<double> x(size_t(points) * d);
+  for (double& v : x) v = 1.1 * normal(rng);
+  const int status = compare_guard(view, libsvm, loaded.model, x, points);
+  svm_free_and_destroy_model(&libsvm);
+  return status;
+}
+
+// Every GP of a model file (modes, then reset maps) at the 2 n_in + 1 sigma points of a
+// UT around one of its inducing points (sigma 0.2 lengthscale per input), against the
+// direct point-by-point evaluation of the same predictive equations.
+int bench_gp_of_model(const std::string& path, int repeats) {
+  hgp_model* model = nullptr;
+  char error[256] = "";
+  if (hgp_model_load_file(path.c_str(), &model, error, sizeof(error)) != HGP_OK) {
+    std::fprintf(stderr, "hgp-bench gp: %s\n", error);
+    return 1;
+  }
+  const hgp::ModelView& mv = model->view;
+  std::printf("gps of %s: %d modes, %d reset maps; %d calls each, 2 n_in + 1 points per call\n", path.c_str(),
+              mv.n_modes, mv.n_transitions, repeats);
+  std::printf("%-13s %4s %5s %4s %12s %12s %10s %14s %8s %13s %14s\n", "gp", "n_in", "n_out", "m",
+              "wall us/call", "CPU us/call", "GFLOP/s", "direct CPU us", "speedup", "max |dmean|", "max dvar/prior");
+  std::mt19937_64 rng(3);
+  double total_flops = 0, total_cpu = 0, worst_mean = 0, worst_var = 0;
+  for (int g = 0; g < mv.n_modes + mv.n_transitions; ++g) {
+    const bool is_mode = g < mv.n_modes;
+    const hgp::GpView& view = is_mode ? mv.mode_gp[g] : mv.reset_gp[g - mv.n_modes];
+    char name[32];
+    if (is_mode)
+      std::snprintf(name, sizeof(name), "mode %d", g);
+    else
+      std::snprintf(name, sizeof(name), "reset %d->%d", mv.transition_from[g - mv.n_modes],
+                    mv.transition_to[g - mv.n_modes]);
+    const int d = view.n_in, m = view.n_inducing, points = 2 * d + 1;
+    const double* centre = view.inducing + size_t(std::uniform_int_distribution<int>(0, m - 1)(rng)) * d;
+    std::vector<double> q(size_t(d) * points);
+    for (int p = 0; p < points; ++p)
+      for (int i = 0; i < d; ++i) {
+        const double step = std::sqrt(double(d)) * 0.2 * view.lengthscale[i];
+        q[size_t(p) * d + i] = centre[i] + (p == 1 + i ? step : p == 1 + d + i ? -step : 0.0);
+      }
+    hgp_test::AlignedBuffer memory(hgp::gp_predict_scratch_bytes(d, m, points));
+    hgp::ScratchArena scratch(memory.data, memory.size);
+    std::vector<double> mean(size_t(view.n_out) * points), var(size_t(view.n_out) * points);
+    hgp::gp_predict(view, q.data(), points, true, mean.data(), var.data(), scratch);
+    const auto start = Clock::now();
+    double cpu0 = thread_cpu_seconds();
+    for (int r = 0; r < repeats; ++r) hgp::gp_predict(view, q.data(), points, true, mean.data(), var.data(), scratch);
+    const double wall = seconds_since(start) / repeats, cpu = (thread_cpu_seconds() - cpu0) / repeats;
+    const int direct_repeats = std::max(1, repeats / 10);
+    double max_mean = 0, max_var = 0;
+    cpu0 = thread_cpu_seconds();
+    for (int r = 0; r < direct_repeats; ++r)
+      for (int o = 0; o < view.n_out; ++o)
+        for (int p = 0; p < points; ++p) {
+          double dm, dv;
+          hgp_test::direct_gp_predict(view, q.data() + size_t(p) * d, o, &dm, &dv);
+          dv += view.noise_var[o];
+          max_mean = std::max(max_mean, std::fabs(dm - mean[size_t(p) * view.n_out + o]) / (1 + std::fabs(dm)));
+          // Relative to the prior variance: near the data the posterior is a small difference
+          // of terms of that size, and its rounding is relative to them.
+          const double prior = view.signal_var[o] + view.noise_var[o];
+          max_var = std::max(max_var, std::fabs(dv - var[size_t(p) * view.n_out + o]) / prior);
+        }
+    const double direct_cpu = (thread_cpu_seconds() - cpu0) / direct_repeats;
+    const double flops = hgp::gp_predict_flops(view, points, true);
+    total_flops += flops * repeats;
+    total_cpu += cpu * repeats;
+    worst_mean = std::max(worst_mean, max_mean);
+    worst_var = std::max(worst_var, max_var);
+    std::printf("%-13s %4d %5d %4d %12.2f %12.2f %10.2f %14.2f %7.1fx %13.2e %14.2e\n", name, d, view.n_out, m,
+                wall * 1e6, cpu * 1e6, flops / cpu * 1e-9, direct_cpu * 1e6, direct_cpu / cpu, max_mean, max_var);
+  }
+  const double gemm = eigen_gemm_gflops(256);
+  const bool agree = worst_mean <= 1e-9 && worst_var <= 1e-9;
+  std::printf("all gps: %.2f GFLOP/s per CPU second; Eigen GEMM (256x256, same flags): %.2f GFLOP/s; ratio %.0f%%\n",
+              total_flops / total_cpu * 1e-9, gemm, 100 * total_flops / total_cpu * 1e-9 / gemm);
+  std::printf("agreement with the direct evaluation (|dmean| / (1 + |mean|), |dvar| / prior variance <= 1e-9): %s\n",
+              agree ? "yes" : "NO");
+  hgp_model_free(model);
+  return agree ? 0 : 1;
 }
 
 int bench_gp(int argc, char** argv) {
   int repeats = 2000;
+  std::string model_path;
   for (int i = 2; i < argc; ++i) {
+    if (parse_path(argc, argv, &i, "--model", &model_path)) continue;
     if (parse_int(argc, argv, &i, "--repeats", &repeats)) continue;
     std::fprintf(stderr, "hgp-bench gp: unknown option '%s'\n", argv[i]);
     return 2;
   }
+  if (!model_path.empty()) return bench_gp_of_model(model_path, repeats);
   // An exact GP on 64 points (21 inputs, 14 outputs) in the runtime's sparse form,
   // queried at 43 points (the sigma points of one UT) per call.
   const int d = 21, n_out = 14, n = 64, points = 2 * d + 1;

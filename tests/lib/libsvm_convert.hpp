@@ -1,11 +1,14 @@
 // libsvm_convert.hpp - an SvmSpec from an in-memory libsvm model (never from a saved
-// file: svm_save_model writes support vectors with %.8g). Tests use it; the trainer
-// may reuse it or keep its own.
+// file: svm_save_model writes support vectors with %.8g), and back: a libsvm model over
+// a loaded guard, so that a model file's guard can be checked against svm_predict.
+// Tests and hgp-bench use it; the trainer keeps its own.
 #pragma once
 
 #include <libsvm/svm.h>
 
 #include <vector>
+
+#include "model_view.hpp"
 
 #include "hgp/model_spec.hpp"
 
@@ -41,5 +44,49 @@ inline SvmSpec svm_spec_from_libsvm(const svm_model* model, int n_in,
   s.rho.assign(model->rho, model->rho + n_pairs);
   return s;
 }
+
+// A libsvm C-SVC with the guard's support vectors, coefficients and offsets, for
+// svm_predict on standardised inputs ((x - input_mean) / input_std, fed densely as
+// features 1..n_in). Owns its arrays; the guard must have n_class >= 2.
+class LibsvmModelOfGuard {
+ public:
+  explicit LibsvmModelOfGuard(const SvmView& svm) {
+    const int n_sv = svm.n_sv, n_in = svm.n_in, n_coef = svm.n_class - 1;
+    nodes_.assign(size_t(n_sv) * (n_in + 1), svm_node{-1, 0.0});
+    for (int sv = 0; sv < n_sv; ++sv) {
+      for (int i = 0; i < n_in; ++i)
+        nodes_[size_t(sv) * (n_in + 1) + i] = svm_node{i + 1, svm.support_vectors[size_t(i) * n_sv + sv]};
+      rows_.push_back(&nodes_[size_t(sv) * (n_in + 1)]);
+    }
+    coef_.assign(svm.sv_coef, svm.sv_coef + size_t(n_sv) * n_coef);
+    for (int k = 0; k < n_coef; ++k) coef_rows_.push_back(coef_.data() + size_t(k) * n_sv);
+    rho_.assign(svm.rho, svm.rho + size_t(svm.n_class) * (svm.n_class - 1) / 2);
+    label_.assign(svm.labels, svm.labels + svm.n_class);
+    n_sv_.assign(svm.n_sv_per_class, svm.n_sv_per_class + svm.n_class);
+    model_.param.svm_type = C_SVC;
+    model_.param.kernel_type = RBF;
+    model_.param.gamma = svm.gamma;
+    model_.nr_class = svm.n_class;
+    model_.l = n_sv;
+    model_.SV = rows_.data();
+    model_.sv_coef = coef_rows_.data();
+    model_.rho = rho_.data();
+    model_.label = label_.data();
+    model_.nSV = n_sv_.data();
+    model_.free_sv = 0;
+  }
+  LibsvmModelOfGuard(const LibsvmModelOfGuard&) = delete;
+  LibsvmModelOfGuard& operator=(const LibsvmModelOfGuard&) = delete;
+
+  const svm_model* model() const { return &model_; }
+
+ private:
+  std::vector<svm_node> nodes_;
+  std::vector<svm_node*> rows_;
+  std::vector<double> coef_, rho_;
+  std::vector<double*> coef_rows_;
+  std::vector<int> label_, n_sv_;
+  svm_model model_{};
+};
 
 }  // namespace hgp

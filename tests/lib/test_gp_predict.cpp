@@ -11,6 +11,7 @@
 #include <random>
 
 #include "gp_predict.hpp"
+#include "gp_reference.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -40,28 +41,6 @@ hgp::GpSpec random_spec(int n_in, int n_out, int m, uint64_t seed) {
   return g;
 }
 
-// Direct formulas of model_spec.hpp at one point.
-void direct(const hgp::GpSpec& g, const double* x, int d, double* mean, double* var) {
-  const int n_in = g.n_in, m = g.n_inducing;
-  Eigen::VectorXd k(m);
-  for (int j = 0; j < m; ++j) {
-    double s = 0;
-    for (int i = 0; i < n_in; ++i) {
-      const double t = (x[i] - g.inducing[size_t(d) * n_in * m + size_t(j) * n_in + i]) /
-                       g.lengthscale[size_t(d) * n_in + i];
-      s += t * t;
-    }
-    k[j] = g.signal_var[d] * std::exp(-0.5 * s);
-  }
-  const Eigen::Map<const Eigen::MatrixXd> l_uu(g.chol_kuu.data() + size_t(d) * m * m, m, m);
-  const Eigen::Map<const Eigen::MatrixXd> l_b(g.chol_b.data() + size_t(d) * m * m, m, m);
-  const Eigen::Map<const Eigen::VectorXd> w(g.weights.data() + size_t(d) * m, m);
-  *mean = g.output_mean[d] + k.dot(w);
-  const Eigen::VectorXd v = l_uu.triangularView<Eigen::Lower>().solve(k);
-  const Eigen::VectorXd t = l_b.triangularView<Eigen::Lower>().solve(v);
-  *var = std::max(0.0, g.signal_var[d] - v.squaredNorm() + t.squaredNorm());
-}
-
 }  // namespace
 
 TEST_CASE("batched sparse GP prediction equals the direct formulas", "[lib][gp]") {
@@ -83,7 +62,7 @@ TEST_CASE("batched sparse GP prediction equals the direct formulas", "[lib][gp]"
   for (int p = 0; p < points; ++p)
     for (int d = 0; d < n_out; ++d) {
       double dm, dv;
-      direct(spec, q.data() + p * n_in, d, &dm, &dv);
+      hgp_test::direct_gp_predict(view, q.data() + p * n_in, d, &dm, &dv);
       CHECK_THAT(mean[p * n_out + d], Catch::Matchers::WithinAbs(dm, 1e-12));
       CHECK(mean_only[p * n_out + d] == mean[p * n_out + d]);
       CHECK_THAT(var[p * n_out + d], Catch::Matchers::WithinAbs(dv, 1e-12));
@@ -146,7 +125,7 @@ TEST_CASE("gp_predict at the arm's shape equals the direct formulas, with any co
   for (int p = 0; p < points; ++p)
     for (int d = 0; d < n_out; ++d) {
       double dm, dv;
-      direct(spec, q.data() + p * n_in, d, &dm, &dv);
+      hgp_test::direct_gp_predict(view, q.data() + p * n_in, d, &dm, &dv);
       max_mean = std::max(max_mean, std::fabs(mean[p * n_out + d] - dm));
       max_var = std::max(max_var, std::fabs(var[p * n_out + d] - spec.noise_var[d] - dv));
     }

@@ -131,6 +131,32 @@ TEST_CASE("guard labels and decision values equal libsvm's", "[lib][guard]") {
   for (int c = 0; c < 5; ++c) CHECK(label_histogram[c] > 100);  // every class is exercised
 }
 
+TEST_CASE("a libsvm model rebuilt from a guard's view predicts as the trained one", "[lib][guard]") {
+  // hgp-bench guard --model checks a model file's guard against svm_predict through it.
+  TrainedGuard trained(12);
+  REQUIRE(trained.model != nullptr);
+  const hgp::SvmSpec spec = hgp::svm_spec_from_libsvm(trained.model, trained.n_in, trained.mean, trained.std_dev);
+  hgp_test::SvmViewHolder holder(spec);
+  const hgp::LibsvmModelOfGuard rebuilt(holder.view);
+  const int n_pairs = hgp::svm_pair_count(holder.view);
+  std::mt19937_64 rng(6);
+  std::normal_distribution<double> normal(0, 1);
+  std::vector<double> x(trained.n_in), original(n_pairs), again(n_pairs);
+  int label_mismatches = 0, value_mismatches = 0;
+  std::vector<int> seen(trained.n_class, 0);
+  for (int p = 0; p < 2000; ++p) {
+    for (int i = 0; i < trained.n_in; ++i) x[i] = trained.mean[i] + 1.3 * trained.std_dev[i] * normal(rng);
+    const std::vector<svm_node> nodes = trained.standardised_nodes(x.data());
+    const int label = int(svm_predict_values(trained.model, nodes.data(), original.data()));
+    label_mismatches += label != int(svm_predict_values(rebuilt.model(), nodes.data(), again.data()));
+    value_mismatches += std::memcmp(original.data(), again.data(), sizeof(double) * n_pairs) != 0;
+    ++seen[label];
+  }
+  CHECK(label_mismatches == 0);
+  CHECK(value_mismatches == 0);
+  for (int c = 0; c < trained.n_class; ++c) CHECK(seen[c] > 50);
+}
+
 TEST_CASE("a one-class guard always predicts its label", "[lib][guard]") {
   hgp::SvmSpec spec;
   spec.n_in = 2;
