@@ -12,6 +12,7 @@
 
 #include "clock.hpp"
 #include "status_report.hpp"
+#include "thread_placement.hpp"
 
 namespace hgpd {
 namespace {
@@ -131,26 +132,20 @@ bool Daemon::start(std::string* error) {
   if (options_.pin_workers && sched_getaffinity(0, sizeof(allowed), &allowed) == 0)
     for (int c = 0; c < CPU_SETSIZE; ++c)
       if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  started_ = true;  // from here on shutdown() has threads to join
   for (size_t i = 0; i < workers_.size(); ++i) {
     Worker* w = workers_[i].get();
     RequestQueue* q = queue_.get();
-    const int cpu = cpus.empty() ? -1 : cpus[i % cpus.size()];
-    worker_threads_.emplace_back([w, q, cpu] {
-      if (cpu >= 0) {
-        cpu_set_t one;
-        CPU_ZERO(&one);
-        CPU_SET(cpu, &one);
-        pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
-      }
-      w->run(q);
-    });
+    worker_threads_.emplace_back([w, q] { w->run(q); });
+    const pthread_t thread = worker_threads_.back().native_handle();
+    if (!cpus.empty() && !pin_thread(thread, cpus[i % cpus.size()], error)) return false;
+    if (options_.realtime_priority > 0 && !make_realtime(thread, options_.realtime_priority, error)) return false;
   }
   if (!cpus.empty() && !options_.quiet) {
     std::string line = "workers pinned to CPUs";
     for (size_t i = 0; i < workers_.size(); ++i) line += " " + std::to_string(cpus[i % cpus.size()]);
     log(line);
   }
-  started_ = true;  // from here on shutdown() has threads to join
 
   // Requests come through our own checked UDP receive path, never through LCM's receive
   // thread (LCM 1.3.1 can be crashed by a crafted LC03 pair; daemon/README.md). lcm_ only
@@ -163,6 +158,14 @@ bool Daemon::start(std::string* error) {
   receive_handler_.reset(new IntakeHandler(intake_.get(), &stats_));
   receiving_ = true;
   receive_thread_ = std::thread([this] { receiver_->run(receiving_, receive_handler_.get()); });
+  // One above the workers: a request is queued (and a worker woken) at once, not after
+  // the rollout that holds the core.
+  if (options_.realtime_priority > 0 &&
+      !make_realtime(receive_thread_.native_handle(), options_.realtime_priority + 1, error))
+    return false;
+  if (options_.realtime_priority > 0 && !options_.quiet)
+    log("workers at SCHED_FIFO priority " + std::to_string(options_.realtime_priority) +
+        ", the receive thread at " + std::to_string(options_.realtime_priority + 1));
   // "serving on" only once multicast reaches the socket (a probe to ourselves; up to 2 s).
   for (int i = 0; i < 400 && !receiver_->hearing(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

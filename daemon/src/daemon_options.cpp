@@ -29,6 +29,9 @@ const char* daemon_usage() {
          "  --status-period S      seconds between HGP_STATUS messages (default 1)\n"
          "  --pin-workers          worker i runs on the i-th CPU hgpd may use (taskset\n"
          "                         chooses them), so two workers never share a core\n"
+         "  --realtime-priority P  workers at SCHED_FIFO priority P (1..98), the receive thread\n"
+         "                         at P + 1: no normal thread preempts a rollout (needs root or\n"
+         "                         CAP_SYS_NICE; a long deadline then holds its core that long)\n"
          "  --quiet                log only errors\n";
 }
 
@@ -50,6 +53,7 @@ int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* e
             flags.get_int("deadline-ms", 1, 3600000, &o->deadline_ms) &&
             flags.get_double("delivery-margin-ms", 0, 60000, &o->delivery_margin_ms) &&
             flags.get_double("status-period", 0.01, 3600, &o->status_period_s) &&
+            flags.get_int("realtime-priority", 0, 98, &o->realtime_priority) &&
             flags.get_switch("quiet", &o->quiet) && flags.get_switch("pin-workers", &o->pin_workers);
   if (ok) ok = flags.finish();
   if (!ok) {

@@ -24,8 +24,9 @@ struct DaemonOptions {
   int min_mc_samples = 32;      // degrading never goes below this many guard samples
   double status_period_s = 1.0; // HGP_STATUS period
   bool quiet = false;
-  bool pin_workers = false;
-  double delivery_margin_ms = 1.0; // kept free for the reply's transit and decoding     // worker i on the i-th CPU hgpd may use (mod their count)
+  bool pin_workers = false;     // worker i on the i-th CPU hgpd may use (mod their count)
+  int realtime_priority = 0;    // SCHED_FIFO priority of the workers (receive thread +1); 0 = normal
+  double delivery_margin_ms = 1.0; // kept free for the reply's transit and decoding
 };
 
 // Parses argv into *options. Returns 0 to run, 1 for --help (usage printed), or -1 with

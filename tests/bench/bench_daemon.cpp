@@ -51,6 +51,7 @@ struct DaemonBenchOptions {
   int clients = 4, rate = 20, duration = 10, workers = 2, deadline_ms = 20, mc_samples = 0;
   int grace_ms = 2000, pid = 0, horizon = 0;
   bool pin = false;
+  int realtime_priority = 0;  // hgpd --realtime-priority (0 = normal scheduling)
 };
 
 // A served reply past its deadline, split into what hgpd measured (queue, compute) and
@@ -267,6 +268,7 @@ const char* kUsage =
     "  --workers W (2, hgpd --workers) --mc-samples N (0 = daemon default)\n"
     "  --horizon T (0 = scenario's) --grace-ms MS (2000) --pin (daemon on cores\n"
     "  0..W-1, worker i on core i, client i on core n-1-i mod n)\n"
+    "  --realtime-priority P (hgpd --realtime-priority: workers SCHED_FIFO at P)\n"
     "  --hgpd PATH (default: next to hgp-bench)\n"
     "  --lcm-url URL (connect to a running hgpd; --pid P to sample its CPU/RSS)\n"
     "  --json OUT (one JSON object with every figure)\n";
@@ -309,6 +311,7 @@ bool parse(int argc, char** argv, DaemonBenchOptions* o, std::string* error) {
     else if (a == "--horizon") ok = number(&o->horizon, 0, 100000);
     else if (a == "--grace-ms") ok = number(&o->grace_ms, 0, 600000);
     else if (a == "--pid") ok = number(&o->pid, 1, 1 << 30);
+    else if (a == "--realtime-priority") ok = number(&o->realtime_priority, 0, 98);
     else if (a == "--pin") o->pin = true;
     else if (a == "--in-namespace") {
     } else {
@@ -381,6 +384,7 @@ int bench_daemon(int argc, char** argv) {
     }
     const std::string workers = std::to_string(o.workers);
     const std::string deadline = std::to_string(o.deadline_ms);
+    const std::string priority = std::to_string(o.realtime_priority);
     daemon_pid = fork();
     if (daemon_pid == 0) {
       if (o.pin) {
@@ -390,9 +394,15 @@ int bench_daemon(int argc, char** argv) {
         sched_setaffinity(0, sizeof(set), &set);
       }
       dup2(log_fd, 2);
-      execl(o.hgpd.c_str(), o.hgpd.c_str(), "--model", o.model.c_str(), "--lcm-url", o.lcm_url.c_str(),
-            "--workers", workers.c_str(), "--deadline-ms", deadline.c_str(),
-            o.pin ? "--pin-workers" : (char*)nullptr, (char*)nullptr);
+      std::vector<const char*> args = {o.hgpd.c_str(), "--model", o.model.c_str(), "--lcm-url", o.lcm_url.c_str(),
+                                       "--workers", workers.c_str(), "--deadline-ms", deadline.c_str()};
+      if (o.pin) args.push_back("--pin-workers");
+      if (o.realtime_priority > 0) {
+        args.push_back("--realtime-priority");
+        args.push_back(priority.c_str());
+      }
+      args.push_back(nullptr);
+      execv(o.hgpd.c_str(), const_cast<char* const*>(args.data()));
       std::fprintf(stderr, "exec %s failed\n", o.hgpd.c_str());
       _exit(127);
     }
@@ -489,8 +499,10 @@ int bench_daemon(int argc, char** argv) {
   const double cpu = before.cpu_s >= 0 && after.cpu_s >= 0 ? after.cpu_s - before.cpu_s : NAN;
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) < 0) load[0] = NAN;
-  std::printf("daemon bench: %d clients x %d Hz for %d s, deadline %d ms, %d workers%s, hgpd %s\n", o.clients,
-              o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? ", pinned" : "",
+  const std::string realtime =
+      o.realtime_priority > 0 ? ", SCHED_FIFO " + std::to_string(o.realtime_priority) : std::string();
+  std::printf("daemon bench: %d clients x %d Hz for %d s, deadline %d ms, %d workers%s%s, hgpd %s\n", o.clients,
+              o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? ", pinned" : "", realtime.c_str(),
               start_daemon ? "started in a private netns" : o.lcm_url.c_str());
   std::printf("requests: sent %ld, replies %ld (ok %ld, degraded %ld, truncated %ld, refused %ld, errors %ld), "
               "lost %ld, send failures %ld, malformed %ld, unknown ids %ld\n",
@@ -553,12 +565,13 @@ int bench_daemon(int argc, char** argv) {
     if (f) {
       std::fprintf(f,
                    "{\"clients\":%d,\"rate_hz\":%d,\"duration_s\":%d,\"deadline_ms\":%d,\"workers\":%d,\"pinned\":%s,"
+                   "\"realtime_priority\":%d,"
                    "\"sent\":%ld,\"replies\":%ld,\"ok\":%ld,\"degraded\":%ld,\"truncated\":%ld,\"refused\":%ld,"
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
                    "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"paced_from_p50\":%s,\"clients_cpu_s\":%.3f,\"served_with\":{%s}}\n",
-                   o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", total.sent,
+                   o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", o.realtime_priority, total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
                    json_number(pmax).c_str(), cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0],

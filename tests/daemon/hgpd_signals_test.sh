@@ -18,6 +18,8 @@ if "$BIN/hgpd" --model "$T/model.hgp" --bogus 1 2>"$T/err"; then fail "hgpd acce
 grep -q "unknown flag --bogus" "$T/err" || fail "hgpd --bogus message"
 if "$BIN/hgpd" --model "$T/model.hgp" --workers zero 2>"$T/err"; then fail "hgpd accepted --workers zero"; fi
 [ "$(wc -l <"$T/err")" -eq 1 ] || fail "hgpd bad flag: not one line"
+if "$BIN/hgpd" --model "$T/model.hgp" --realtime-priority 99 2>"$T/err"; then fail "hgpd accepted priority 99"; fi
+grep -q "realtime-priority" "$T/err" || fail "hgpd --realtime-priority 99 message: $(cat "$T/err")"
 if "$BIN/hgpd" 2>"$T/err"; then fail "hgpd ran without --model"; fi
 if "$BIN/hgpd" --model "$T/missing.hgp" 2>"$T/err"; then fail "hgpd ran without a model file"; fi
 if "$BIN/hgp-client" --scenario "$T/scenario.json" --mc-samples -3 2>"$T/err"; then fail "client bad flag"; fi
@@ -89,4 +91,14 @@ set -e
 PID=
 [ $rc -eq 0 ] || fail "hgpd exit $rc after SIGINT"
 pass "SIGINT: exit 0"
+# --realtime-priority: the two workers at SCHED_FIFO 5, the receive thread at 6, the other
+# threads at normal scheduling; it serves, and SIGTERM still drains.
+start_hgpd --workers 2 --pin-workers --realtime-priority 5
+grep -q "workers at SCHED_FIFO priority 5, the receive thread at 6" "$T/hgpd.log" || fail "no SCHED_FIFO log line"
+# /proc/PID/task/TID/stat after "(comm) ": field 38 rt_priority, 39 policy (1 = SCHED_FIFO).
+fifo=$(for f in /proc/"$PID"/task/*/stat; do sed 's/^.*) //' "$f"; done | awk '$39 == 1 { print $38 }' | sort | tr '\n' ' ')
+[ "$fifo" = "5 5 6 " ] || fail "SCHED_FIFO threads' priorities: '$fifo', expected '5 5 6 '"
+client --scenario "$T/scenario.json" >/dev/null 2>"$T/c4" || fail "realtime hgpd: $(cat "$T/c4")"
+stop_hgpd
+pass "--realtime-priority 5: workers FIFO 5, receive thread 6, served, SIGTERM exit 0"
 echo "hgpd_signals_test: all passed"
