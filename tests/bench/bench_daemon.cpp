@@ -15,6 +15,7 @@
 // After the run every client waits --grace-ms for outstanding replies; what never came
 // is "lost". A deadline miss is a reply later than the request's deadline or with status
 // deadline-truncated; degraded and refused (overloaded) are counted from the status.
+#include <pthread.h>
 #include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -148,6 +149,17 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
                 ClientResult* out) {
   const int n_cpu = int(std::max(1u, std::thread::hardware_concurrency()));
   if (o.pin) pin_thread_to((n_cpu - 1 - index % n_cpu + n_cpu) % n_cpu);
+  if (o.realtime_priority > 0) {
+    // A control loop that runs hgpd at real-time priority runs itself so too: above the
+    // workers, so a reply is decoded when it arrives. Set before the client opens LCM,
+    // whose receive thread inherits it.
+    sched_param priority{};
+    priority.sched_priority = o.realtime_priority + 2;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &priority) != 0) {
+      out->error = "cannot run the client at SCHED_FIFO " + std::to_string(priority.sched_priority);
+      return;
+    }
+  }
   hgpd::RolloutClient client;
   std::string error;
   if (!client.open(o.lcm_url, o.lcm_url, &error)) {
@@ -268,7 +280,8 @@ const char* kUsage =
     "  --workers W (2, hgpd --workers) --mc-samples N (0 = daemon default)\n"
     "  --horizon T (0 = scenario's) --grace-ms MS (2000) --pin (daemon on cores\n"
     "  0..W-1, worker i on core i, client i on core n-1-i mod n)\n"
-    "  --realtime-priority P (hgpd --realtime-priority: workers SCHED_FIFO at P)\n"
+    "  --realtime-priority P (1..47: hgpd --realtime-priority P, the clients at SCHED_FIFO\n"
+    "  P + 2; the stall probe runs at 50)\n"
     "  --hgpd PATH (default: next to hgp-bench)\n"
     "  --lcm-url URL (connect to a running hgpd; --pid P to sample its CPU/RSS)\n"
     "  --json OUT (one JSON object with every figure)\n";
@@ -311,7 +324,7 @@ bool parse(int argc, char** argv, DaemonBenchOptions* o, std::string* error) {
     else if (a == "--horizon") ok = number(&o->horizon, 0, 100000);
     else if (a == "--grace-ms") ok = number(&o->grace_ms, 0, 600000);
     else if (a == "--pid") ok = number(&o->pid, 1, 1 << 30);
-    else if (a == "--realtime-priority") ok = number(&o->realtime_priority, 0, 98);
+    else if (a == "--realtime-priority") ok = number(&o->realtime_priority, 0, 47);
     else if (a == "--pin") o->pin = true;
     else if (a == "--in-namespace") {
     } else {
