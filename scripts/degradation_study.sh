@@ -6,6 +6,10 @@
 # scores every level with `hgp-train eval` on the arm Table II models and data of
 # scripts/arm_table.sh (seeds 1..N, D15 and D40, models fitted there) and prints NLL / RMSE
 # mean ± std over seeds and the rollout time per level, next to the evaluation default.
+# The last levels are paced replies: hgpd's full request given a fraction of the time it
+# takes (measured on the same model just before), pacing from the step where it falls
+# behind (eval --deadline-ms --pace-min-mc-samples); their timing decides that step, so
+# those rows vary from run to run and the table gives the steps.
 #
 # Environment:
 #   HGP_BIN    directory of hgp-train (default: build/bin of this repo)
@@ -33,6 +37,8 @@ levels=(
   "32 samples, centre variance|--mc-samples 32 --centre-variance"
   "32 samples, centre variance, 2 components|--mc-samples 32 --centre-variance --max-components 2"
   "32 samples, centre variance, 1 component|--mc-samples 32 --centre-variance --max-components 1"
+  "hgpd full, paced to 1/2 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.5"
+  "hgpd full, paced to 1/4 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.25"
 )
 out="$work/degradation"
 mkdir -p "$out"
@@ -44,6 +50,13 @@ for seed in $(seq 1 "$seeds"); do
       opts="${levels[$i]#*|}"
       json="$out/seed${seed}_${set}_level$i.json"
       [[ -f "$json" ]] && continue
+      if [[ "$opts" == *@* ]]; then
+        # A fraction of the full request's rollout time (level 1) as the deadline.
+        fraction="${opts##*@}"
+        full_s=$("$python" -c 'import json,sys; print(json.load(open(sys.argv[1]))["timings"]["predict"])' \
+          "$out/seed${seed}_${set}_level1.json")
+        opts="${opts%@*} --deadline-ms $("$python" -c "print('%.3f' % ($full_s * 1000 * $fraction))")"
+      fi
       # shellcheck disable=SC2086
       "$bin/hgp-train" eval --model "$model" --test "$work/seed$seed/${set}_test.csv" \
         --scenario "$work/seed$seed/scenario.json" --seed "$seed" --json "$json" $opts >/dev/null
@@ -60,12 +73,20 @@ def stat(v, fmt):
     m = sum(v) / len(v)
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else 0.0
     return (fmt + " ± " + fmt) % (m, sd)
-print("| data | level | NLL (full cov) | NLL (diag) | RMSE | rollout s (median) |")
-print("|---|---|---|---|---|---|")
+print("| data | level | NLL (full cov) | NLL (diag) | RMSE | rollout s (median) | paced from step (median, min..max) |")
+print("|---|---|---|---|---|---|---|")
 for data in sets:
     for i, name in enumerate(levels):
         runs = [json.load(open("%s/seed%d_%s_level%d.json" % (out, s, data, i))) for s in range(1, seeds + 1)]
         t = sorted(r["timings"]["predict"] for r in runs)
-        print("| %s | %s | %s | %s | %s | %.4f |" % (data, name, stat([r["nll_mean"] for r in runs], "%.2f"),
-              stat([r["nll_diag_mean"] for r in runs], "%.2f"), stat([r["rmse"] for r in runs], "%.4f"), t[len(t) // 2]))
+        paced = "-"
+        if runs[0]["details"].get("pace_min_mc_samples", 0) > 0:
+            steps = sorted(x["paced_at_step"] for r in runs for x in r["details"]["rollouts"])
+            on = [k for k in steps if k > 0]
+            paced = "%d of %d paced" % (len(on), len(steps))
+            if on:
+                paced += ": %d (%d..%d)" % (on[len(on) // 2], on[0], on[-1])
+        print("| %s | %s | %s | %s | %s | %.4f | %s |" % (data, name, stat([r["nll_mean"] for r in runs], "%.2f"),
+              stat([r["nll_diag_mean"] for r in runs], "%.2f"), stat([r["rmse"] for r in runs], "%.4f"), t[len(t) // 2],
+              paced))
 PY

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "crc32.hpp"
+#include "monotonic_clock.hpp"
 #include "hgp/hgp.h"
 
 extern char** environ;
@@ -382,11 +383,23 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
     request.seed = run.seed;
     hgp_rollout_stats stats;
     const auto t0 = std::chrono::steady_clock::now();
+    if (options.deadline_ms > 0) {
+      request.deadline_ns = monotonic_ns() + static_cast<int64_t>(options.deadline_ms * 1e6);
+      request.pace_min_mc_samples = options.pace_min_mc_samples;
+    }
     status = hgp_rollout(model.get(), workspace.get(), &request, &result, &stats);
     run.predict_seconds = seconds_since(t0);
     predict_total += run.predict_seconds;
-    if (status != HGP_OK) {
+    if (status != HGP_OK && status != HGP_ERR_DEADLINE) {
       *error = "rollout (seed " + std::to_string(run.seed) + "): " + hgp_status_message(status);
+      return false;
+    }
+    if (status == HGP_ERR_DEADLINE || stats.steps_completed < request.horizon) {
+      char line[160];
+      std::snprintf(line, sizeof line, "rollout (seed %llu): deadline of %g ms reached after %d of %d steps%s",
+                    static_cast<unsigned long long>(run.seed), options.deadline_ms, stats.steps_completed,
+                    request.horizon, options.pace_min_mc_samples > 0 ? " although paced" : "");
+      *error = line;
       return false;
     }
     run.steps = mixtures_from_rollout(result);
@@ -400,7 +413,10 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                              {"mass_not_in_table", stats.mass_not_in_table},
                              {"covariance_repairs", stats.covariance_repairs},
                              {"jitter_escalations", stats.jitter_escalations},
-                             {"elapsed_seconds", stats.elapsed_seconds}});
+                             {"elapsed_seconds", stats.elapsed_seconds},
+                             {"paced_at_step", stats.paced_at_step},
+                             {"max_segments_used", stats.max_segments_used},
+                             {"variance_at_centre_used", stats.variance_at_centre_used}});
     r.runs.push_back(std::move(run));
   }
   r.details = {{"model_name", info.name},
@@ -410,6 +426,8 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"mc_samples", options.mc_samples},
                {"gp_variance", options.variance_at_centre ? "centre point" : "sigma points"},
                {"initial_mode", "model prior (-1)"},
+               {"deadline_ms", options.deadline_ms},
+               {"pace_min_mc_samples", options.pace_min_mc_samples},
                {"rollouts", rollout_stats}};
   r.timings = {{"load", load_seconds},
                {"predict", predict_total},

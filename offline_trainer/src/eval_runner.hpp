@@ -90,6 +90,8 @@ struct EvalOptions {
   bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
   std::uint64_t seed = 1;      // first rollout seed
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1
+  double deadline_ms = 0;      // per rollout from its start; 0 = none (a short rollout is an error)
+  int pace_min_mc_samples = 0; // > 0 with a deadline: pace as hgpd does (hgp_rollout_request)
 };
 
 // Loads the model, the test trials and the scenario, runs the rollouts and scores them. *test

@@ -33,6 +33,11 @@ constexpr const char* kEvalUsage =
     "  --max-components K    mixture components kept per step (default: one per mode)\n"
     "  --centre-variance     GP variance at the UT's centre point only (the authors' choice and\n"
     "                        hgpd's cheapest degradation) instead of over the sigma points\n"
+    "  --deadline-ms MS      give each rollout MS milliseconds from its start (default: none);\n"
+    "                        a rollout that does not finish the horizon by then is an error\n"
+    "  --pace-min-mc-samples N  with --deadline-ms: pace as hgpd does (the remaining steps\n"
+    "                        cheaper, down to N samples, then centre variance, then fewer\n"
+    "                        components) instead of stopping; the JSON says from which step\n"
     "  --seed S              rollout seed (default 1)\n"
     "  --seeds R             R rollouts with seeds S..S+R-1, scores pooled (default 1)\n";
 
@@ -57,12 +62,16 @@ int run_eval_command(int argc, char** argv) {
       !flags.get_string("plot", &plot_path) || !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
       !flags.get_switch("centre-variance", &options.variance_at_centre) ||
+      !flags.get_double("deadline-ms", 0.001, 3.6e6, &options.deadline_ms) ||
+      !flags.get_int("pace-min-mc-samples", 1, 1 << 20, &options.pace_min_mc_samples) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
       !flags.finish())
     return fail(flags.error());
   if (options.model_path.empty()) return fail("--model MODEL is required");
   if (options.test_path.empty()) return fail("--test TEST.csv is required");
   if (options.scenario_path.empty()) return fail("--scenario S.json is required");
+  if (options.pace_min_mc_samples > 0 && options.deadline_ms <= 0)
+    return fail("--pace-min-mc-samples needs --deadline-ms");
   options.mc_samples = mc_samples;
   options.max_components = max_components;
   options.seeds = seeds;

@@ -119,4 +119,22 @@ TEST_CASE("sliding mass D15: simulate, fit, eval within calibrated bounds", "[tr
   CHECK(c.nll_mean() != s.nll_mean());
   CHECK(c.nll_mean() > -7.5);
   CHECK(c.nll_mean() < -4.5);
+
+  // A deadline far away with pacing on: nothing paced, the same scores; a deadline that
+  // cannot be met is an error that says so, paced or not (no short rollout is scored).
+  eval.variance_at_centre = false;
+  eval.deadline_ms = 1e5;
+  eval.pace_min_mc_samples = 32;
+  hgp::PredictionReport far;
+  REQUIRE(hgp::run_eval(eval, &far, &test, &error));
+  CHECK(far.details["rollouts"][0]["paced_at_step"] == 0);
+  CHECK(far.runs[0].scores.nll_mean() == s.nll_mean());
+  eval.deadline_ms = 1e-3;
+  hgp::PredictionReport late;
+  CHECK_FALSE(hgp::run_eval(eval, &late, &test, &error));
+  CHECK(error.find("deadline of 0.001 ms reached after") != std::string::npos);
+  CHECK(error.find("although paced") != std::string::npos);
+  eval.pace_min_mc_samples = 0;
+  CHECK_FALSE(hgp::run_eval(eval, &late, &test, &error));
+  CHECK(error.find("although paced") == std::string::npos);
 }
