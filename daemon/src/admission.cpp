@@ -24,9 +24,22 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
   };
   a.mc_samples = in.mc_samples;
   a.components = in.components;
+  const int mc_floor = std::min(in.min_mc_samples, in.mc_samples);
+  // Room to pace: the cheapest rung, planned for kCheapestRungMargin deviations, must fit
+  // (cost_tracker.hpp); otherwise a slow rollout could only end truncated.
+  const double cheapest_s =
+      (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
+      cost.rollout_s(in.horizon, expected_components(in, 1), mc_floor, true);
+  if (cheapest_s > in.budget_s) {
+    a.decision = Admission::kRefuse;
+    std::snprintf(a.message, sizeof(a.message),
+                  "deadline cannot be met: the cheapest rollout (mc_samples %d, 1 component, "
+                  "centre-point variance) needs %.0f us with room for a slow one; %.0f us left",
+                  mc_floor, cheapest_s * 1e6, std::max(0.0, in.budget_s) * 1e6);
+    return a;
+  }
   if (predict() <= in.budget_s) return a;
 
-  const int mc_floor = std::min(in.min_mc_samples, in.mc_samples);
   while (a.mc_samples > mc_floor && predict() > in.budget_s)
     a.mc_samples = std::max(mc_floor, a.mc_samples / 2);
   if (predict() > in.budget_s) a.centre_variance = true;

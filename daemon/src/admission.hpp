@@ -4,8 +4,10 @@
 // rung on the arm: 256 -> 32 samples and the centre-point variance cost 0-3 nats of NLL,
 // one component 7-30): halve the guard samples down to the floor, then take the GP
 // variance at the UT centre only (the authors' choice), then halve the components. The
-// rollout still gets the deadline, so a wrong estimate ends as "deadline truncated",
-// never as a silent late reply.
+// rollout still gets the deadline and paces itself down the same ladder when it runs
+// slow, so a request is refused unless even the cheapest rung would fit with a wide margin
+// (CostTracker::kCheapestRungMargin); a wrong estimate ends as "deadline truncated", never
+// as a silent late reply.
 #pragma once
 
 #include <cstdint>

@@ -25,10 +25,10 @@ double kept_since(int64_t last_ns, int64_t now_ns) {
 }
 }  // namespace
 
-double CostTracker::planning_scale(int64_t now_ns) const {
+double CostTracker::planning_scale(int64_t now_ns, double margin) const {
   const double keep = kept_since(last_record_ns_.load(std::memory_order_relaxed), now_ns);
   const double scale = 1 + (time_scale() - 1) * keep;
-  return scale * (1 + kSpreadMargin * spread() * keep);
+  return scale * (1 + margin * spread() * keep);
 }
 
 void CostTracker::record(int cap, int steps, double segment_steps, double estimated_s,

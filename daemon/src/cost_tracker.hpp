@@ -34,7 +34,8 @@ class CostTracker {
   double time_scale() const { return scale_.load(std::memory_order_relaxed); }
   double spread() const { return spread_.load(std::memory_order_relaxed); }
   // now_ns: CLOCK_MONOTONIC (hgpd's monotonic_ns), for the relaxation.
-  double planning_scale(int64_t now_ns) const;
+  // margin: typical deviations to plan for (kSpreadMargin, or kCheapestRungMargin).
+  double planning_scale(int64_t now_ns, double margin = kSpreadMargin) const;
   double occupancy(int cap) const;
   // A served rollout: `cap` components allowed, `steps` steps run with `segment_steps`
   // components summed over them, and how long it took against the cost model's estimate
@@ -54,6 +55,11 @@ class CostTracker {
   // gave as many misses as with 3 (16 vs 13 of 3840, within run-to-run noise) and 3169
   // instead of 2251 replies at 2 components (BENCHMARKS.md section 5).
   static constexpr double kSpreadMargin = 1.0;
+  // Pacing's net ends at the cheapest rung (floor samples, centre variance, 1 component):
+  // a request is admitted only if a rollout at that rung, kCheapestRungMargin typical
+  // deviations slow, would still be done in time. Below that a slow rollout is truncated,
+  // and a truncated reply is as much a miss as a late one; a refusal is not.
+  static constexpr double kCheapestRungMargin = 3.0;
 
  private:
   int max_components_;

@@ -125,6 +125,31 @@ TEST_CASE("rollout times that vary make admission plan with a margin", "[daemon]
   CHECK(noisy.planning_scale(kNow + 160) > 2.3);
 }
 
+TEST_CASE("admission keeps room to pace at the cheapest rung", "[daemon][admission]") {
+  // Pacing can save a slow rollout only down to the cheapest rung: what fits there with the
+  // usual margin but not with kCheapestRungMargin deviations is refused, not run to be
+  // truncated.
+  const hgpd::CostModel c = cost();
+  hgpd::CostTracker noisy(4, 4);
+  for (int i = 0; i < 160; ++i) noisy.record(1, 10, 10, 1.0, i % 2 ? 1.5 : 2.5, kNow + i);
+  hgpd::AdmissionInput in = input(0);
+  in.tracker = &noisy;
+  const double cheapest = c.rollout_s(100, noisy.occupancy(1), 32, true);
+  const double usual = noisy.planning_scale(in.now_ns) * cheapest;
+  const double wide = noisy.planning_scale(in.now_ns, hgpd::CostTracker::kCheapestRungMargin) * cheapest;
+  REQUIRE(wide > 1.2 * usual);
+  in.budget_s = 1.05 * usual;
+  hgpd::Admission a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRefuse);
+  CHECK(std::string(a.message).find("room for a slow one") != std::string::npos);
+  in.budget_s = 1.01 * wide;
+  a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kDegraded);
+  CHECK(a.components == 1);
+  CHECK(a.centre_variance);
+  CHECK(a.mc_samples == 32);
+}
+
 TEST_CASE("a learned slowdown relaxes while everything is refused", "[daemon][admission]") {
   // A slow spell priced even the cheapest rollout out; with nothing admitted nothing is
   // measured, so the planning scale must return toward the calibration on its own.
