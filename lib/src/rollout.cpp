@@ -105,6 +105,9 @@ struct Rollout {
   // rung's last kPaceWindow steps (a ring).
   static constexpr int kPaceWindow = 8;
   int64_t last_step_ns = 0, propagations = 0, last_step_propagations = 0;
+  // This thread's CPU time at the end of the last step; CPU time of the steps so far and
+  // their time off the CPU, each step's counted up to a scheduler slice (keep_pace's share).
+  int64_t last_step_cpu_ns = 0, cpu_so_far_ns = 0, off_cpu_so_far_ns = 0;
   double step_rate_ns[kPaceWindow] = {};
   int rung_start_step = 0, paced_at_step = 0;
   PsdRepairCounts repairs;
@@ -411,20 +414,35 @@ hgp_status Rollout::step(int t) {
 // After `done` steps at `now`: when the rest, at this rung's time per propagation and with
 // one propagation per component now alive (at least: a split adds more), would not be
 // done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
-// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The rate is the median
-// over the rung's last kPaceWindow steps: it follows a machine that got slower within a
-// few steps, while one step stretched by a stall (100 ms seen in CI) does not decide; a
-// mean or a smoothed rate would pace a 1000-step rollout with seconds to spare. The
-// first kWarmUpSteps steps are not measured: they run on cold caches (up to 2x slower per
-// propagation on the arm model) and paced rollouts that were on time (with 2 warm-up
-// steps and 10 % to spare, 30 % of the arm rollouts at 4 x 20 Hz were paced; with 4 and
-// none, 16 %, misses unchanged). Each later rung is measured for a step before the next.
+// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The time per
+// propagation is thread CPU time, the median over the rung's last kPaceWindow steps: it
+// follows a machine that got slower within a few steps, while one step stretched by a
+// stall (100 ms seen in CI) does not decide; a mean or a smoothed rate would pace a
+// 1000-step rollout with seconds to spare. It is turned into wall time by the share of
+// the core this thread got since the rollout began: a core shared with other busy threads
+// gives steps of their usual CPU time and gaps of a scheduler slice between some of them,
+// which a median of wall times never sees (two busy loops on the 2 cores, tests/lib/
+// test_pacing.cpp's rollouts at 40 % of their time: 5 of 20 paced ones finished on the
+// median of wall times, 10 of 11 with this share); a gap is
+// counted up to kLongestSliceNs, the longest slice Linux's CFS gives (6 ms x (1 + log2 of
+// up to 8 CPUs)), as longer is a stall, not a neighbour's turn. The first kWarmUpSteps steps are not
+// measured for the rate: they run on cold caches (up to 2x slower per propagation on the
+// arm model) and paced rollouts that were on time (with 2 warm-up steps and 10 % to spare,
+// 30 % of the arm rollouts at 4 x 20 Hz were paced; with 4 and none, 16 %, misses
+// unchanged). Each later rung is measured for a step before the next.
 void Rollout::keep_pace(int done, int64_t now) {
   constexpr int kWarmUpSteps = 4;
   if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
+  const int64_t cpu_now = thread_cpu_ns();
+  const int64_t wall_step = now - last_step_ns, cpu_step = cpu_now - last_step_cpu_ns;
   const int64_t in_step = propagations - last_step_propagations;
-  const double rate = double(now - last_step_ns) / double(in_step > 0 ? in_step : 1);
+  const double rate = double(cpu_step) / double(in_step > 0 ? in_step : 1);
+  constexpr int64_t kLongestSliceNs = 24000000;
+  const int64_t off_cpu = wall_step - cpu_step;
+  cpu_so_far_ns += cpu_step;
+  off_cpu_so_far_ns += off_cpu < 0 ? 0 : off_cpu < kLongestSliceNs ? off_cpu : kLongestSliceNs;
   last_step_ns = now;
+  last_step_cpu_ns = cpu_now;
   last_step_propagations = propagations;
   if (done <= kWarmUpSteps) {
     rung_start_step = done;
@@ -442,8 +460,12 @@ void Rollout::keep_pace(int done, int64_t now) {
       sorted[m] = sorted[m - 1];
       sorted[m - 1] = swap;
     }
-  const double per_propagation_ns =
+  const double cpu_per_propagation_ns =
       window % 2 == 1 ? sorted[window / 2] : 0.5 * (sorted[window / 2 - 1] + sorted[window / 2]);
+  const double counted_wall_ns = double(cpu_so_far_ns + off_cpu_so_far_ns);
+  double share = counted_wall_ns > 0 ? double(cpu_so_far_ns) / counted_wall_ns : 1.0;
+  share = share < 0.05 ? 0.05 : share;
+  const double per_propagation_ns = cpu_per_propagation_ns / share;
   if (double(now) + per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
   if (n_samples > request.pace_min_mc_samples)
     n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
@@ -518,6 +540,7 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
     rollout.initial_segments();
     rollout.write_step(0);
     rollout.last_step_ns = hgp::monotonic_ns();
+    if (request->pace_min_mc_samples > 0) rollout.last_step_cpu_ns = hgp::thread_cpu_ns();
     for (int t = 0; t < request->horizon; ++t) {
       status = rollout.step(t);
       if (status != HGP_OK) break;
