@@ -38,7 +38,7 @@ levels=(
   "32 samples, centre variance, 2 components|--mc-samples 32 --centre-variance --max-components 2"
   "32 samples, centre variance, 1 component|--mc-samples 32 --centre-variance --max-components 1"
   "hgpd full, paced to 1/2 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.5"
-  "hgpd full, paced to 1/4 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.25"
+  "hgpd full, paced to 1/3 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.333"
 )
 out="$work/degradation"
 mkdir -p "$out"
@@ -50,16 +50,31 @@ for seed in $(seq 1 "$seeds"); do
       opts="${levels[$i]#*|}"
       json="$out/seed${seed}_${set}_level$i.json"
       [[ -f "$json" ]] && continue
-      if [[ "$opts" == *@* ]]; then
-        # A fraction of the full request's rollout time (level 1) as the deadline.
-        fraction="${opts##*@}"
-        full_s=$("$python" -c 'import json,sys; print(json.load(open(sys.argv[1]))["timings"]["predict"])' \
-          "$out/seed${seed}_${set}_level1.json")
-        opts="${opts%@*} --deadline-ms $("$python" -c "print('%.3f' % ($full_s * 1000 * $fraction))")"
+      eval_args=(--model "$model" --test "$work/seed$seed/${set}_test.csv"
+        --scenario "$work/seed$seed/scenario.json" --seed "$seed")
+      if [[ "$opts" != *@* ]]; then
+        # shellcheck disable=SC2086
+        "$bin/hgp-train" eval "${eval_args[@]}" --json "$json" $opts >/dev/null
+        continue
       fi
-      # shellcheck disable=SC2086
-      "$bin/hgp-train" eval --model "$model" --test "$work/seed$seed/${set}_test.csv" \
-        --scenario "$work/seed$seed/scenario.json" --seed "$seed" --json "$json" $opts >/dev/null
+      # A paced level: the deadline is a fraction of the full request's rollout time, the
+      # median of 3 measured just before (this machine's speed varies 2x within minutes).
+      # A rollout that still misses it (a stall) is an error of eval: up to 3 tries.
+      fraction="${opts##*@}"
+      for k in 1 2 3; do
+        "$bin/hgp-train" eval "${eval_args[@]}" --mc-samples 256 --json "$out/full_time_$k.json" >/dev/null
+      done
+      deadline_ms=$("$python" -c 'import json,sys
+t = sorted(json.load(open(p))["timings"]["predict"] for p in sys.argv[2:])
+print("%.3f" % (t[1] * 1000 * float(sys.argv[1])))' "$fraction" "$out"/full_time_{1,2,3}.json)
+      ok=0
+      for k in 1 2 3; do
+        # shellcheck disable=SC2086
+        if "$bin/hgp-train" eval "${eval_args[@]}" --json "$json" ${opts%@*} --deadline-ms "$deadline_ms" \
+          >/dev/null 2>"$out/paced.err"; then ok=1; break; fi
+        echo "seed $seed $set, ${levels[$i]%%|*}: $(cat "$out/paced.err") (try $k)" >&2
+      done
+      [[ $ok == 1 ]] || { echo "degradation_study.sh: paced level failed 3 times" >&2; exit 1; }
     done
     echo "seed $seed $set: ${#levels[@]} levels scored" >&2
   done
