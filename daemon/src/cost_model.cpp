@@ -62,8 +62,12 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   CalibrationRequest calibration(model, info.n_x, info.n_u, info.n_modes);
   const auto start = std::chrono::steady_clock::now();
   int runs = 0;
+  // The fastest of 5: a stall or a preemption only ever adds time, and the load while
+  // serving is learned on top (CostTracker). On a host stalling ~10 times a second, ten
+  // starts on the arm D40 model priced a centre-variance step at 63-141 us with the median
+  // of 3, at 67-78 us with the fastest of 5 (and a sample at 0.06-0.79 / 0.30-0.51 us).
   auto time_rollout = [&](int horizon, int samples, double* seconds, bool centre = false) {
-    double times[3];
+    double times[5];
     for (double& t : times) {
       calibration.request.horizon = horizon;
       calibration.request.mc_samples = samples;
@@ -77,8 +81,7 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
         return false;
       }
     }
-    std::sort(times, times + 3);
-    *seconds = times[1];
+    *seconds = *std::min_element(times, times + 5);
     return true;
   };
   const int long_horizon = std::min(max_horizon, 25);

@@ -383,6 +383,7 @@ int bench_daemon(int argc, char** argv) {
   }
   const int n_cpu = int(std::max(1u, std::thread::hardware_concurrency()));
   pid_t daemon_pid = o.pid;
+  std::string cost_model_line;  // from hgpd's log when the bench starts it
   char log_path[] = "/tmp/hgp-bench-hgpd-XXXXXX";
   if (start_daemon) {
     o.lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
@@ -426,6 +427,9 @@ int bench_daemon(int argc, char** argv) {
       std::ifstream f(log_path);
       std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
       ready = text.find("serving on") != std::string::npos;
+      // hgpd's calibration, for the report: every admission decision starts from it.
+      const size_t at = text.find("cost model: ");
+      if (ready && at != std::string::npos) cost_model_line = text.substr(at, text.find('\n', at) - at);
       int status = 0;
       if (!ready && waitpid(daemon_pid, &status, WNOHANG) == daemon_pid) {
         std::fprintf(stderr, "hgp-bench daemon: hgpd exited early:\n%s", text.c_str());
@@ -517,6 +521,7 @@ int bench_daemon(int argc, char** argv) {
   std::printf("daemon bench: %d clients x %d Hz for %d s, deadline %d ms, %d workers%s%s, hgpd %s\n", o.clients,
               o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? ", pinned" : "", realtime.c_str(),
               start_daemon ? "started in a private netns" : o.lcm_url.c_str());
+  if (!cost_model_line.empty()) std::printf("hgpd %s\n", cost_model_line.c_str());
   std::printf("requests: sent %ld, replies %ld (ok %ld, degraded %ld, truncated %ld, refused %ld, errors %ld), "
               "lost %ld, send failures %ld, malformed %ld, unknown ids %ld\n",
               total.sent, total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors,
