@@ -139,7 +139,8 @@ bool Daemon::start(std::string* error) {
     worker_threads_.emplace_back([w, q] { w->run(q); });
     const pthread_t thread = worker_threads_.back().native_handle();
     if (!cpus.empty() && !pin_thread(thread, cpus[i % cpus.size()], error)) return false;
-    if (options_.realtime_priority > 0 && !make_realtime(thread, options_.realtime_priority, error)) return false;
+    if (options_.realtime_priority > 0 && !make_realtime(thread, options_.realtime_priority, error))
+      return false;
   }
   if (!cpus.empty() && !options_.quiet) {
     std::string line = "workers pinned to CPUs";

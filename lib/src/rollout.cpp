@@ -414,22 +414,23 @@ hgp_status Rollout::step(int t) {
 // After `done` steps at `now`: when the rest, at this rung's time per propagation and with
 // one propagation per component now alive (at least: a split adds more), would not be
 // done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
-// admission (the cheapest loss of accuracy first, BENCHMARKS.md). The time per
-// propagation is thread CPU time, the median over the rung's last kPaceWindow steps: it
-// follows a machine that got slower within a few steps, while one step stretched by a
-// stall (100 ms seen in CI) does not decide; a mean or a smoothed rate would pace a
-// 1000-step rollout with seconds to spare. It is turned into wall time by the share of
-// the core this thread got since the rollout began: a core shared with other busy threads
-// gives steps of their usual CPU time and gaps of a scheduler slice between some of them,
-// which a median of wall times never sees (two busy loops on the 2 cores, tests/lib/
-// test_pacing.cpp's rollouts at 40 % of their time: 5 of 20 paced ones finished on the
-// median of wall times, 10 of 11 with this share); a gap is
-// counted up to kLongestSliceNs, the longest slice Linux's CFS gives (6 ms x (1 + log2 of
-// up to 8 CPUs)), as longer is a stall, not a neighbour's turn. The first kWarmUpSteps steps are not
-// measured for the rate: they run on cold caches (up to 2x slower per propagation on the
-// arm model) and paced rollouts that were on time (with 2 warm-up steps and 10 % to spare,
-// 30 % of the arm rollouts at 4 x 20 Hz were paced; with 4 and none, 16 %, misses
-// unchanged). Each later rung is measured for a step before the next.
+// admission (the cheapest loss of accuracy first, BENCHMARKS.md).
+// - The time per propagation is thread CPU time, the median over the rung's last
+//   kPaceWindow steps: it follows a machine that got slower within a few steps, while one
+//   step stretched by a stall (100 ms seen in CI) does not decide; a mean or a smoothed
+//   rate would pace a 1000-step rollout with seconds to spare.
+// - It becomes wall time through the share of the core this thread got since the rollout
+//   began: a core shared with busy threads gives steps of their usual CPU time and gaps of
+//   a scheduler slice between some of them, which a median of wall times never sees (two
+//   busy loops on the 2 cores, tests/lib/test_pacing.cpp's rollouts at 40 % of their time:
+//   5 of 20 paced ones finished on the median of wall times, 10 of 11 with the share). A
+//   step's gap counts up to kLongestSliceNs, the longest slice Linux's CFS gives (6 ms x
+//   (1 + log2 of up to 8 CPUs)): longer is a stall, not a neighbour's turn.
+// - The first kWarmUpSteps steps are not measured for the rate: they run on cold caches
+//   (up to 2x slower per propagation on the arm model) and paced rollouts that were on
+//   time (with 2 warm-up steps and 10 % to spare, 30 % of the arm rollouts at 4 x 20 Hz
+//   were paced; with 4 and none, 16 %, misses unchanged). Each later rung is measured for
+//   a step before the next.
 void Rollout::keep_pace(int done, int64_t now) {
   constexpr int kWarmUpSteps = 4;
   if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
