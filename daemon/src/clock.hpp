@@ -1,22 +1,13 @@
-// clock.hpp - CLOCK_MONOTONIC nanoseconds, the clock of hgp_rollout_request.deadline_ns,
-// and the calling thread's CPU time.
+// clock.hpp - the runtime's clocks (hgp/clock.hpp) under hgpd's names: CLOCK_MONOTONIC
+// nanoseconds, the clock of hgp_rollout_request.deadline_ns, and the calling thread's CPU
+// time.
 #pragma once
 
-#include <cstdint>
-#include <ctime>
+#include "hgp/clock.hpp"
 
 namespace hgpd {
 
-inline int64_t monotonic_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-inline int64_t thread_cpu_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using hgp::monotonic_ns;
+using hgp::thread_cpu_ns;
 
 }  // namespace hgpd

@@ -62,7 +62,7 @@
 #include "gp_predict.hpp"
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
-#include "monotonic_clock.hpp"
+#include "hgp/clock.hpp"
 #include "policy.hpp"
 #include "sampler.hpp"
 #include "svm_guard.hpp"

@@ -17,7 +17,7 @@
 #include <sstream>
 
 #include "crc32.hpp"
-#include "monotonic_clock.hpp"
+#include "hgp/clock.hpp"
 #include "hgp/hgp.h"
 
 extern char** environ;

@@ -13,7 +13,7 @@
 #include <mutex>
 #include <thread>
 
-#include <time.h>
+#include "hgp/clock.hpp"
 
 namespace hgp {
 namespace {
@@ -25,11 +25,7 @@ double seconds_since(Clock::time_point start) {
 }
 
 // CPU time of the calling thread: what a grid point costs, independent of machine load.
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+double thread_cpu_seconds() { return 1e-9 * double(hgp::thread_cpu_ns()); }
 
 void libsvm_print_nothing(const char*) {}
 

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -24,6 +23,7 @@
 
 #include "gp_predict.hpp"
 #include "gp_reference.hpp"
+#include "hgp/clock.hpp"
 #include "hgp/gp_builder.hpp"
 #include "hgp/hgp.h"
 #include "libsvm_convert.hpp"
@@ -43,11 +43,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // CPU time of this thread: robust to other processes sharing the core.
-double thread_cpu_seconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+double thread_cpu_seconds() { return 1e-9 * double(hgp::thread_cpu_ns()); }
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();

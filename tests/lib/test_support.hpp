@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "arena.hpp"
-#include "monotonic_clock.hpp"
+#include "hgp/clock.hpp"
 #include "hgp/hgp.h"
 #include "hgp/model_spec.hpp"
 #include "model_view.hpp"

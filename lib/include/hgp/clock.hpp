@@ -1,6 +1,7 @@
-// monotonic_clock.hpp - CLOCK_MONOTONIC nanoseconds: the clock of
-// hgp_rollout_request.deadline_ns (the rollout's deadline checks and pacing, and the tests
-// that set deadlines); and the calling thread's CPU time (pacing's share of the core).
+// hgp/clock.hpp - CLOCK_MONOTONIC nanoseconds, the clock of hgp_rollout_request.deadline_ns
+// (for callers that set deadlines; the rollout's own checks and pacing use it too), and the
+// calling thread's CPU time (pacing's share of the core). Header-only C++; the C API
+// needs neither.
 #pragma once
 
 #include <cstdint>
