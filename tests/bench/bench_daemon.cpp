@@ -40,6 +40,7 @@
 #include "rollout_client.hpp"
 #include "scenario.hpp"
 #include "stall_probe.hpp"
+#include "thread_placement.hpp"
 
 namespace hgp_bench {
 
@@ -123,13 +124,6 @@ ProcSample sample_process(int pid) {
   return s;
 }
 
-void pin_thread_to(int cpu) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  sched_setaffinity(0, sizeof(set), &set);
-}
-
 // null for a figure that does not exist (no served reply): NaN is not JSON.
 std::string json_number(double v) {
   if (!std::isfinite(v)) return "null";
@@ -148,18 +142,13 @@ double percentile(std::vector<double> v, double q) {
 void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int index, Clock::time_point start,
                 ClientResult* out) {
   const int n_cpu = int(std::max(1u, std::thread::hardware_concurrency()));
-  if (o.pin) pin_thread_to((n_cpu - 1 - index % n_cpu + n_cpu) % n_cpu);
-  if (o.realtime_priority > 0) {
-    // A control loop that runs hgpd at real-time priority runs itself so too: above the
-    // workers, so a reply is decoded when it arrives. Set before the client opens LCM,
-    // whose receive thread inherits it.
-    sched_param priority{};
-    priority.sched_priority = o.realtime_priority + 2;
-    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &priority) != 0) {
-      out->error = "cannot run the client at SCHED_FIFO " + std::to_string(priority.sched_priority);
-      return;
-    }
-  }
+  std::string pin_error;  // best effort, as before: an unpinned client still measures
+  if (o.pin) hgpd::pin_thread(pthread_self(), (n_cpu - 1 - index % n_cpu + n_cpu) % n_cpu, &pin_error);
+  // A control loop that runs hgpd at real-time priority runs itself so too: above the
+  // workers, so a reply is decoded when it arrives. Set before the client opens LCM,
+  // whose receive thread inherits it.
+  if (o.realtime_priority > 0 && !hgpd::make_realtime(pthread_self(), o.realtime_priority + 2, &out->error))
+    return;
   hgpd::RolloutClient client;
   std::string error;
   if (!client.open(o.lcm_url, o.lcm_url, &error)) {

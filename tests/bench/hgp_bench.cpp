@@ -32,6 +32,7 @@
 #include "svm_guard.hpp"
 #include "synthetic_model.hpp"
 #include "test_support.hpp"
+#include "thread_placement.hpp"
 #include "workspace.hpp"
 
 namespace hgp_bench {
@@ -94,12 +95,11 @@ bool parse_path(int argc, char** argv, int* i, const char* name, std::string* va
   return true;
 }
 
+// The core this thread is on now (best effort: an unpinned run still measures).
 void pin_to_one_core() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
   const int cpu = sched_getcpu();
-  CPU_SET(cpu >= 0 ? cpu : 0, &set);
-  sched_setaffinity(0, sizeof(set), &set);
+  std::string ignored;
+  hgpd::pin_thread(pthread_self(), cpu >= 0 ? cpu : 0, &ignored);
 }
 
 double percentile(std::vector<double> v, double q) {

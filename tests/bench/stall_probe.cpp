@@ -7,6 +7,7 @@
 #include <ctime>
 
 #include "clock.hpp"
+#include "thread_placement.hpp"
 
 namespace hgp_bench {
 
@@ -31,13 +32,9 @@ void StallProbe::stop() {
 }
 
 void StallProbe::run(int cpu, std::vector<Stall>* out) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
-  sched_param priority{};
-  priority.sched_priority = 50;
-  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &priority) != 0) realtime_ = false;
+  std::string error;  // a probe that cannot be pinned or raised still measures; realtime() says
+  hgpd::pin_thread(pthread_self(), cpu, &error);
+  if (!hgpd::make_realtime(pthread_self(), 50, &error)) realtime_ = false;
   out->reserve(4096);
   constexpr int64_t kPeriodNs = 1000000;
   int64_t due = hgpd::monotonic_ns();
