@@ -215,8 +215,6 @@ UdpmReceiver::~UdpmReceiver() {
   if (fd_ >= 0) close(fd_);
 }
 
-// The probe is "LC02", a sequence number with the top bit set, the channel, then 8 bytes
-// that name this receiver (pid and object address), so another hgpd's probe is not ours.
 int open_multicast_sender(const UdpmUrl& url, sockaddr_in* group) {
   *group = sockaddr_in{};
   group->sin_family = AF_INET;
@@ -230,6 +228,8 @@ int open_multicast_sender(const UdpmUrl& url, sockaddr_in* group) {
   return fd;
 }
 
+// The probe is "LC02", a sequence number with the top bit set, the channel, then 8 bytes
+// that name this receiver (pid and object address), so another hgpd's probe is not ours.
 void UdpmReceiver::send_probe(int fd, const sockaddr_in& group) {
   uint8_t probe[8 + 32 + 8];
   const size_t channel = std::strlen(kProbeChannel);

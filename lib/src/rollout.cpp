@@ -55,6 +55,7 @@
 // cheaper (keep_pace) rather than stopping short. Nothing allocates: all
 // arrays are the workspace's (workspace.hpp), Eigen only maps them.
 // -------------------------------------------------------------------------------------
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -454,13 +455,8 @@ void Rollout::keep_pace(int done, int64_t now) {
   if (left <= 0) return;
   const int window = measured < kPaceWindow ? measured : kPaceWindow;
   double sorted[kPaceWindow];
-  for (int k = 0; k < window; ++k) sorted[k] = step_rate_ns[k];
-  for (int k = 1; k < window; ++k)  // insertion sort of <= 8
-    for (int m = k; m > 0 && sorted[m - 1] > sorted[m]; --m) {
-      const double swap = sorted[m];
-      sorted[m] = sorted[m - 1];
-      sorted[m - 1] = swap;
-    }
+  std::copy(step_rate_ns, step_rate_ns + window, sorted);
+  std::sort(sorted, sorted + window);  // <= 8 values, in place
   const double cpu_per_propagation_ns =
       window % 2 == 1 ? sorted[window / 2] : 0.5 * (sorted[window / 2 - 1] + sorted[window / 2]);
   const double counted_wall_ns = double(cpu_so_far_ns + off_cpu_so_far_ns);
