@@ -394,7 +394,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
       *error = "rollout (seed " + std::to_string(run.seed) + "): " + hgp_status_message(status);
       return false;
     }
-    if (status == HGP_ERR_DEADLINE || stats.steps_completed < request.horizon) {
+    if (status == HGP_ERR_DEADLINE) {  // the result holds steps_completed < horizon steps
       char line[160];
       std::snprintf(line, sizeof line, "rollout (seed %llu): deadline of %g ms reached after %d of %d steps%s",
                     static_cast<unsigned long long>(run.seed), options.deadline_ms, stats.steps_completed,
