@@ -20,13 +20,14 @@
 #include <cstddef>
 
 #include "arena.hpp"
+#include "kernel_table.hpp"
 #include "model_view.hpp"
 
 namespace hgp {
 
-// Scratch bytes gp_predict needs for a GP with n_in inputs and m inducing points at
-// up to max_points query points.
-size_t gp_predict_scratch_bytes(int n_in, int m, int max_points);
+// Scratch bytes gp_predict and gp_predict_expected need for a GP with n_in inputs, m
+// inducing points and n_out outputs at up to max_points query points.
+size_t gp_predict_scratch_bytes(int n_in, int m, int max_points, int n_out = 1);
 
 // queries (n_in x n_points) column-major; mean (n_out x n_points); variance
 // (n_out x n_points) or nullptr to skip the (dominant) variance cost. Variances are
@@ -38,11 +39,32 @@ size_t gp_predict_scratch_bytes(int n_in, int m, int max_points);
 bool gp_predict(const GpView& gp, const double* queries, int n_points, bool include_noise,
                 double* mean, double* variance, ScratchArena& scratch,
                 int n_variance_points = -1);
+// The same on a given instruction-set path (gp_predict takes active_kernels()): every
+// path computes the same bits (tests compare them).
+bool gp_predict_on(const KernelTable& kernels, const GpView& gp, const double* queries,
+                   int n_points, bool include_noise, double* mean, double* variance,
+                   ScratchArena& scratch, int n_variance_points = -1);
+
+// Means at every query (as gp_predict) and, per output, the weighted sum of the predictive
+// variances, expected_variance[d] = sum_p weights[p] var_d(x_p) (n_out; the UT
+// expectation for its mean weights), noise included when include_noise. Points after
+// the last non-zero weight cost no variance work (the centre-point variance: weights
+// 1, 0, 0, ...). A GP with a shared kernel (shared_kernel.hpp) takes one solve per point
+// and one Gram matrix for all outputs, and clamps the expected latent variance at 0;
+// otherwise each point's variance is computed and clamped as gp_predict does.
+bool gp_predict_expected(const GpView& gp, const double* queries, int n_points,
+                         const double* weights, bool include_noise, double* mean,
+                         double* expected_variance, ScratchArena& scratch);
+bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const double* queries,
+                            int n_points, const double* weights, bool include_noise, double* mean,
+                            double* expected_variance, ScratchArena& scratch);
 
 // Floating-point operations of one gp_predict call, counted analytically (a multiply-
 // add is 2, an exp 1): for the benchmark's GFLOP/s.
 // n_variance_points: as for gp_predict (-1 = all, 0 = none).
 double gp_predict_flops(const GpView& gp, int n_points, bool with_variance,
                         int n_variance_points = -1);
+// The same for gp_predict_expected with the variance over the first n_variance_points.
+double gp_predict_expected_flops(const GpView& gp, int n_points, int n_variance_points);
 
 }  // namespace hgp

@@ -12,4 +12,5 @@ struct hgp_model {
   hgp::ModelView view;
   void* storage = nullptr;        // owns file bytes + views + derived tables (one allocation)
   size_t storage_bytes = 0;
+  double* derived = nullptr;      // shared-kernel arrays of the GPs that have them (shared_kernel.hpp)
 };

@@ -21,6 +21,7 @@
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
 #include "model_layout.hpp"
+#include "shared_kernel.hpp"
 
 namespace hgp {
 namespace {
@@ -408,6 +409,24 @@ void write_error(const std::string& message, char* error, size_t capacity) {
   std::snprintf(error, capacity, "%s", message.c_str());
 }
 
+// The derived arrays of every shared-kernel GP in one allocation owned by the handle. A
+// GP whose arrays cannot be made (out of memory, a singular factor) keeps the per-output
+// path, which computes the same prediction.
+void attach_shared_kernels(hgp_model* handle, GpView* views, size_t count) {
+  size_t total = 0;
+  for (size_t g = 0; g < count; ++g)
+    if (has_shared_kernel(views[g])) total += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
+  if (total == 0) return;
+  handle->derived = static_cast<double*>(std::aligned_alloc(size_t(layout::kAlignment), total));
+  if (!handle->derived) return;
+  auto* next = reinterpret_cast<uint8_t*>(handle->derived);
+  for (size_t g = 0; g < count; ++g)
+    if (has_shared_kernel(views[g])) {
+      derive_shared_kernel(&views[g], reinterpret_cast<double*>(next));
+      next += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
+    }
+}
+
 }  // namespace
 
 hgp_status validate_model_bytes(const uint8_t* bytes, size_t size, std::string* error) {
@@ -474,6 +493,7 @@ extern "C" hgp_status hgp_model_load_memory(const void* bytes, size_t size, hgp_
   handle->view.transition_index = transition_index;
   handle->storage = storage;
   handle->storage_bytes = total;
+  attach_shared_kernels(handle, views, probe.gp_views.size());
   *model = handle;
   return HGP_OK;
 }
@@ -509,6 +529,7 @@ extern "C" hgp_status hgp_model_load_file(const char* path, hgp_model** model, c
 extern "C" void hgp_model_free(hgp_model* model) {
   if (!model) return;
   std::free(model->storage);
+  std::free(model->derived);
   delete model;
 }
 

@@ -18,6 +18,9 @@ struct GpView {
   const double* weights = nullptr;      // (m x n_out)
   const double* chol_kuu = nullptr;     // (m x m x n_out) lower
   const double* chol_b = nullptr;       // (m x m x n_out) lower
+  // Derived at load when the outputs share one kernel (shared_kernel.hpp), else nullptr:
+  const double* shared_scaled_weights = nullptr;  // (m x n_out) signal_var[d] weights_d
+  const double* shared_variance_form = nullptr;   // (m x m x n_out) N_d
 };
 
 struct SvmView {

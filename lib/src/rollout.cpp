@@ -42,9 +42,12 @@
 //     about half the GP cost; BENCHMARKS.md has both figures.)
 //  4. Everything arriving in the same mode is merged by moment matching; weights add,
 //     w_{t+1}(j) = sum_s w_s p_s(j).
-//  5. Hard cap: when more modes carry weight than max_segments, the lowest weights are
-//     dropped (ties: the higher mode index goes first), the rest renormalised to sum 1,
-//     and the dropped fraction added to stats.mass_pruned.
+//  5. Pruning and the hard cap. A split lighter than prune_weight (of the step's mass,
+//     1) is not propagated unless it is its segment's heaviest; a mode whose arrivals
+//     weigh less than prune_weight of everything that arrived is dropped unless it is
+//     the heaviest. When more modes carry weight than max_segments, the lowest weights
+//     are dropped (ties: the higher mode index goes first). The rest is renormalised to
+//     sum 1 and the dropped fraction added to stats.mass_pruned.
 // Every covariance is symmetric PSD by construction (sums of outer products with
 // non-negative weights, convex combinations); the factorisation of each one checks it,
 // and a matrix that rounding or a negative UT centre weight made indefinite gets
@@ -113,6 +116,8 @@ struct Rollout {
   int rung_start_step = 0, paced_at_step = 0;
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
+  double prune_weight = 0;      // of the step's mass; 0: prune nothing
+  double step_mass_dropped = 0; // splits of this step not propagated
   int segments_max = 0;
 
   Rollout(const ModelView& m, hgp_workspace& w, const hgp_rollout_request& r,
@@ -173,6 +178,12 @@ hgp_status Rollout::validate() {
     for (int i = 0; i < nu; ++i)
       if (p.u_min[i] > p.u_max[i]) return HGP_ERR_BAD_REQUEST;
   if (!ut_weights(d, r.ut.alpha, r.ut.beta, r.ut.kappa, &ut)) return HGP_ERR_BAD_REQUEST;
+  for (int p = 0; p < n_points; ++p) {
+    a.ut_point_weight[p] = p == 0 ? ut.mean_centre : ut.other;
+    a.centre_point_weight[p] = p == 0 ? 1.0 : 0.0;
+  }
+  if (!(r.prune_weight < 1)) return HGP_ERR_BAD_REQUEST;  // also NaN
+  prune_weight = r.prune_weight == 0 ? HGP_DEFAULT_PRUNE_WEIGHT : r.prune_weight > 0 ? r.prune_weight : 0;
   return HGP_OK;
 }
 
@@ -181,12 +192,14 @@ hgp_status Rollout::validate() {
 void Rollout::cap_and_merge() {
   const int modes = model.n_modes;
   int alive = 0;
-  double total = 0;
+  double arrived = 0;
   for (int j = 0; j < modes; ++j)
     if (a.mode_total[j] > 0) {
       a.mode_order[alive++] = j;
-      total += a.mode_total[j];
+      arrived += a.mode_total[j];
     }
+  const double total = arrived + step_mass_dropped;
+  step_mass_dropped = 0;
   // Insertion sort by weight descending, mode ascending: at most n_modes entries.
   for (int x = 1; x < alive; ++x) {
     const int key = a.mode_order[x];
@@ -197,10 +210,11 @@ void Rollout::cap_and_merge() {
     }
     a.mode_order[y + 1] = key;
   }
-  const int kept = alive < max_segments ? alive : max_segments;
+  int kept = alive < max_segments ? alive : max_segments;
+  while (kept > 1 && a.mode_total[a.mode_order[kept - 1]] < prune_weight * arrived) --kept;
   double kept_total = 0;
   for (int c = 0; c < kept; ++c) kept_total += a.mode_total[a.mode_order[c]];
-  if (kept < alive) mass_pruned += (total - kept_total) / total;
+  if (kept_total < total) mass_pruned += (total - kept_total) / total;
   // Output in ascending mode order.
   for (int x = 1; x < kept; ++x) {
     const int key = a.mode_order[x];
@@ -273,11 +287,12 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   const bool stays = to_mode == from_mode;
   const GpView& gp = stays ? model.mode_gp[from_mode]
                            : model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]];
-  const int variance_points = centre_variance ? 1 : n_points;
-  if (!gp_predict(gp, a.sigma_points, n_points, true, a.gp_mean, a.gp_var, ws.scratch,
-                  variance_points))
+  // The variance's UT expectation, or its value at the centre (sigma point 0).
+  const double* weights = centre_variance ? a.centre_point_weight : a.ut_point_weight;
+  if (!gp_predict_expected(gp, a.sigma_points, n_points, weights, true, a.gp_mean, a.expected_var,
+                           ws.scratch))
     return HGP_ERR_NUMERICAL;
-  flops += gp_predict_flops(gp, n_points, true, variance_points);
+  flops += gp_predict_expected_flops(gp, n_points, centre_variance ? 1 : n_points);
   for (int p = 0; p < n_points; ++p) {
     const double* x = a.sigma_points + size_t(p) * d;
     const double* f = a.gp_mean + size_t(p) * n;
@@ -288,10 +303,6 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   double* mean = a.child_mean + slot * n;
   double* cov = a.child_cov + slot * size_t(n) * n;
   ut_moments(ut, n, a.sigma_outputs, mean, cov);
-  if (centre_variance)  // sigma point 0 is the centre
-    for (int i = 0; i < n; ++i) a.expected_var[i] = a.gp_var[i];
-  else
-    ut_expectation(ut, n, a.gp_var, a.expected_var);
   for (int i = 0; i < n; ++i) cov[i * n + i] += a.expected_var[i] > 0 ? a.expected_var[i] : 0.0;
   // Check (and with a negative centre weight possibly repair) the arrival's covariance;
   // split_factor is free again as scratch.
@@ -356,11 +367,18 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
   }
   mass_not_in_table += w * double(not_in_table) / N;
 
-  // 3. Split and propagate each destination.
+  // 3. Split and propagate each destination (but splits too light to matter).
+  int heaviest = 0;
+  for (int j = 1; j < modes; ++j)
+    if (a.dest_count[j] > a.dest_count[heaviest]) heaviest = j;
   for (int j = 0; j < modes; ++j) {
     const int count = a.dest_count[j];
     if (count == 0) continue;
     const double weight = w * double(count) / N;
+    if (weight < prune_weight && j != heaviest) {
+      step_mass_dropped += weight;
+      continue;
+    }
     if (count == N) {
       std::memcpy(a.split_mean, a.joint_mean, sizeof(double) * d);
       std::memcpy(a.split_cov, a.joint_cov, sizeof(double) * d * d);

@@ -1,5 +1,8 @@
 // status.cpp - the message table of hgp_status, and the build description.
+#include <cstdio>
+
 #include "hgp/hgp.h"
+#include "kernel_table.hpp"
 
 namespace {
 // Parallel to hgp_status; the static_assert keeps the two from drifting apart.
@@ -34,4 +37,12 @@ extern "C" const char* hgp_status_message(hgp_status status) {
   return kStatusMessages[status];
 }
 
-extern "C" const char* hgp_build_info(void) { return HGP_BUILD_DESCRIPTION; }
+extern "C" const char* hgp_build_info(void) {
+  static const char* const text = [] {
+    static char buffer[256];
+    std::snprintf(buffer, sizeof(buffer), "%s kernels=%s", HGP_BUILD_DESCRIPTION,
+                  hgp::kernel_path_description());
+    return buffer;
+  }();
+  return text;
+}

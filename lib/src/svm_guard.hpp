@@ -15,8 +15,8 @@
 //
 // Fast path with certified fallback (labels only, batches of >= kGuardFastMin points;
 // svm_classify_fast forces it): blocks of kGuardChunk points, vectorised across the
-// points with the build's widest vectors (AVX-512 / AVX2 / SSE2 intrinsics), no GEMM
-// and no packing. The kernel is 2^y with the exponent y = -gamma log2(e) |s - v|^2
+// points with the widest vectors the CPU has (guard_fast_kernels.cpp on the active
+// kernel path, kernel_table.hpp: AVX-512, AVX2 + FMA or SSE2), no GEMM and no packing. The kernel is 2^y with the exponent y = -gamma log2(e) |s - v|^2
 // formed directly as gs + gv + sum_i s'_i v_i (gs = -c |s|^2, gv = -c |v|^2, s' = 2 c s,
 // c = gamma log2(e); register tiles of 4 SVs x up to 32 points accumulated over the
 // features), 2^y by the guard's own vectorised exp2 (svm_guard_exp2: proven relative
@@ -36,6 +36,7 @@
 #include <cstdint>
 
 #include "arena.hpp"
+#include "kernel_table.hpp"
 #include "model_view.hpp"
 
 namespace hgp {
@@ -57,7 +58,7 @@ constexpr bool kGuardFastDefault = true;
 constexpr bool kGuardFastDefault = false;
 #endif
 // Relative error allowed for the fast path's exp2 (svm_guard_exp2): proven <= 1.8e-14
-// in svm_guard.cpp (degree-11 Taylor polynomial of 2^f, |f| <= 1/2), measured <= 9e-15;
+// in guard_fast_kernels.cpp (degree-11 Taylor polynomial of 2^f, |f| <= 1/2), measured <= 9e-15;
 // 1e-13 leaves a factor 5 and only costs fallbacks within ~1e-9 of a boundary.
 constexpr double kGuardExpRelError = 1e-13;
 
@@ -92,10 +93,14 @@ void transpose_support_vectors(const SvmView& svm, double* rows);
 double svm_flops_per_point(const SvmView& svm);
 double svm_fast_flops_per_point(const SvmView& svm);
 
-// Labels by the fast path with its exact fallback, whatever kGuardFastDefault says.
+// Labels by the fast path with its exact fallback, whatever kGuardFastDefault says, on
+// the active instruction-set path or a given one (tests run every path).
 bool svm_classify_fast(const SvmView& svm, const double* support_vector_rows,
                        const double* inputs, int n_points, int32_t* labels,
                        ScratchArena& scratch);
+bool svm_classify_fast_on(const KernelTable& kernels, const SvmView& svm,
+                          const double* support_vector_rows, const double* inputs, int n_points,
+                          int32_t* labels, ScratchArena& scratch);
 
 // The fast path's 2^y on n arguments y <= 0.75 (or NaN): |value - 2^y| <=
 // kGuardExpRelError 2^y + 1e-300 (tests).

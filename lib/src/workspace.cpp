@@ -32,7 +32,7 @@ WorkspaceDims make_dims(const ModelView& model, const hgp_limits& limits) {
   D.modes = size_t(model.n_modes);
   D.guard_sv = size_t(model.guard.n_sv);
   D.guard_in = size_t(model.guard.n_in);
-  const size_t gp_bytes = gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points));
+  const size_t gp_bytes = gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points), int(D.n));
   const size_t guard_bytes = svm_scratch_bytes(model.guard);
   D.scratch = gp_bytes > guard_bytes ? gp_bytes : guard_bytes;
   return D;

@@ -58,8 +58,9 @@ struct WorkspaceDims {
   X(double, sigma_points, D.d * D.points)                           \
   X(double, sigma_outputs, D.d * D.points)                          \
   X(double, gp_mean, D.n * D.points)                                \
-  X(double, gp_var, D.n * D.points)                                 \
   X(double, expected_var, D.n)                                      \
+  X(double, ut_point_weight, D.points)                              \
+  X(double, centre_point_weight, D.points)                          \
   X(double, sv_rows, D.guard_sv * D.guard_in)                       \
   X(uint8_t, scratch, D.scratch)
 

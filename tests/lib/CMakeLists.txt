@@ -7,3 +7,12 @@ if(TEST_LIB_SOURCES)
   target_compile_options(test_lib PRIVATE -ffp-contract=off)
   catch_discover_tests(test_lib TEST_PREFIX "lib: ")
 endif()
+
+# The per-instruction-set kernel objects share no inline code with each other (kernel_table.hpp).
+set(HGP_KERNEL_OBJECTS "")
+foreach(path ${HGP_KERNEL_PATHS})
+  list(APPEND HGP_KERNEL_OBJECTS $<TARGET_OBJECTS:hgp_kernels_${path}>)
+endforeach()
+add_test(NAME lib_kernel_objects_keep_their_symbols_to_their_path
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_kernel_symbols.sh ${HGP_KERNEL_OBJECTS}
+         COMMAND_EXPAND_LISTS)

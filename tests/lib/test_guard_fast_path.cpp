@@ -144,6 +144,17 @@ void check_fast_guard(const FastGuardFixture& f, int n_random, int n_boundaries,
   const int n_points = int(points.size() / d);
   REQUIRE(n_points >= 10000);
 
+  std::vector<int32_t> expected(n_points);
+  for (int p = 0; p < n_points; ++p) expected[p] = f.libsvm_label(points.data() + size_t(p) * d);
+  // Every instruction-set path this CPU runs: the same labels (their roundings differ,
+  // the bound covers each).
+  for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
+    INFO("kernel path " << path->path);
+    std::vector<int32_t> labels(n_points, -1);
+    REQUIRE(hgp::svm_classify_fast_on(*path, view, sv_rows.data(), points.data(), n_points,
+                                      labels.data(), scratch));
+    CHECK(labels == expected);
+  }
   std::vector<int32_t> fast(n_points, -1);
   hgp::reset_guard_fast_counts();
   REQUIRE(hgp::svm_classify_fast(view, sv_rows.data(), points.data(), n_points, fast.data(), scratch));
@@ -151,8 +162,7 @@ void check_fast_guard(const FastGuardFixture& f, int n_random, int n_boundaries,
   CHECK(counts.points == n_points);  // the batch did take the fast path
   int mismatches = 0, boundary_mismatches = 0;
   for (int p = 0; p < n_points; ++p) {
-    const int expected = f.libsvm_label(points.data() + size_t(p) * d);
-    if (expected != fast[p]) {
+    if (expected[p] != fast[p]) {
       ++mismatches;
       if (p >= n_random) ++boundary_mismatches;
     }
@@ -199,7 +209,9 @@ TEST_CASE("the guard's vectorised exp2 is within its proven and assumed error", 
       y[i] = i % 2 ? uniform(rng) : small(rng);
     if (y[i] > 0.75) y[i] = 0.75;
   }
-  hgp::svm_guard_exp2(y.data(), value.data(), n);
+  for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
+  INFO("kernel path " << path->path);
+  path->guard_exp2(y.data(), value.data(), n);
   double worst = 0, worst_true = 0;
   for (int i = 0; i < n; ++i) {
     const double e = std::exp2(y[i]);
@@ -211,11 +223,12 @@ TEST_CASE("the guard's vectorised exp2 is within its proven and assumed error", 
       worst_true = std::fmax(worst_true, err_true / double(t));
     }
     CHECK(err <= hgp::kGuardExpRelError * e + 1e-300);
-    CHECK(err_true <= 1.8e-14 * double(t) + 4.5e-308);  // the bound proven in svm_guard.cpp
+    CHECK(err_true <= 1.8e-14 * double(t) + 4.5e-308);  // the bound proven in guard_fast_kernels.cpp
   }
   INFO("worst relative error vs std::exp2 " << worst << ", vs exp2l " << worst_true);
   CHECK(worst < hgp::kGuardExpRelError);
   CHECK(worst_true < 1.8e-14);
+  }
   // Special arguments: 0 and -0 give 1, 0.5 sqrt(2), far below the range a value
   // <= 4.5e-308, NaN NaN.
   const double special[] = {0.0, -0.0, 0.5, -1021.0, -1021.5, -1100, -1e300, -INFINITY, std::nan("")};

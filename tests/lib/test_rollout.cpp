@@ -162,6 +162,43 @@ TEST_CASE("the segment cap keeps the heaviest mode and reports the pruned mass",
   CHECK(r.stats.segments_max == 1);
 }
 
+TEST_CASE("light components are pruned and their mass reported; a negative prune_weight keeps all",
+          "[lib][rollout]") {
+  LoadedModel loaded(two_mode_spec({1 - 1e-8, 1e-8}));
+  REQUIRE(loaded.status == HGP_OK);
+  RolloutRunner r(loaded.model, limits(1, 2, 2000));
+  setup_two_mode(r, 2.6, 1.0, -1);  // the prior's mode 1 weighs 1e-8; P(x < 0) = 0.0047
+  REQUIRE(r.run() == HGP_OK);       // default 1e-6: the prior's mode 1 goes
+  REQUIRE(r.result.n_components[0] == 1);
+  CHECK(r.mode(0, 0) == 0);
+  REQUIRE(r.result.n_components[1] == 2);  // the split back into mode 0 is above 1e-6
+  CHECK_THAT(r.stats.mass_pruned, Catch::Matchers::WithinRel(1e-8, 1e-6));
+
+  r.request.prune_weight = 0.01;  // now that split goes too
+  REQUIRE(r.run() == HGP_OK);
+  REQUIRE(r.result.n_components[1] == 1);
+  CHECK(r.mode(1, 0) == 1);
+  CHECK(r.weight(1, 0) == 1.0);
+  CHECK(std::fabs(r.stats.mass_pruned - normal_cdf(-2.6)) < 0.003);
+  CHECK(r.stats.mass_pruned > 1e-3);
+
+  r.request.prune_weight = -1;  // the paper's setting
+  REQUIRE(r.run() == HGP_OK);
+  CHECK(r.result.n_components[0] == 2);
+  CHECK(r.result.n_components[1] == 2);
+  CHECK(r.stats.mass_pruned == 0);
+
+  r.request.prune_weight = 0.9;  // a segment keeps its heaviest split, a step its heaviest mode
+  REQUIRE(r.run() == HGP_OK);
+  CHECK(r.result.n_components[0] == 1);
+  CHECK(r.result.n_components[1] == 1);
+  CHECK(r.weight(1, 0) == 1.0);
+  for (const double bad : {1.0, 2.0, std::nan("")}) {
+    r.request.prune_weight = bad;
+    CHECK(r.run() == HGP_ERR_BAD_REQUEST);
+  }
+}
+
 TEST_CASE("bad requests are refused before any work", "[lib][rollout]") {
   LoadedModel loaded(two_mode_spec());
   REQUIRE(loaded.status == HGP_OK);

@@ -15,6 +15,7 @@
 #include "hgp/clock.hpp"
 #include "hgp/hgp.h"
 #include "hgp/model_spec.hpp"
+#include "kernel_table.hpp"
 #include "model_view.hpp"
 
 namespace hgp_test {
@@ -31,6 +32,14 @@ struct AlignedBuffer {
   size_t size;
   uint8_t* data;
 };
+
+// The instruction-set paths this CPU runs, narrowest first (tests run each).
+inline std::vector<const hgp::KernelTable*> kernel_paths() {
+  std::vector<const hgp::KernelTable*> paths;
+  for (int p = 0; p < int(hgp::KernelPath::kCount); ++p)
+    if (const hgp::KernelTable* table = hgp::kernels_for(hgp::KernelPath(p))) paths.push_back(table);
+  return paths;
+}
 
 inline hgp::GpView gp_view(const hgp::GpSpec& g) {
   hgp::GpView v;

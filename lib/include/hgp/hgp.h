@@ -158,7 +158,16 @@ typedef struct hgp_rollout_request {
                                  the variance at the centre point, then the component cap
                                  halved down to 1 (one rung per step, as long as needed).
                                  Makes the result depend on timing. 0 (default) = off */
+  double prune_weight;      /* components lighter than this fraction of their step's mass
+                               are dropped, their mass added to stats.mass_pruned (each
+                               segment keeps its heaviest split, a step its heaviest
+                               component): 0 selects HGP_DEFAULT_PRUNE_WEIGHT, a negative
+                               value keeps every component (the paper's setting); < 1 */
 } hgp_rollout_request;
+
+/* Components lighter than this carry nothing a likelihood or a plot can see, but cost as
+ * much to propagate as the heaviest. */
+#define HGP_DEFAULT_PRUNE_WEIGHT 1e-6
 
 /* Fills a request with defaults (horizon 0, mode -1, seed 0, default UT). */
 void hgp_rollout_request_init(hgp_rollout_request* request);
@@ -191,7 +200,8 @@ typedef struct hgp_rollout_stats {
   int32_t steps_completed;      /* predicted steps (horizon unless deadline) */
   int32_t segments_max;         /* most components alive at any step */
   int32_t mc_samples;           /* guard samples per segment and step used */
-  double mass_pruned;           /* total mixture weight dropped by the segment cap */
+  double mass_pruned;           /* mixture weight dropped by the segment cap and prune_weight,
+                                   summed over steps (each step's share of its own mass) */
   double mass_not_in_table;     /* weight whose guard prediction was not an allowed transition */
   int32_t covariance_repairs;   /* covariances projected back to PSD */
   int32_t jitter_escalations;   /* Cholesky factorisations that needed added jitter */

@@ -1,0 +1,326 @@
+// gp_kernels.cpp - gp_predict's arithmetic (gp_predict.hpp), compiled once per
+// instruction set (kernel_table.hpp). Every operation is the same IEEE operation in
+// every lane and path (no FMA, fixed order), so all paths compute the same bits.
+#include <cstddef>
+
+#include "kernel_path.hpp"
+#include "simd.hpp"
+
+namespace hgp {
+namespace HGP_ISA_NAMESPACE {
+namespace {
+
+using simd::V;
+using simd::W;
+
+// 2^(j / 16), j = 0 .. 15, rounded to nearest (from 200-bit values; each within 0.5 ulp).
+alignas(64) constexpr double kExp2Sixteenths[16] = {
+    1.0,                1.0442737824274138, 1.0905077326652577, 1.1387886347566916,
+    1.189207115002721,  1.241857812073484,  1.2968395546510096, 1.3542555469368927,
+    1.4142135623730951, 1.4768261459394993, 1.5422108254079407, 1.6104903319492543,
+    1.681792830507429,  1.7562521603732995, 1.8340080864093424, 1.9152065613971474};
+
+// scale * exp(x) lane by lane for x <= 0, and 0 below -708 (where exp is below
+// 3.3e-308, so no subnormal ever reaches the solves); table[j] = scale * 2^(j / 16).
+// x = (16 a + j) ln(2) / 16 + r with |r| <= ln(2) / 32 (Cody-Waite with fdlibm's split of
+// ln 2; 16 a + j rounded to nearest by the 1.5 * 2^52 trick, which leaves it in the low
+// bits of the significand), then scale exp(x) = 2^a (t + t (exp(r) - 1)), t = table[j],
+// exp(r) - 1 by its Taylor polynomial of degree 7 (truncation < 2e-18 relative). Error
+// against the exact value (long double expl, 1.6e6 arguments): <= 1.04 ulp for scale 1,
+// <= 2.2 ulp with a scale; exactly scale at 0. Only IEEE multiplies and adds, so every
+// path computes the same bits. (Below -708 the intermediate values are garbage that the
+// final select discards; none is subnormal.)
+inline V scaled_exp_nonpositive(V x, const double* __restrict table) {
+  constexpr double kMin = -708.0, kSixteenLog2e = 16 * 1.4426950408889634074;
+  constexpr double kLn2HiBy16 = 6.93147180369123816490e-01 / 16;  // 32 significant bits
+  constexpr double kLn2LoBy16 = 1.90821492927058770002e-10 / 16;
+  constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52
+  const V k = x * kSixteenLog2e + kRound;
+  const V n = k - kRound;                             // 16 a + j, |n| <= 16340
+  const V r = (x - n * kLn2HiBy16) - n * kLn2LoBy16;  // n kLn2HiBy16 is exact
+  V p = r * (1.0 / 5040.0) + (1.0 / 720.0);
+  p = p * r + (1.0 / 120.0);
+  p = p * r + (1.0 / 24.0);
+  p = p * r + (1.0 / 6.0);
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  const V expm1_r = p * r;
+  const simd::VI bits = simd::bits(k);  // low bits: n in two's complement
+  const V t = simd::lookup16(table, simd::and_bits(bits, 15));
+  // 2^a from the exponent field: a = n >> 4 (the shift's top bits fall off in << 52).
+  const V two_to_a = simd::from_bits(simd::shift_left(simd::add_bits(simd::shift_right(bits, 4), 1023), 52));
+  return simd::zero_if_lt(x, simd::set1(kMin), (t * expm1_r + t) * two_to_a);
+}
+
+// Rows i0 .. i0 + R - 1 of the forward substitution for G vectors of points (x: the
+// first point's row 0, rows `stride` apart): R x G independent accumulators, so the
+// subtraction chains (one per row and vector) overlap and each loaded vector of
+// earlier rows serves R rows. Every row sums in ascending j exactly as the textbook
+// substitution, so the blocking changes no result.
+template <int G, int R>
+inline void solve_rows(const double* __restrict l, const double* __restrict inverse_diagonal, int m,
+                       int i0, double* __restrict x, int stride, V* __restrict nv) {
+  V acc[R][G];
+  #pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {
+    const double* xi = x + size_t(i0 + r) * stride;
+    #pragma GCC unroll 16
+    for (int g = 0; g < G; ++g) acc[r][g] = simd::load(xi + g * W);
+  }
+  for (int j = 0; j < i0; ++j) {
+    const double* xj = x + size_t(j) * stride;
+    const double* lj = l + size_t(j) * m + i0;  // L(i0 .. i0 + R - 1, j)
+    V y[G];
+    #pragma GCC unroll 16
+    for (int g = 0; g < G; ++g) y[g] = simd::load(xj + g * W);
+    #pragma GCC unroll 16
+    for (int r = 0; r < R; ++r) {
+      const double c = lj[r];
+      #pragma GCC unroll 16
+      for (int g = 0; g < G; ++g) acc[r][g] -= c * y[g];
+    }
+  }
+  #pragma GCC unroll 16
+  for (int r = 0; r < R; ++r) {  // the triangle inside the block, then the scaling by 1 / L(i, i)
+    #pragma GCC unroll 16
+    for (int s = 0; s < r; ++s) {
+      const double c = l[size_t(i0 + s) * m + i0 + r];
+      #pragma GCC unroll 16
+      for (int g = 0; g < G; ++g) acc[r][g] -= c * acc[s][g];
+    }
+    const double inverse = inverse_diagonal[i0 + r];
+    double* xi = x + size_t(i0 + r) * stride;
+    #pragma GCC unroll 16
+    for (int g = 0; g < G; ++g) {
+      acc[r][g] *= inverse;
+      simd::store(xi + g * W, acc[r][g]);
+      nv[g] += acc[r][g] * acc[r][g];
+    }
+  }
+}
+
+// Vector registers the solve's R x G accumulators may take (of 32 with AVX-512, else 16).
+constexpr int kAccumulators = W == 8 ? 16 : 8;
+
+// G vectors of rows of X starting at x: see solve_lower_rows.
+template <int G>
+void solve_lower_group(const double* l, const double* inverse_diagonal, int m, double* x, int stride,
+                       double* norm) {
+  constexpr int R = kAccumulators / G > 1 ? kAccumulators / G : 1;
+  V nv[G];
+  for (int g = 0; g < G; ++g) nv[g] = simd::load(norm + g * W);
+  int i0 = 0;
+  for (; i0 + R <= m; i0 += R) solve_rows<G, R>(l, inverse_diagonal, m, i0, x, stride, nv);
+  for (; i0 < m; ++i0) solve_rows<G, 1>(l, inverse_diagonal, m, i0, x, stride, nv);
+  for (int g = 0; g < G; ++g) simd::store(norm + g * W, nv[g]);
+}
+
+// X <- X L^-T in place for the first `rows` rows of X (P x m, column-major, P =
+// `padded` rows, 64-byte aligned columns) and L (m x m lower, column-major): for every
+// row x of X (one query point) the forward substitution L y = x with sums in ascending
+// j, vectorised across the points and blocked over the rows of L (see solve_rows); the
+// division by L(i, i) is a multiplication by its reciprocal (scratch: m doubles), which
+// keeps the division's latency out of the dependency chain from row to row and its
+// throughput (a fraction of the multiplier's) out of the loop. Adds |y|^2 of every row
+// to norm (P, aligned).
+void solve_lower_rows(const double* l, int m, double* x, int padded, int rows, double* norm,
+                      double* inverse_diagonal) {
+  if (rows <= 0) return;
+  for (int i = 0; i < m; ++i) inverse_diagonal[i] = 1.0 / l[size_t(i) * m + i];
+  constexpr int kGroup = 4;
+  int b = 0;
+  const int blocks = (rows + W - 1) / W;
+  const double* r = inverse_diagonal;
+  for (; b + kGroup <= blocks; b += kGroup)
+    solve_lower_group<kGroup>(l, r, m, x + b * W, padded, norm + b * W);
+  for (; b + 2 <= blocks; b += 2) solve_lower_group<2>(l, r, m, x + b * W, padded, norm + b * W);
+  for (; b < blocks; ++b) solve_lower_group<1>(l, r, m, x + b * W, padded, norm + b * W);
+}
+
+// kernel (P x m) += q (P x n_in) z (n_in x m), all column-major: each entry sums its
+// n_in products in ascending order onto what it holds. Tiles of JB columns x VB vectors
+// share the loaded vectors of q and the broadcast entries of z.
+template <int JB, int VB>
+inline void add_products_tile(const double* __restrict q, const double* __restrict z, int n_in,
+                              int padded, int j0, int v0, double* __restrict kernel) {
+  V acc[JB][VB];
+  for (int jb = 0; jb < JB; ++jb)
+    for (int vb = 0; vb < VB; ++vb) acc[jb][vb] = simd::load(kernel + size_t(j0 + jb) * padded + (v0 + vb) * W);
+  for (int i = 0; i < n_in; ++i) {
+    V qv[VB];
+    for (int vb = 0; vb < VB; ++vb) qv[vb] = simd::load(q + size_t(i) * padded + (v0 + vb) * W);
+    for (int jb = 0; jb < JB; ++jb) {
+      const double zij = z[size_t(j0 + jb) * n_in + i];
+      for (int vb = 0; vb < VB; ++vb) acc[jb][vb] += qv[vb] * zij;
+    }
+  }
+  for (int jb = 0; jb < JB; ++jb)
+    for (int vb = 0; vb < VB; ++vb) simd::store(kernel + size_t(j0 + jb) * padded + (v0 + vb) * W, acc[jb][vb]);
+}
+
+void add_products(const double* q, const double* z, int n_in, int padded, int m, double* kernel) {
+  constexpr int JB = 4, VB = 2;
+  const int vectors = padded / W;
+  int j0 = 0;
+  for (; j0 + JB <= m; j0 += JB) {
+    int v0 = 0;
+    for (; v0 + VB <= vectors; v0 += VB) add_products_tile<JB, VB>(q, z, n_in, padded, j0, v0, kernel);
+    for (; v0 < vectors; ++v0) add_products_tile<JB, 1>(q, z, n_in, padded, j0, v0, kernel);
+  }
+  for (; j0 < m; ++j0) {
+    int v0 = 0;
+    for (; v0 + VB <= vectors; v0 += VB) add_products_tile<1, VB>(q, z, n_in, padded, j0, v0, kernel);
+    for (; v0 < vectors; ++v0) add_products_tile<1, 1>(q, z, n_in, padded, j0, v0, kernel);
+  }
+}
+
+// row (P) = kernel (P x m) weights (m), the sum in ascending inducing point.
+void kernel_times_weights(const double* __restrict kernel, const double* __restrict weights, int padded,
+                          int m, double* __restrict row) {
+  for (int v = 0; v < padded; v += W) {
+    V acc = simd::zero();
+    for (int j = 0; j < m; ++j) acc += simd::load(kernel + size_t(j) * padded + v) * weights[j];
+    simd::store(row + v, acc);
+  }
+}
+
+// Queries minus the first (the centre: distances are translation invariant), as points x
+// n_in columns shared by all outputs; the padding rows are the centre itself (zero), so
+// they stay finite in the solves.
+void centre_queries(const double* queries, int n_in, int n_points, int padded, double* centred) {
+  for (int i = 0; i < n_in; ++i) {
+    double* column = centred + size_t(i) * padded;
+    for (int p = 0; p < n_points; ++p) column[p] = queries[size_t(p) * n_in + i] - queries[i];
+    for (int p = n_points; p < padded; ++p) column[p] = 0;
+  }
+}
+
+// s.kernel (P x m) = scale exp(-|D (x_p - z_j)|^2 / 2) with output d's lengthscales
+// (D = diag(1 / lengthscale)) and inducing inputs, from the centred queries in s.
+void kernel_of_output(const GpView& gp, int d, const double* centre, int padded, double scale,
+                      const GpPredictArrays& s) {
+  const int n_in = gp.n_in, m = gp.n_inducing;
+  const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
+  const double* inducing = gp.inducing + size_t(d) * n_in * m;
+  for (int i = 0; i < n_in; ++i) s.inverse_lengthscale[i] = 1.0 / lengthscale[i];
+  // -|D (q - c)|^2 / 2.
+  for (int p = 0; p < padded; ++p) s.query_half_norm[p] = 0;
+  for (int i = 0; i < n_in; ++i) {
+    const double a = s.inverse_lengthscale[i];
+    const double* column = s.centred_queries + size_t(i) * padded;
+    for (int p = 0; p < padded; ++p) {
+      const double t = column[p] * a;
+      s.query_half_norm[p] += t * t;
+    }
+  }
+  for (int p = 0; p < padded; ++p) s.query_half_norm[p] *= -0.5;
+  // D (z - c), its squared norms -> -|D (z - c)|^2 / 2, then D^2 (z - c).
+  for (int j = 0; j < m; ++j) {
+    double* zj = s.weighted_inducing + size_t(j) * n_in;
+    double norm = 0;
+    for (int i = 0; i < n_in; ++i) {
+      zj[i] = (inducing[size_t(j) * n_in + i] - centre[i]) * s.inverse_lengthscale[i];
+      norm += zj[i] * zj[i];
+    }
+    s.inducing_half_norm[j] = norm * -0.5;
+    for (int i = 0; i < n_in; ++i) zj[i] *= s.inverse_lengthscale[i];
+  }
+  // -d2 / 2 = (-|q|^2/2 - |z|^2/2) + q^T D^2 z (exactly -0.5 (|q|^2 + |z|^2 - 2 q.z)):
+  // the norms first, then the inner products added in ascending coordinate.
+  for (int j = 0; j < m; ++j) {
+    double* column = s.kernel + size_t(j) * padded;
+    const double hz = s.inducing_half_norm[j];
+    for (int p = 0; p < padded; ++p) column[p] = s.query_half_norm[p] + hz;
+  }
+  add_products(s.centred_queries, s.weighted_inducing, n_in, padded, m, s.kernel);
+  // k = scale exp(min(-d2 / 2, 0)) (a NaN distance counts as 0).
+  alignas(64) double table[16];
+  for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * scale;
+  for (size_t v = 0; v < size_t(padded) * m; v += W)
+    simd::store(s.kernel + v, scaled_exp_nonpositive(simd::min_zero_nan_zero(simd::load(s.kernel + v)), table));
+}
+
+// sum_p a[p] b[p] over `rows` (a multiple of 8) in 8 partial sums added in a fixed order,
+// so every vector width gives the same bits.
+inline double dot_in_eights(const double* __restrict a, const double* __restrict b, int rows) {
+  constexpr int kVectorsPerEight = 8 / W;
+  V part[kVectorsPerEight];
+  for (int v = 0; v < kVectorsPerEight; ++v) part[v] = simd::zero();
+  for (int p = 0; p < rows; p += 8)
+    for (int v = 0; v < kVectorsPerEight; ++v)
+      part[v] += simd::load(a + p + v * W) * simd::load(b + p + v * W);
+  alignas(64) double lanes[8];
+  for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
+  return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
+}
+
+}  // namespace
+
+void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded,
+                       bool include_noise, double* mean, double* variance, int n_var,
+                       const GpPredictArrays& s) {
+  const int n_out = gp.n_out, m = gp.n_inducing;
+  centre_queries(queries, gp.n_in, n_points, padded, s.centred_queries);
+  for (int d = 0; d < n_out; ++d) {
+    const double signal_var = gp.signal_var[d];
+    kernel_of_output(gp, d, queries, padded, signal_var, s);
+    kernel_times_weights(s.kernel, gp.weights + size_t(d) * m, padded, m, s.row);
+    for (int p = 0; p < n_points; ++p) mean[size_t(p) * n_out + d] = gp.output_mean[d] + s.row[p];
+
+    if (!variance || n_var == 0) continue;
+    for (int p = 0; p < padded; ++p) s.accumulator[p] = s.accumulator_w[p] = 0;
+    solve_lower_rows(gp.chol_kuu + size_t(d) * m * m, m, s.kernel, padded, n_var, s.accumulator,
+                     s.inverse_diagonal);  // V
+    solve_lower_rows(gp.chol_b + size_t(d) * m * m, m, s.kernel, padded, n_var, s.accumulator_w,
+                     s.inverse_diagonal);  // W
+    const double noise = include_noise ? gp.noise_var[d] : 0.0;
+    for (int p = 0; p < n_var; ++p) {
+      const double latent = signal_var - s.accumulator[p] + s.accumulator_w[p];
+      variance[size_t(p) * n_out + d] = (latent > 0 ? latent : 0.0) + noise;
+    }
+  }
+}
+
+void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_points, int padded,
+                              const double* weights, int n_var, bool include_noise, double* mean,
+                              double* expected_variance, const GpPredictArrays& s) {
+  const int n_out = gp.n_out, m = gp.n_inducing;
+  centre_queries(queries, gp.n_in, n_points, padded, s.centred_queries);
+  kernel_of_output(gp, 0, queries, padded, 1.0, s);  // the unit kernel c
+  for (int d = 0; d < n_out; ++d) {
+    kernel_times_weights(s.kernel, gp.shared_scaled_weights + size_t(d) * m, padded, m, s.row);
+    for (int p = 0; p < n_points; ++p) mean[size_t(p) * n_out + d] = gp.output_mean[d] + s.row[p];
+  }
+  if (!expected_variance) return;
+  double weight_sum = 0;
+  for (int p = 0; p < padded; ++p) {
+    s.point_weight[p] = p < n_var ? weights[p] : 0.0;
+    weight_sum += s.point_weight[p];
+  }
+  // v_p = L_0^-1 c(x_p) in place, for the points with a weight; the rest of the rows to
+  // a multiple of 8 keep finite kernel values, which their zero weights cancel.
+  for (int p = 0; p < padded; ++p) s.accumulator[p] = 0;
+  solve_lower_rows(gp.chol_kuu, m, s.kernel, padded, n_var, s.accumulator, s.inverse_diagonal);
+  const int rows = (n_var + 7) / 8 * 8;
+  for (int j = 0; j < m; ++j)
+    for (int p = 0; p < rows; ++p)
+      s.weighted_kernel[size_t(j) * padded + p] = s.point_weight[p] * s.kernel[size_t(j) * padded + p];
+  // G = sum_p w_p v_p v_p^T, lower triangle.
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j <= i; ++j)
+      s.gram[size_t(i) * m + j] =
+          dot_in_eights(s.weighted_kernel + size_t(i) * padded, s.kernel + size_t(j) * padded, rows);
+  for (int d = 0; d < n_out; ++d) {
+    const double* n_d = gp.shared_variance_form + size_t(d) * m * m;  // symmetric
+    double diagonal = 0, off_diagonal = 0;
+    for (int i = 0; i < m; ++i) {
+      diagonal += n_d[size_t(i) * m + i] * s.gram[size_t(i) * m + i];
+      for (int j = 0; j < i; ++j) off_diagonal += n_d[size_t(i) * m + j] * s.gram[size_t(i) * m + j];
+    }
+    const double latent = gp.signal_var[d] * weight_sum - (diagonal + 2 * off_diagonal);
+    expected_variance[d] = (latent > 0 ? latent : 0.0) + (include_noise ? gp.noise_var[d] : 0.0);
+  }
+}
+
+}  // namespace HGP_ISA_NAMESPACE
+}  // namespace hgp

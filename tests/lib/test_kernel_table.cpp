@@ -1,0 +1,93 @@
+// Tests of the instruction-set dispatch (kernel_table.hpp): the active path is the widest
+// the CPU runs (or HGP_ISA's), every path the CPU runs predicts the GP bit for bit like
+// the others and within 1e-12 of the direct equations, and hgp_build_info names the path.
+// (The guard's paths are checked against libsvm in test_guard_fast_path.cpp.)
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+
+#include "gp_predict.hpp"
+#include "gp_reference.hpp"
+#include "hgp/hgp.h"
+#include "kernel_table.hpp"
+#include "test_support.hpp"
+
+TEST_CASE("the active kernel path is the widest the CPU runs unless HGP_ISA asks for another",
+          "[lib][kernels]") {
+  const std::vector<const hgp::KernelTable*> paths = hgp_test::kernel_paths();
+  REQUIRE(!paths.empty());
+  const char* wanted = std::getenv("HGP_ISA");
+  if (!wanted || !*wanted) {
+    CHECK(&hgp::active_kernels() == paths.back());
+  } else {
+    bool runs = false;
+    for (const hgp::KernelTable* p : paths) runs |= std::strcmp(p->path, wanted) == 0;
+    if (runs) CHECK(std::string(hgp::active_kernels().path) == wanted);
+  }
+  const std::string info = hgp_build_info();
+  CHECK(info.find(std::string("kernels=") + hgp::active_kernels().path) != std::string::npos);
+#if defined(__x86_64__)
+  CHECK(hgp::kernels_for(hgp::KernelPath::kSse2) != nullptr);  // every x86-64 CPU
+#endif
+}
+
+TEST_CASE("every kernel path predicts the GP bit for bit alike and as the direct equations",
+          "[lib][kernels][gp]") {
+  // The arm's shape: 21 inputs, 14 outputs with their own lengthscales and inducing
+  // points, 43 sigma points (padding in every width), m = 37 (remainders in the blocking).
+  const int n_in = 21, n_out = 14, m = 37, points = 43;
+  std::mt19937_64 rng(91);
+  std::uniform_real_distribution<double> u(-1, 1);
+  hgp::GpSpec g;
+  g.n_in = n_in;
+  g.n_out = n_out;
+  g.n_inducing = m;
+  for (int d = 0; d < n_out; ++d) {
+    g.output_mean.push_back(u(rng));
+    g.signal_var.push_back(1.0 + 0.5 * u(rng));
+    g.noise_var.push_back(1e-3 * (2 + u(rng)));
+    for (int i = 0; i < n_in; ++i) g.lengthscale.push_back(1.5 + 0.7 * u(rng));
+  }
+  for (int k = 0; k < n_in * m * n_out; ++k) g.inducing.push_back(1.5 * u(rng));
+  for (int k = 0; k < m * n_out; ++k) g.weights.push_back(u(rng));
+  for (auto* factor : {&g.chol_kuu, &g.chol_b}) {
+    factor->assign(size_t(m) * m * n_out, 0.0);
+    for (int d = 0; d < n_out; ++d)
+      for (int c = 0; c < m; ++c)
+        for (int r = c; r < m; ++r)
+          (*factor)[size_t(d) * m * m + size_t(c) * m + r] = r == c ? 1.5 + 0.3 * u(rng) : 0.1 * u(rng);
+  }
+  const hgp::GpView view = hgp_test::gp_view(g);
+  std::vector<double> q(size_t(n_in) * points);
+  for (double& v : q) v = u(rng);
+  hgp_test::AlignedBuffer memory(hgp::gp_predict_scratch_bytes(n_in, m, points));
+  hgp::ScratchArena scratch(memory.data, memory.size);
+
+  std::vector<double> first_mean, first_var;
+  for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
+    INFO("kernel path " << path->path);
+    std::vector<double> mean(n_out * points), var(n_out * points);
+    REQUIRE(hgp::gp_predict_on(*path, view, q.data(), points, true, mean.data(), var.data(), scratch));
+    double worst_mean = 0, worst_var = 0;
+    for (int p = 0; p < points; ++p)
+      for (int d = 0; d < n_out; ++d) {
+        double dm, dv;
+        hgp_test::direct_gp_predict(view, q.data() + p * n_in, d, &dm, &dv);
+        worst_mean = std::fmax(worst_mean, std::fabs(mean[p * n_out + d] - dm) / (1 + std::fabs(dm)));
+        worst_var = std::fmax(worst_var, std::fabs(var[p * n_out + d] - g.noise_var[d] - dv) / g.signal_var[d]);
+      }
+    CHECK(worst_mean < 1e-12);
+    CHECK(worst_var < 1e-12);
+    if (first_mean.empty()) {
+      first_mean = mean;
+      first_var = var;
+    } else {
+      CHECK(mean == first_mean);  // no FMA, the same order in every lane: the same bits
+      CHECK(var == first_var);
+    }
+  }
+}
