@@ -69,6 +69,8 @@ void write_mixture_json(const RolloutResponse& r, std::ostream& out) {
               {"queue_us", r.queue_us},
               {"mc_samples", r.mc_samples},
               {"max_components", r.max_components},
+              {"mass_pruned", r.mass_pruned},
+              {"mass_not_in_table", r.mass_not_in_table},
               {"n_x", r.n_x},
               {"steps", steps}};
   out << doc.dump() << "\n";

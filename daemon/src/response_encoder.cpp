@@ -41,7 +41,7 @@ size_t max_response_bytes(int32_t n_x, int32_t max_horizon, int32_t max_componen
   const size_t n = size_t(n_x), steps = size_t(max_horizon) + 1;
   const size_t total = steps * size_t(max_components);
   const size_t fixed = 8 + 3 * 8 + 2 + wire_string_bytes(kMaxMessageLength) + 8 +
-                       wire_string_bytes(kMaxModelNameLength) + 2 * 8 + 2 * 4 + 3 * 4 + 4;
+                       wire_string_bytes(kMaxModelNameLength) + 2 * 8 + 2 * 4 + 2 * 8 + 3 * 4 + 4;
   return fixed + 4 * steps + total * (4 + 8 + 8 * n + 8 * (n * (n + 1) / 2));
 }
 
@@ -60,6 +60,8 @@ size_t encode_response(const ResponseHeader& h, const hgp_rollout_result* result
   out.i64(h.compute_us);
   out.i32(h.mc_samples);
   out.i32(h.max_components);
+  out.f64(h.mass_pruned);
+  out.f64(h.mass_not_in_table);
 
   const int32_t n = result ? result->n_x : 0;
   const int32_t steps = result ? result->steps_written : 0;

@@ -33,6 +33,8 @@ struct ResponseHeader {
   int64_t compute_us = 0;
   int32_t mc_samples = 0;
   int32_t max_components = 0;
+  double mass_pruned = 0;        // hgp_rollout_stats' two masses
+  double mass_not_in_table = 0;
 };
 
 constexpr size_t kMaxMessageLength = 255;     // longer messages are cut

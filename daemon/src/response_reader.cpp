@@ -38,6 +38,8 @@ bool read_response(const uint8_t* data, size_t size, RolloutResponse* out, std::
   out->compute_us = in.i64();
   out->mc_samples = in.i32();
   out->max_components = in.i32();
+  out->mass_pruned = in.f64();
+  out->mass_not_in_table = in.f64();
   out->n_x = in.i32();
   const int32_t n_steps = in.i32();
   const int32_t n_total = in.i32();

@@ -61,12 +61,17 @@ void Worker::run(RequestQueue* queue) {
 
 void Worker::reply(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
                    const char* message, const hgp_rollout_result* result, int64_t queue_us,
-                   int64_t compute_us, int mc_samples, int components) {
+                   int64_t compute_us, int mc_samples, int components,
+                   const hgp_rollout_stats* rollout_stats) {
   ResponseHeader h = header_for(slot.view.request_id, status, message, &model, stats_);
   h.queue_us = queue_us;
   h.compute_us = compute_us;
   h.mc_samples = mc_samples;
   h.max_components = components;
+  if (rollout_stats) {
+    h.mass_pruned = rollout_stats->mass_pruned;
+    h.mass_not_in_table = rollout_stats->mass_not_in_table;
+  }
   const size_t size = encode_response(h, result, reply_buffer_.data(), reply_buffer_.size());
   const char* channel = reinterpret_cast<const char*>(slot.bytes.data()) +
                         slot.view.reply_channel_offset;
@@ -205,7 +210,7 @@ void Worker::serve(const RequestSlot& slot) {
     }
   }
   reply(slot, *model, reply_status, reply_message, mixture, queue_us, compute_us, used_samples,
-        used_components);
+        used_components, mixture ? &rollout_stats : nullptr);
 }
 
 }  // namespace hgpd

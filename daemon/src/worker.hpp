@@ -38,7 +38,8 @@ class Worker {
  private:
   void reply(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
              const char* message, const hgp_rollout_result* result, int64_t queue_us,
-             int64_t compute_us, int mc_samples, int components);
+             int64_t compute_us, int mc_samples, int components,
+             const hgp_rollout_stats* rollout_stats = nullptr);
 
   WorkerOptions options_;
   RequestLimits limits_;

@@ -68,6 +68,8 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   h.model_checksum = 0xdeadbeef;
   h.model_name = "m";
   h.compute_us = 12;
+  h.mass_pruned = 3.5e-7;
+  h.mass_not_in_table = 0.25;
   const std::vector<uint8_t> bytes = encode(h, &fake.result);
   hgpd::RolloutResponse r;
   std::string error;
@@ -77,6 +79,8 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   CHECK(r.status == hgpd::ResponseStatus::kDegraded);
   CHECK(r.message == "fewer samples");
   CHECK(r.model_checksum == 0xdeadbeef);
+  CHECK(r.mass_pruned == 3.5e-7);
+  CHECK(r.mass_not_in_table == 0.25);
   REQUIRE(r.n_steps() == 3);
   CHECK(r.n_components == std::vector<int32_t>{1, 2, 3});
   size_t c = 0;
@@ -94,6 +98,8 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   REQUIRE(generated.decode(bytes.data(), 0, int(bytes.size())) == int(bytes.size()));
   CHECK(generated.n_total == 6);
   CHECK(generated.n_cov == 6);
+  CHECK(generated.mass_pruned == 3.5e-7);
+  CHECK(generated.mass_not_in_table == 0.25);
   CHECK(generated.cov[5][5] == fake.covs[size_t(2 * 4 + 2) * 9 + 8]);
 }
 
