@@ -158,9 +158,10 @@ inline void add_products_tile(const double* __restrict q, const double* __restri
     for (int vb = 0; vb < VB; ++vb) simd::store(kernel + size_t(j0 + jb) * padded + (v0 + vb) * W, acc[jb][vb]);
 }
 
-void add_products(const double* q, const double* z, int n_in, int padded, int m, double* kernel) {
+// The first `rows` rows (a multiple of 8) of kernel (P x m) += q z.
+void add_products(const double* q, const double* z, int n_in, int padded, int rows, int m, double* kernel) {
   constexpr int JB = 4, VB = 2;
-  const int vectors = padded / W;
+  const int vectors = rows / W;
   int j0 = 0;
   for (; j0 + JB <= m; j0 += JB) {
     int v0 = 0;
@@ -186,24 +187,31 @@ void kernel_times_weights(const double* __restrict kernel, const double* __restr
 
 // Queries minus the first (the centre: distances are translation invariant), as points x
 // n_in columns shared by all outputs; the padding rows are the centre itself (zero), so
-// they stay finite in the solves.
-void centre_queries(const double* queries, int n_in, int n_points, int padded, double* centred) {
+// they stay finite in the solves. With pairs > 0 the queries are a UT's sigma points
+// (centre, centre + delta_1..pairs, centre - delta_1..pairs) and the minus rows are the
+// plus rows negated exactly, which kernel_of_output uses.
+void centre_queries(const double* queries, int n_in, int n_points, int padded, int pairs, double* centred) {
   for (int i = 0; i < n_in; ++i) {
     double* column = centred + size_t(i) * padded;
-    for (int p = 0; p < n_points; ++p) column[p] = queries[size_t(p) * n_in + i] - queries[i];
+    for (int p = 0; p < n_points; ++p)
+      column[p] = pairs > 0 && p > pairs ? -column[p - pairs] : queries[size_t(p) * n_in + i] - queries[i];
     for (int p = n_points; p < padded; ++p) column[p] = 0;
   }
 }
 
 // s.kernel (P x m) = scale exp(-|D (x_p - z_j)|^2 / 2) with output d's lengthscales
 // (D = diag(1 / lengthscale)) and inducing inputs, from the centred queries in s.
-void kernel_of_output(const GpView& gp, int d, const double* centre, int padded, double scale,
-                      const GpPredictArrays& s) {
+// -|D (x - z)|^2 / 2 = (-|D q|^2 / 2 - |D z'|^2 / 2) + q^T D^2 z' with q = x - c, z' = z - c;
+// the inner products come from one GEMM over the points, or with `pairs` (centre_queries)
+// over the centre and plus rows only: a minus row's inner products are the negated ones
+// of its plus row.
+void kernel_of_output(const GpView& gp, int d, const double* centre, int padded, int pairs,
+                      double scale, const GpPredictArrays& s) {
   const int n_in = gp.n_in, m = gp.n_inducing;
   const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
   const double* inducing = gp.inducing + size_t(d) * n_in * m;
   for (int i = 0; i < n_in; ++i) s.inverse_lengthscale[i] = 1.0 / lengthscale[i];
-  // -|D (q - c)|^2 / 2.
+  // -|D q|^2 / 2.
   for (int p = 0; p < padded; ++p) s.query_half_norm[p] = 0;
   for (int i = 0; i < n_in; ++i) {
     const double a = s.inverse_lengthscale[i];
@@ -214,7 +222,7 @@ void kernel_of_output(const GpView& gp, int d, const double* centre, int padded,
     }
   }
   for (int p = 0; p < padded; ++p) s.query_half_norm[p] *= -0.5;
-  // D (z - c), its squared norms -> -|D (z - c)|^2 / 2, then D^2 (z - c).
+  // D z', its squared norms -> -|D z'|^2 / 2, then D^2 z'.
   for (int j = 0; j < m; ++j) {
     double* zj = s.weighted_inducing + size_t(j) * n_in;
     double norm = 0;
@@ -225,14 +233,23 @@ void kernel_of_output(const GpView& gp, int d, const double* centre, int padded,
     s.inducing_half_norm[j] = norm * -0.5;
     for (int i = 0; i < n_in; ++i) zj[i] *= s.inverse_lengthscale[i];
   }
-  // -d2 / 2 = (-|q|^2/2 - |z|^2/2) + q^T D^2 z (exactly -0.5 (|q|^2 + |z|^2 - 2 q.z)):
-  // the norms first, then the inner products added in ascending coordinate.
+  const int rows = pairs > 0 ? (pairs + 1 + 7) / 8 * 8 : padded;  // of the GEMM
+  for (int j = 0; j < m; ++j) {
+    double* column = s.kernel + size_t(j) * padded;
+    for (int p = 0; p < rows; ++p) column[p] = 0;
+  }
+  add_products(s.centred_queries, s.weighted_inducing, n_in, padded, rows, m, s.kernel);
   for (int j = 0; j < m; ++j) {
     double* column = s.kernel + size_t(j) * padded;
     const double hz = s.inducing_half_norm[j];
-    for (int p = 0; p < padded; ++p) column[p] = s.query_half_norm[p] + hz;
+    if (pairs > 0) {
+      for (int p = pairs + 1; p <= 2 * pairs; ++p) column[p] = (s.query_half_norm[p] + hz) - column[p - pairs];
+      for (int p = 0; p <= pairs; ++p) column[p] = (s.query_half_norm[p] + hz) + column[p];
+      for (int p = 2 * pairs + 1; p < padded; ++p) column[p] = s.query_half_norm[p] + hz;  // the centre
+    } else {
+      for (int p = 0; p < padded; ++p) column[p] = (s.query_half_norm[p] + hz) + column[p];
+    }
   }
-  add_products(s.centred_queries, s.weighted_inducing, n_in, padded, m, s.kernel);
   // k = scale exp(min(-d2 / 2, 0)) (a NaN distance counts as 0).
   alignas(64) double table[16];
   for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * scale;
@@ -256,14 +273,14 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
 
 }  // namespace
 
-void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded,
+void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded, int pairs,
                        bool include_noise, double* mean, double* variance, int n_var,
                        const GpPredictArrays& s) {
   const int n_out = gp.n_out, m = gp.n_inducing;
-  centre_queries(queries, gp.n_in, n_points, padded, s.centred_queries);
+  centre_queries(queries, gp.n_in, n_points, padded, pairs, s.centred_queries);
   for (int d = 0; d < n_out; ++d) {
     const double signal_var = gp.signal_var[d];
-    kernel_of_output(gp, d, queries, padded, signal_var, s);
+    kernel_of_output(gp, d, queries, padded, pairs, signal_var, s);
     kernel_times_weights(s.kernel, gp.weights + size_t(d) * m, padded, m, s.row);
     for (int p = 0; p < n_points; ++p) mean[size_t(p) * n_out + d] = gp.output_mean[d] + s.row[p];
 
@@ -282,11 +299,11 @@ void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, in
 }
 
 void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_points, int padded,
-                              const double* weights, int n_var, bool include_noise, double* mean,
-                              double* expected_variance, const GpPredictArrays& s) {
+                              int pairs, const double* weights, int n_var, bool include_noise,
+                              double* mean, double* expected_variance, const GpPredictArrays& s) {
   const int n_out = gp.n_out, m = gp.n_inducing;
-  centre_queries(queries, gp.n_in, n_points, padded, s.centred_queries);
-  kernel_of_output(gp, 0, queries, padded, 1.0, s);  // the unit kernel c
+  centre_queries(queries, gp.n_in, n_points, padded, pairs, s.centred_queries);
+  kernel_of_output(gp, 0, queries, padded, pairs, 1.0, s);  // the unit kernel c
   for (int d = 0; d < n_out; ++d) {
     kernel_times_weights(s.kernel, gp.shared_scaled_weights + size_t(d) * m, padded, m, s.row);
     for (int p = 0; p < n_points; ++p) mean[size_t(p) * n_out + d] = gp.output_mean[d] + s.row[p];

@@ -61,20 +61,21 @@ bool gp_predict_on(const KernelTable& kernels, const GpView& gp, const double* q
   ScratchScope scope(scratch);
   GpPredictArrays arrays;
   if (!push_arrays(scratch, gp.n_in, gp.n_inducing, padded, &arrays)) return false;
-  kernels.gp_predict(gp, queries, n_points, padded, include_noise, mean, variance, n_var, arrays);
+  kernels.gp_predict(gp, queries, n_points, padded, 0, include_noise, mean, variance, n_var, arrays);
   return true;
 }
 
-bool gp_predict_expected(const GpView& gp, const double* queries, int n_points,
+bool gp_predict_expected(const GpView& gp, const double* queries, int n_points, int sigma_pairs,
                          const double* weights, bool include_noise, double* mean,
                          double* expected_variance, ScratchArena& scratch) {
-  return gp_predict_expected_on(active_kernels(), gp, queries, n_points, weights, include_noise,
-                                mean, expected_variance, scratch);
+  return gp_predict_expected_on(active_kernels(), gp, queries, n_points, sigma_pairs, weights,
+                                include_noise, mean, expected_variance, scratch);
 }
 
 bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const double* queries,
-                            int n_points, const double* weights, bool include_noise, double* mean,
-                            double* expected_variance, ScratchArena& scratch) {
+                            int n_points, int sigma_pairs, const double* weights, bool include_noise,
+                            double* mean, double* expected_variance, ScratchArena& scratch) {
+  if (sigma_pairs > 0 && n_points != 2 * sigma_pairs + 1) sigma_pairs = 0;
   int n_var = n_points;  // the points up to the last with a weight
   while (n_var > 0 && weights[n_var - 1] == 0) --n_var;
   const int padded = padded_points(n_points);
@@ -82,13 +83,14 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
   GpPredictArrays arrays;
   if (!push_arrays(scratch, gp.n_in, gp.n_inducing, padded, &arrays)) return false;
   if (gp.shared_variance_form) {
-    kernels.gp_predict_shared(gp, queries, n_points, padded, weights, n_var, include_noise, mean,
-                              expected_variance, arrays);
+    kernels.gp_predict_shared(gp, queries, n_points, padded, sigma_pairs, weights, n_var,
+                              include_noise, mean, expected_variance, arrays);
     return true;
   }
   double* variance = scratch.push<double>(size_t(gp.n_out) * n_points);
   if (!variance) return false;
-  kernels.gp_predict(gp, queries, n_points, padded, include_noise, mean, variance, n_var, arrays);
+  kernels.gp_predict(gp, queries, n_points, padded, sigma_pairs, include_noise, mean, variance,
+                     n_var, arrays);
   // The UT's weights (w_0, w, w, ...) as ut_expectation groups them: w_0 v_0 + w sum v_p.
   bool ut_like = true;
   for (int p = 2; p < n_var; ++p) ut_like &= weights[p] == weights[1];

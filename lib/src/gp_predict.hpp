@@ -52,12 +52,16 @@ bool gp_predict_on(const KernelTable& kernels, const GpView& gp, const double* q
 // 1, 0, 0, ...). A GP with a shared kernel (shared_kernel.hpp) takes one solve per point
 // and one Gram matrix for all outputs, and clamps the expected latent variance at 0;
 // otherwise each point's variance is computed and clamped as gp_predict does.
-bool gp_predict_expected(const GpView& gp, const double* queries, int n_points,
+// sigma_pairs > 0 says the queries are a UT's sigma points (centre, centre + delta_i,
+// centre - delta_i, i = 1..sigma_pairs, ut_sigma_points' order): the kernel is evaluated
+// at centre -+ delta_i exactly symmetric, which halves its inner products (and differs
+// from the minus points as given by their rounding, ~1 ulp).
+bool gp_predict_expected(const GpView& gp, const double* queries, int n_points, int sigma_pairs,
                          const double* weights, bool include_noise, double* mean,
                          double* expected_variance, ScratchArena& scratch);
 bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const double* queries,
-                            int n_points, const double* weights, bool include_noise, double* mean,
-                            double* expected_variance, ScratchArena& scratch);
+                            int n_points, int sigma_pairs, const double* weights, bool include_noise,
+                            double* mean, double* expected_variance, ScratchArena& scratch);
 
 // Floating-point operations of one gp_predict call, counted analytically (a multiply-
 // add is 2, an exp 1): for the benchmark's GFLOP/s.

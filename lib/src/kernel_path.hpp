@@ -11,11 +11,11 @@
 namespace hgp {
 namespace HGP_ISA_NAMESPACE {
 
-void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded,
+void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded, int pairs,
                        bool include_noise, double* mean, double* variance, int n_variance_points,
                        const GpPredictArrays& scratch);
 void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_points, int padded,
-                              const double* weights, int n_variance_points, bool include_noise,
+                              int pairs, const double* weights, int n_variance_points, bool include_noise,
                               double* mean, double* expected_variance, const GpPredictArrays& scratch);
 void guard_fast_block(const SvmView& svm, const GuardFastBlock& block, const double* points, int count);
 void guard_exp2(const double* arguments, double* values, int n);

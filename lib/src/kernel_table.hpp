@@ -62,14 +62,15 @@ struct GuardFastBlock {
 
 struct KernelTable {
   const char* path;  // "avx512", "avx2", "sse2" or "scalar": the vectors it was compiled for
-  // gp_predict's work after the scratch is laid out (gp_predict.hpp has the contract).
-  void (*gp_predict)(const GpView& gp, const double* queries, int n_points, int padded,
+  // gp_predict's work after the scratch is laid out (gp_predict.hpp has the contract);
+  // pairs > 0: the queries are a UT's 2 pairs + 1 sigma points (gp_predict_expected).
+  void (*gp_predict)(const GpView& gp, const double* queries, int n_points, int padded, int pairs,
                      bool include_noise, double* mean, double* variance, int n_variance_points,
                      const GpPredictArrays& scratch);
   // Means at every point and the weighted sum of the predictive variances of a GP with
   // a shared kernel (gp_predict.hpp: gp_predict_expected).
   void (*gp_predict_shared)(const GpView& gp, const double* queries, int n_points, int padded,
-                            const double* weights, int n_variance_points, bool include_noise,
+                            int pairs, const double* weights, int n_variance_points, bool include_noise,
                             double* mean, double* expected_variance,
                             const GpPredictArrays& scratch);
   // One fast-path block of `count` <= kGuardChunk raw points (n_in x count): lanes beyond

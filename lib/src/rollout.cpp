@@ -289,7 +289,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
                            : model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]];
   // The variance's UT expectation, or its value at the centre (sigma point 0).
   const double* weights = centre_variance ? a.centre_point_weight : a.ut_point_weight;
-  if (!gp_predict_expected(gp, a.sigma_points, n_points, weights, true, a.gp_mean, a.expected_var,
+  if (!gp_predict_expected(gp, a.sigma_points, n_points, d, weights, true, a.gp_mean, a.expected_var,
                            ws.scratch))
     return HGP_ERR_NUMERICAL;
   flops += gp_predict_expected_flops(gp, n_points, centre_variance ? 1 : n_points);

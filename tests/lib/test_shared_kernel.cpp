@@ -101,7 +101,7 @@ TEST_CASE("a shared kernel is recognised only when every output has the same len
   CHECK_FALSE(hgp::has_shared_kernel(hgp_test::gp_view(one)));  // nothing to share
 }
 
-TEST_CASE("the shared-kernel variance expectation equals the per-point evaluation, also where it cancels",
+TEST_CASE("the shared-kernel and symmetric-pair variance expectations equal the per-point evaluation, also where it cancels",
           "[lib][gp][shared]") {
   const int n_in = 5, n_out = 6;
   for (const int m : {24, 0}) {  // VFE with 24 inducing points; exact on 40 points
@@ -128,17 +128,24 @@ TEST_CASE("the shared-kernel variance expectation equals the per-point evaluatio
       for (int p = 0; p < points; ++p) weights[p] = p == 0 ? ut.mean_centre : ut.other;
       centre_only[0] = 1;
       for (const std::vector<double>* w : {&weights, &centre_only}) {
-        std::vector<double> mean_a(n_out * points), mean_b(n_out * points), var_a(n_out), var_b(n_out);
-        REQUIRE(hgp::gp_predict_expected(shared, q.data(), points, w->data(), true, mean_a.data(),
-                                         var_a.data(), scratch));
-        REQUIRE(hgp::gp_predict_expected(per_output, q.data(), points, w->data(), true, mean_b.data(),
-                                         var_b.data(), scratch));
-        for (int d = 0; d < n_out; ++d) {
-          worst_var = std::fmax(worst_var, std::fabs(var_a[d] - var_b[d]) / spec.signal_var[d]);
-          for (int p = 0; p < points; ++p)
-            worst_mean = std::fmax(worst_mean, std::fabs(mean_a[p * n_out + d] - mean_b[p * n_out + d]) /
-                                                   (1 + std::fabs(mean_b[p * n_out + d])));
-        }
+        // The reference: every point as given, each output on its own (two solves per
+        // point and output); against it the shared path and the per-output path, each
+        // with the sigma points as given and as symmetric pairs.
+        std::vector<double> mean_ref(n_out * points), var_ref(n_out);
+        REQUIRE(hgp::gp_predict_expected(per_output, q.data(), points, 0, w->data(), true, mean_ref.data(),
+                                         var_ref.data(), scratch));
+        for (const hgp::GpView* view : {&shared, &per_output})
+          for (const int pairs : {0, n_in}) {
+            std::vector<double> mean(n_out * points), var(n_out);
+            REQUIRE(hgp::gp_predict_expected(*view, q.data(), points, pairs, w->data(), true, mean.data(),
+                                             var.data(), scratch));
+            for (int d = 0; d < n_out; ++d) {
+              worst_var = std::fmax(worst_var, std::fabs(var[d] - var_ref[d]) / spec.signal_var[d]);
+              for (int p = 0; p < points; ++p)
+                worst_mean = std::fmax(worst_mean, std::fabs(mean[p * n_out + d] - mean_ref[p * n_out + d]) /
+                                                       (1 + std::fabs(mean_ref[p * n_out + d])));
+            }
+          }
       }
     }
     INFO("worst |dvar| / signal_var " << worst_var << ", worst |dmean| / (1 + |mean|) " << worst_mean);
@@ -163,7 +170,7 @@ TEST_CASE("every kernel path computes the shared-kernel expectation bit for bit 
   for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
     INFO("kernel path " << path->path);
     std::vector<double> mean(n_out * points), var(n_out);
-    REQUIRE(hgp::gp_predict_expected_on(*path, view, q.data(), points, weights.data(), true, mean.data(),
+    REQUIRE(hgp::gp_predict_expected_on(*path, view, q.data(), points, n_in, weights.data(), true, mean.data(),
                                         var.data(), scratch));
     CHECK(scratch.high_water() <= hgp::gp_predict_scratch_bytes(n_in, spec.n_inducing, points, n_out));
     if (first_mean.empty()) {
