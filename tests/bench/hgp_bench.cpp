@@ -2,6 +2,7 @@
 //   hgp-bench rollout [--rollouts N] [--horizon T] [--samples N] [--segments S] [--seed S]
 //   hgp-bench guard   [--points N] [--model M]
 //   hgp-bench gp      [--repeats N] [--model M]
+//   hgp-bench samples [--repeats N]
 // Single thread, pinned to one core. Prints hgp_build_info() first so every figure
 // says which build produced it. FLOP counts are analytic (gp_predict_flops,
 // svm_flops_per_point): a multiply-add counts 2, an exp 1.
@@ -37,6 +38,7 @@
 
 namespace hgp_bench {
 int bench_daemon(int argc, char** argv);  // bench_daemon.cpp
+int bench_samples(int argc, char** argv);  // bench_samples.cpp
 }
 
 namespace {
@@ -52,7 +54,7 @@ double seconds_since(Clock::time_point start) {
 
 void usage(FILE* out) {
   std::fprintf(out,
-               "usage: hgp-bench rollout|guard|gp|daemon [options]\n"
+               "usage: hgp-bench rollout|guard|gp|samples|daemon [options]\n"
                "  rollout  synthetic arm-size model (n_x 14, n_u 7, 8 modes, 12 transitions,\n"
                "           64 inducing points, 400 support vectors): per-rollout latency\n"
                "           --rollouts N (200) --horizon T (100) --samples N (210)\n"
@@ -64,6 +66,8 @@ void usage(FILE* out) {
                "  gp       batched sparse GP vs a dense exact evaluation\n"
                "           --repeats N (2000)\n"
                "           --model M: every GP of a model file vs the direct evaluation of its equations\n"
+               "  samples  standard normals and policy samples of a segment step, arm size\n"
+               "           --repeats N (3000)\n"
                "  daemon   hgpd end to end over LCM (hgp-bench daemon --help)\n"
                "  --help   this text\n");
 }
@@ -644,6 +648,7 @@ int main(int argc, char** argv) {
   if (command == "rollout") return bench_rollout(argc, argv);
   if (command == "guard") return bench_guard(argc, argv);
   if (command == "gp") return bench_gp(argc, argv);
-  std::fprintf(stderr, "hgp-bench: unknown subcommand '%s' (rollout, guard, gp, daemon)\n", command.c_str());
+  if (command == "samples") return hgp_bench::bench_samples(argc, argv);
+  std::fprintf(stderr, "hgp-bench: unknown subcommand '%s' (rollout, guard, gp, samples, daemon)\n", command.c_str());
   return 2;
 }
