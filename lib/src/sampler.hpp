@@ -20,8 +20,10 @@ class Rng {
   uint64_t next_u64();
   // Uniform in the open interval (0, 1), 53 random bits.
   double uniform_open();
-  // n independent standard normals (Marsaglia's polar method; pairs, no cached spare,
-  // so a call's output depends only on the generator state).
+  // n independent standard normals by the ziggurat (ziggurat.hpp). Each normal takes one
+  // word (a few more in about 1.2 % of draws) and nothing is cached, so the output
+  // depends only on the generator state and calls concatenate: normals(out, n) then
+  // normals(out + n, m) gives exactly what normals(out, n + m) gives.
   void normals(double* out, size_t n);
 
  private:
