@@ -1,6 +1,8 @@
 // policy.cpp - linear Gaussian policy: actions and the joint p(x, u).
 #include "policy.hpp"
 
+#include <cmath>
+
 #include "gaussian_merge.hpp"
 
 namespace hgp {
@@ -65,6 +67,21 @@ void policy_joint_exact(const PolicyStep& step, const double* x_mean, const doub
       joint_cov[(n_x + r) * d + n_x + s] = value;
     }
   }
+}
+
+bool policy_clip_inactive(const PolicyStep& step, const double* joint_mean, const double* joint_cov,
+                          double n_sigma) {
+  if (!step.clipped()) return true;
+  const int n_x = step.n_x, d = n_x + step.n_u;
+  for (int r = 0; r < step.n_u; ++r) {
+    const int i = n_x + r;
+    const double var = joint_cov[size_t(i) * d + i];
+    if (!(var >= 0)) return false;
+    const double margin = n_sigma * std::sqrt(var), mean = joint_mean[i];
+    if (step.u_min && !(step.u_min[r] < mean - margin)) return false;
+    if (step.u_max && !(mean + margin < step.u_max[r])) return false;
+  }
+  return true;
 }
 
 void policy_joint_unscented(const PolicyStep& step, const UtWeights& weights,

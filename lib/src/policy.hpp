@@ -30,6 +30,16 @@ void policy_action(const PolicyStep& step, const double* x, const double* e, dou
 void policy_joint_exact(const PolicyStep& step, const double* x_mean, const double* x_cov,
                         double* joint_mean, double* joint_cov);
 
+// True when the clip cannot act, to n_sigma standard deviations: for every action r with
+// a bound, the unclipped joint's u marginal (joint_mean, joint_cov from policy_joint_exact,
+// n_xu x n_xu) has u_min[r] < mean - n_sigma sd and mean + n_sigma sd < u_max[r]. Then the
+// clipped and unclipped joints differ by far less than any sampling error (n_sigma = 8:
+// a bound is crossed with probability below 6.3e-16 per side) and the exact joint may
+// replace the UT through the clip. True without bounds; false for a NaN or negative
+// variance, and for a zero-variance coordinate at a bound.
+bool policy_clip_inactive(const PolicyStep& step, const double* joint_mean, const double* joint_cov,
+                          double n_sigma);
+
 // Joint through the clip by the unscented transform over z = (x, e) ~
 // N([mu; 0], blockdiag(P, S)): sigma points of z mapped to (x, clip(K x + k + e)).
 // x_factor (n_x x n_x) and noise_factor (n_u x n_u) are lower factors of P and S.

@@ -1,5 +1,6 @@
 // Tests of the linear Gaussian policy: time indexing, clipping, the exact joint
-// p(x, u), and the UT joint through the clip against Monte Carlo.
+// p(x, u), the UT joint through the clip against Monte Carlo,
+// and when the clip may be skipped.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
@@ -101,4 +102,77 @@ TEST_CASE("clipped joint by UT matches Monte Carlo of the clipped policy", "[lib
   CHECK((jm - m).cwiseAbs().maxCoeff() < 0.02);
   CHECK((jc - mc_cov).cwiseAbs().maxCoeff() < 0.1 * mc_cov.cwiseAbs().maxCoeff());
   CHECK(jc.block(0, 0, 2, 2).isApprox(P, 1e-12));  // x block untouched by the clip
+}
+
+namespace {
+
+// A random policy of the given size with its exact joint at a random p(x).
+struct RandomPolicy {
+  RandomPolicy(int n_x_, int n_u_, uint64_t seed) : n_x(n_x_), n_u(n_u_), K(n_u_, n_x_), k(n_u_), S(n_u_, n_u_),
+      mu(n_x_), P(n_x_, n_x_), lx(n_x_, n_x_), ls(n_u_, n_u_), lo(n_u_), hi(n_u_) {
+    hgp::Rng rng(seed, 0);
+    rng.normals(K.data(), K.size());
+    rng.normals(k.data(), n_u);
+    rng.normals(mu.data(), n_x);
+    rng.normals(lx.data(), lx.size());
+    rng.normals(ls.data(), ls.size());
+    lx = Eigen::MatrixXd(lx.triangularView<Eigen::Lower>()) * 0.3;
+    ls = Eigen::MatrixXd(ls.triangularView<Eigen::Lower>()) * 0.3;
+    P = lx * lx.transpose();
+    S = ls * ls.transpose();
+    lo.setConstant(-1e9);
+    hi.setConstant(1e9);
+  }
+  hgp::PolicyStep step(bool lower, bool upper) {
+    policy = hgp_policy{1, K.data(), k.data(), S.data(), lower ? lo.data() : nullptr, upper ? hi.data() : nullptr};
+    return hgp::policy_step(policy, n_x, n_u, 0);
+  }
+  int n_x, n_u;
+  RowMajor K;
+  Eigen::VectorXd k;
+  Eigen::MatrixXd S;
+  Eigen::VectorXd mu;
+  Eigen::MatrixXd P, lx, ls;
+  Eigen::VectorXd lo, hi;
+  hgp_policy policy{};
+};
+
+}  // namespace
+
+TEST_CASE("the clip is inactive only with every bound beyond n_sigma sd of the unclipped u", "[lib][policy]") {
+  RandomPolicy p(4, 3, 31);
+  const int d = 7;
+  Eigen::VectorXd jm(d);
+  Eigen::MatrixXd jc(d, d);
+  hgp::policy_joint_exact(p.step(false, false), p.mu.data(), p.P.data(), jm.data(), jc.data());
+  const double n_sigma = 8;
+  CHECK(hgp::policy_clip_inactive(p.step(false, false), jm.data(), jc.data(), n_sigma));  // no bounds
+  CHECK(hgp::policy_clip_inactive(p.step(true, true), jm.data(), jc.data(), n_sigma));    // far away
+  const int r = 1, i = p.n_x + r;  // action r is joint coordinate n_x + r
+  const double mean = jm(i), sd = std::sqrt(jc(i, i));
+  REQUIRE(sd > 0.01);
+  for (const bool lower : {true, false}) {
+    double& bound = lower ? p.lo(r) : p.hi(r);
+    const double side = lower ? -1 : 1;
+    bound = mean + side * 7.9 * sd;  // within 8 sd: the clip may act
+    CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), jc.data(), n_sigma));
+    CHECK_FALSE(hgp::policy_clip_inactive(p.step(lower, !lower), jm.data(), jc.data(), n_sigma));
+    CHECK(hgp::policy_clip_inactive(p.step(!lower, lower), jm.data(), jc.data(), n_sigma));  // the other side only
+    bound = mean + side * 8.1 * sd;
+    CHECK(hgp::policy_clip_inactive(p.step(true, true), jm.data(), jc.data(), n_sigma));
+    bound = side * 1e9;
+  }
+  // A coordinate without spread exactly at its bound: the clip is on its edge.
+  Eigen::MatrixXd degenerate = jc;
+  degenerate.row(i).setZero();
+  degenerate.col(i).setZero();
+  p.hi(r) = mean;
+  CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
+  p.hi(r) = std::nextafter(mean, INFINITY);
+  CHECK(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
+  // A broken variance proves nothing.
+  degenerate(i, i) = std::nan("");
+  CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
+  degenerate(i, i) = -1e-300;
+  CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
 }
