@@ -84,6 +84,125 @@ bool policy_clip_inactive(const PolicyStep& step, const double* joint_mean, cons
   return true;
 }
 
+namespace {
+
+// v = L z for lower-triangular L (n x n, column-major), column by column: each v_r
+// receives L[c][r] z[c] in the order c = 0..r, as the row-by-row loop adds them.
+void lower_product(int n, const double* factor, const double* z, double* v) {
+  for (int r = 0; r < n; ++r) v[r] = 0;
+  for (int c = 0; c < n; ++c) {
+    const double* column = factor + size_t(c) * n;
+    const double zc = z[c];
+    for (int r = c; r < n; ++r) v[r] += column[r] * zc;
+  }
+}
+
+// kPairs antithetic pairs at once, vectorised across the pairs' samples: the block's
+// normals and x are transposed into stack scratch so that each multiply-add of the
+// triangular and gain products is one lane of a two-lane vector (GCC's generic vectors:
+// SSE2 on x86-64, and lane by lane IEEE, so the same bits as the scalar loop). Written
+// as plain loops GCC vectorises the wrong loop (in-order reductions over c).
+// Slots 0..kPairs-1 are the plus samples 0, 2, ..., slots kPairs.. the minus samples 1, 3, ...
+typedef double Lanes __attribute__((vector_size(16)));
+constexpr int kPairs = 8, kBlock = 2 * kPairs, kPairLanes = kPairs / 2, kBlockLanes = kBlock / 2;
+constexpr int kScratchLanes = 1024;  // 16 KB of stack; the arm needs 3 KB
+
+bool block_fits(int n_x, int n_u) {
+  return size_t(n_x + n_u) * kPairLanes + size_t(n_x) * kBlockLanes <= size_t(kScratchLanes);
+}
+
+inline Lanes broadcast(double value) { return Lanes{value, value}; }
+
+void draw_block(const PolicyStep& step, const double* x_mean, const double* x_factor,
+                const double* noise_factor, const double* normals, double* samples) {
+  const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;
+  Lanes scratch[kScratchLanes];
+  Lanes* zt = scratch;                          // (d x kPairLanes): pair j's z[c] in zt[c][j / 2][j % 2]
+  Lanes* xt = scratch + size_t(d) * kPairLanes;  // (n_x x kBlockLanes): slot s's x[r] in xt[r][s / 2][s % 2]
+  for (int j = 0; j < kPairs; ++j)
+    for (int c = 0; c < d; ++c) zt[size_t(c) * kPairLanes + j / 2][j % 2] = normals[size_t(j) * d + c];
+  // x = mu +- Lx z_x
+  for (int r = 0; r < n_x; ++r) {
+    Lanes v[kPairLanes] = {};
+    for (int c = 0; c <= r; ++c) {
+      const Lanes l = broadcast(x_factor[size_t(c) * n_x + r]);
+      const Lanes* z = zt + size_t(c) * kPairLanes;
+      for (int q = 0; q < kPairLanes; ++q) v[q] += l * z[q];
+    }
+    const Lanes mu = broadcast(x_mean[r]);
+    Lanes* x = xt + size_t(r) * kBlockLanes;
+    for (int q = 0; q < kPairLanes; ++q) {
+      x[q] = mu + v[q];
+      x[kPairLanes + q] = mu - v[q];
+    }
+  }
+  const auto sample = [&](int slot) {
+    return samples + size_t(slot < kPairs ? 2 * slot : 2 * (slot - kPairs) + 1) * d;
+  };
+  // u = clip(k + K x + e), e = +- Ls z_e, row by row
+  for (int r = 0; r < n_u; ++r) {
+    Lanes e[kPairLanes] = {};
+    for (int c = 0; c <= r; ++c) {
+      const Lanes l = broadcast(noise_factor[size_t(c) * n_u + r]);
+      const Lanes* z = zt + size_t(n_x + c) * kPairLanes;
+      for (int q = 0; q < kPairLanes; ++q) e[q] += l * z[q];
+    }
+    Lanes u[kBlockLanes];
+    for (Lanes& lane : u) lane = broadcast(step.offset[r]);
+    const double* gain = step.gain + size_t(r) * n_x;
+    for (int c = 0; c < n_x; ++c) {
+      const Lanes g = broadcast(gain[c]);
+      const Lanes* x = xt + size_t(c) * kBlockLanes;
+      for (int q = 0; q < kBlockLanes; ++q) u[q] += g * x[q];
+    }
+    for (int q = 0; q < kPairLanes; ++q) {
+      u[q] += e[q];
+      u[kPairLanes + q] += -e[q];
+    }
+    if (step.u_min) {
+      const Lanes lo = broadcast(step.u_min[r]);
+      for (Lanes& lane : u) lane = lane < lo ? lo : lane;
+    }
+    if (step.u_max) {
+      const Lanes hi = broadcast(step.u_max[r]);
+      for (Lanes& lane : u) lane = lane > hi ? hi : lane;
+    }
+    for (int slot = 0; slot < kBlock; ++slot) sample(slot)[n_x + r] = u[slot / 2][slot % 2];
+  }
+  for (int slot = 0; slot < kBlock; ++slot) {
+    double* out = sample(slot);
+    for (int r = 0; r < n_x; ++r) out[r] = xt[size_t(r) * kBlockLanes + slot / 2][slot % 2];
+  }
+}
+
+}  // namespace
+
+void draw_policy_samples(const PolicyStep& step, const double* x_mean, const double* x_factor,
+                         const double* noise_factor, const double* normals, int n_samples,
+                         double* samples) {
+  const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;
+  int k = 0;
+  if (block_fits(n_x, n_u))
+    for (; k + kBlock <= n_samples; k += kBlock)
+      draw_block(step, x_mean, x_factor, noise_factor, normals + size_t(k / 2) * d,
+                 samples + size_t(k) * d);
+  for (; k < n_samples; k += 2) {
+    const double* z = normals + size_t(k / 2) * d;
+    double* plus = samples + size_t(k) * d;
+    // v = Lx z_x and Ls z_e into the plus sample, then both samples from them.
+    lower_product(n_x, x_factor, z, plus);
+    lower_product(n_u, noise_factor, z + n_x, plus + n_x);
+    if (k + 1 < n_samples) {
+      double* minus = plus + d;
+      for (int r = 0; r < n_x; ++r) minus[r] = x_mean[r] - plus[r];
+      for (int r = n_x; r < d; ++r) minus[r] = -plus[r];
+      policy_action(step, minus, minus + n_x, minus + n_x);
+    }
+    for (int r = 0; r < n_x; ++r) plus[r] = x_mean[r] + plus[r];
+    policy_action(step, plus, plus + n_x, plus + n_x);
+  }
+}
+
 void policy_joint_unscented(const PolicyStep& step, const UtWeights& weights,
                             const double* x_mean, const double* x_factor,
                             const double* noise_factor, double* points, double* outputs,

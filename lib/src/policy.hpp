@@ -40,6 +40,21 @@ void policy_joint_exact(const PolicyStep& step, const double* x_mean, const doub
 bool policy_clip_inactive(const PolicyStep& step, const double* joint_mean, const double* joint_cov,
                           double n_sigma);
 
+// The rollout's guard samples of (x, u) from standard normals: pair p uses
+// z = normals[p d .. p d + d) (d = n_xu), split as (z_x, z_e); its samples 2p and 2p + 1 are
+//   x = x_mean +- x_factor z_x,  e = +- noise_factor z_e,  u = policy_action(x, e)
+// (antithetic), stored as samples[k d .. k d + d) = (x, u); an odd n_samples leaves out the
+// last minus sample. normals holds (n_samples + 1) / 2 pairs. Factors are lower
+// triangular, column-major. Every sum is taken in the order of the plain loop
+//   v_r = 0; v_r += L[c][r] z[c] for c = 0..r;  u_r = k_r; u_r += K[r][c] x[c] for c = 0..n_x-1; u_r += e_r
+// so the result is bitwise that loop's (NaN payloads aside). The products with the factors
+// are done once per pair (the minus sample is mu - v), and blocks of 16 samples are
+// computed together, vectorised across samples, in at most 16 KB of stack (states too
+// large for that go pair by pair).
+void draw_policy_samples(const PolicyStep& step, const double* x_mean, const double* x_factor,
+                         const double* noise_factor, const double* normals, int n_samples,
+                         double* samples);
+
 // Joint through the clip by the unscented transform over z = (x, e) ~
 // N([mu; 0], blockdiag(P, S)): sigma points of z mapped to (x, clip(K x + k + e)).
 // x_factor (n_x x n_x) and noise_factor (n_u x n_u) are lower factors of P and S.

@@ -10,6 +10,8 @@
 #include <cstring>
 #include <vector>
 
+#include "policy.hpp"
+#include "policy_samples_reference.hpp"
 #include "sampler.hpp"
 
 namespace hgp_bench {
@@ -59,7 +61,38 @@ int bench_samples(int argc, char** argv) {
   });
   std::printf("Rng + normals(%zu): fastest %.2f ns per normal, median %.2f\n", normals.size(),
               normal_time.fastest / normals.size() * 1e9, normal_time.median / normals.size() * 1e9);
-  return 0;
+
+  // A clipped policy of the arm's size with random gains and factors.
+  hgp::Rng rng(2, 0);
+  const size_t nx = size_t(n_x), nu = size_t(n_u);
+  std::vector<double> gain(nu * nx), offset(nu), noise(nu * nu, 0.0);
+  std::vector<double> x_mean(nx), x_factor(nx * nx, 0.0), noise_factor(nu * nu, 0.0);
+  std::vector<double> u_min(nu, -0.5), u_max(nu, 0.5);
+  rng.normals(gain.data(), gain.size());
+  rng.normals(offset.data(), offset.size());
+  rng.normals(x_mean.data(), x_mean.size());
+  for (int c = 0; c < n_x; ++c)
+    for (int r = c; r < n_x; ++r) x_factor[size_t(c) * n_x + r] = 0.1 * rng.uniform_open();
+  for (int c = 0; c < n_u; ++c)
+    for (int r = c; r < n_u; ++r) noise_factor[size_t(c) * n_u + r] = 0.1 * rng.uniform_open();
+  const hgp_policy policy{1, gain.data(), offset.data(), noise.data(), u_min.data(), u_max.data()};
+  const hgp::PolicyStep step = hgp::policy_step(policy, n_x, n_u, 0);
+  std::vector<double> reference(size_t(n_samples) * d), samples(size_t(n_samples) * d);
+  const Timing loop_time = time_repetitions(repetitions, [&] {
+    hgp_test::reference_policy_samples(step, x_mean.data(), x_factor.data(), noise_factor.data(), normals.data(),
+                                       n_samples, reference.data());
+  });
+  const Timing draw_time = time_repetitions(repetitions, [&] {
+    hgp::draw_policy_samples(step, x_mean.data(), x_factor.data(), noise_factor.data(), normals.data(), n_samples,
+                             samples.data());
+  });
+  const bool same = std::memcmp(reference.data(), samples.data(), samples.size() * sizeof(double)) == 0;
+  std::printf("samples of (x, u), clipped policy: rollout's loop fastest %.1f ns per sample (median %.1f),\n"
+              "  draw_policy_samples fastest %.1f ns per sample (median %.1f), %.2fx; bitwise equal: %s\n",
+              loop_time.fastest / n_samples * 1e9, loop_time.median / n_samples * 1e9,
+              draw_time.fastest / n_samples * 1e9, draw_time.median / n_samples * 1e9,
+              loop_time.fastest / draw_time.fastest, same ? "yes" : "NO");
+  return same ? 0 : 1;
 }
 
 }  // namespace hgp_bench

@@ -1,13 +1,16 @@
 // Tests of the linear Gaussian policy: time indexing, clipping, the exact joint
-// p(x, u), the UT joint through the clip against Monte Carlo,
-// and when the clip may be skipped.
+// p(x, u), the UT joint through the clip against Monte Carlo, when the clip may be
+// skipped, and the guard samples against the rollout's loop.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include "gaussian_merge.hpp"
 #include "policy.hpp"
+#include "policy_samples_reference.hpp"
 #include "sampler.hpp"
 
 namespace {
@@ -175,4 +178,42 @@ TEST_CASE("the clip is inactive only with every bound beyond n_sigma sd of the u
   CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
   degenerate(i, i) = -1e-300;
   CHECK_FALSE(hgp::policy_clip_inactive(p.step(true, true), jm.data(), degenerate.data(), n_sigma));
+}
+
+TEST_CASE("draw_policy_samples is bitwise the rollout's sample loop", "[lib][policy]") {
+  struct Case {
+    int n_x, n_u, n_samples;
+    bool lower, upper;
+  };
+  // The arm's size (even and odd counts, one- and two-sided clips), a single sample, no
+  // clip, many actions, and a state too large for the blocked path (the per-pair one).
+  const Case cases[] = {{14, 7, 210, true, true}, {14, 7, 211, true, false}, {14, 7, 256, false, true},
+                        {14, 7, 1, true, true},   {3, 2, 2, false, false},   {5, 70, 33, true, true},
+                        {300, 2, 21, true, true}};
+  for (const Case& c : cases) {
+    CAPTURE(c.n_x, c.n_u, c.n_samples, c.lower, c.upper);
+    RandomPolicy p(c.n_x, c.n_u, uint64_t(c.n_x * 1000 + c.n_samples));
+    // Bounds near the mean action, so that a good share of the samples is clipped.
+    p.lo = p.k.array() - 0.5;
+    p.hi = p.k.array() + 0.5;
+    const hgp::PolicyStep step = p.step(c.lower, c.upper);
+    const int d = c.n_x + c.n_u, pairs = (c.n_samples + 1) / 2;
+    std::vector<double> normals(size_t(pairs) * d);
+    hgp::Rng rng(5, uint64_t(d));
+    rng.normals(normals.data(), normals.size());
+    const double sentinel = -12345.0;
+    std::vector<double> expected(size_t(c.n_samples) * d), got(size_t(c.n_samples) * d + 8, sentinel);
+    hgp_test::reference_policy_samples(step, p.mu.data(), p.lx.data(), p.ls.data(), normals.data(), c.n_samples,
+                                       expected.data());
+    hgp::draw_policy_samples(step, p.mu.data(), p.lx.data(), p.ls.data(), normals.data(), c.n_samples, got.data());
+    CHECK(std::memcmp(expected.data(), got.data(), expected.size() * sizeof(double)) == 0);
+    for (size_t j = expected.size(); j < got.size(); ++j) CHECK(got[j] == sentinel);  // nothing past the end
+    int clipped = 0;
+    for (int k = 0; k < c.n_samples; ++k)
+      for (int r = 0; r < c.n_u; ++r) {
+        const double u = got[size_t(k) * d + c.n_x + r];
+        clipped += (c.lower && u == p.lo(r)) || (c.upper && u == p.hi(r));
+      }
+    if ((c.lower || c.upper) && c.n_samples > 2) CHECK(clipped > 0);
+  }
 }
