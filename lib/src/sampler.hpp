@@ -21,7 +21,7 @@ class Rng {
   // Uniform in the open interval (0, 1), 53 random bits.
   double uniform_open();
   // n independent standard normals by the ziggurat (ziggurat.hpp). Each normal takes one
-  // word (a few more in about 1.2 % of draws) and nothing is cached, so the output
+  // word (a few more in 1.5 % of draws) and nothing is cached, so the output
   // depends only on the generator state and calls concatenate: normals(out, n) then
   // normals(out + n, m) gives exactly what normals(out, n + m) gives.
   void normals(double* out, size_t n);

@@ -5,7 +5,7 @@
 // rectangle [0, x[i]] x [f(x[i]), f(x[i+1])] with r = x[1] > x[2] > ... > x[256] = 0;
 // layer 0 is the strip [0, r] x [0, f(r)] together with the tail x > r, drawn as a
 // rectangle of pseudo-width x[0] = v / f(r). A draw picks a layer and a point z uniform
-// on [0, x[i]]: z < x[i+1] lies under f in every layer (about 98.8 % of draws); else
+// on [0, x[i]]: z < x[i+1] lies under f in every layer (98.5 % of draws); else
 // layer 0 samples the tail and the others test a uniform height in the layer against f(z).
 // That is exact rejection sampling whatever the rounding of the table, provided all
 // layers have the same area: r is the root of that closure condition (the top layer's
