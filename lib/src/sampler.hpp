@@ -23,7 +23,8 @@ class Rng {
   // n independent standard normals by the ziggurat (ziggurat.hpp). Each normal takes one
   // word (a few more in 1.5 % of draws) and nothing is cached, so the output
   // depends only on the generator state and calls concatenate: normals(out, n) then
-  // normals(out + n, m) gives exactly what normals(out, n + m) gives.
+  // normals(out + n, m) gives exactly what normals(out, n + m) gives. The table and the
+  // slow draws use libm's exp and log: bit-identical with the same libm, not across libms.
   void normals(double* out, size_t n);
 
  private:
