@@ -35,4 +35,10 @@ const Ziggurat& ziggurat() {
   return table;
 }
 
+namespace {
+// Built while the library loads, so that no request pays for it; a call from another
+// static initialiser before this one still finds it built, by the function's static.
+[[maybe_unused]] const Ziggurat& built_at_load = ziggurat();
+}  // namespace
+
 }  // namespace hgp

@@ -23,7 +23,7 @@ struct Ziggurat {
   double height[kLayers + 1];    // f(x[i])
 };
 
-// The table, built once (in long double, then rounded) on first use; thread-safe.
+// The table, built once (in long double, then rounded) when the library loads.
 const Ziggurat& ziggurat();
 
 }  // namespace hgp
