@@ -20,8 +20,11 @@ class Rng {
   uint64_t next_u64();
   // Uniform in the open interval (0, 1), 53 random bits.
   double uniform_open();
-  // n independent standard normals (Marsaglia's polar method; pairs, no cached spare,
-  // so a call's output depends only on the generator state).
+  // n independent standard normals by the ziggurat (ziggurat.hpp). Each normal takes one
+  // word (a few more in 1.5 % of draws) and nothing is cached, so the output
+  // depends only on the generator state and calls concatenate: normals(out, n) then
+  // normals(out + n, m) gives exactly what normals(out, n + m) gives. The table and the
+  // slow draws use libm's exp and log: bit-identical with the same libm, not across libms.
   void normals(double* out, size_t n);
 
  private:
