@@ -8,8 +8,9 @@
 // segment per mode with initial_mode_prob > 0, weighted by it (then capped as in 5).
 // For each step t and each segment s (mode i, weight w, p(x) = N(mu, P)):
 //  1. Joint p(x, u) with the step's policy u = clip(K x + k + e), e ~ N(0, S): exact
-//     ([mu; K mu + k], [[P, P K^T]; [K P, K P K^T + S]]) when unclipped; by a UT over
-//     (x, e) through the clip otherwise (policy.hpp).
+//     ([mu; K mu + k], [[P, P K^T]; [K P, K P K^T + S]]) when unclipped or when every
+//     bound is more than 8 standard deviations of u away (the clip then acts with
+//     probability < 1e-15); by a UT over (x, e) through the clip otherwise (policy.hpp).
 //  2. Guard split. N = mc_samples draws of (x, e) from generator (seed, stream
 //     t * n_modes + i), so every step/segment has its own reproducible stream; draws
 //     come in antithetic pairs (z, -z), which cancels the odd-order error of the split
@@ -320,35 +321,19 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
   double* x_cov = a.seg_cov + size_t(s) * n * n;
   if (!factor_covariance(n, x_cov, a.x_factor, &repairs)) return HGP_ERR_NUMERICAL;
 
-  // 1. p(x, u)
-  if (policy.clipped())
+  // 1. p(x, u): exact unless the clip can act within kClipSigmas standard deviations.
+  constexpr double kClipSigmas = 8;
+  policy_joint_exact(policy, x_mean, x_cov, a.joint_mean, a.joint_cov);
+  if (policy.clipped() && !policy_clip_inactive(policy, a.joint_mean, a.joint_cov, kClipSigmas))
     policy_joint_unscented(policy, ut, x_mean, a.x_factor, a.noise_factor, a.sigma_points,
                            a.sigma_outputs, a.joint_factor, a.joint_mean, a.joint_cov);
-  else
-    policy_joint_exact(policy, x_mean, x_cov, a.joint_mean, a.joint_cov);
 
   // 2. Guard split on antithetic draws of (x, e).
   const int N = n_samples;
   const int pairs = (N + 1) / 2;
   Rng rng(request.seed, uint64_t(t) * uint64_t(modes) + uint64_t(i));
   rng.normals(a.normals, size_t(pairs) * d);
-  for (int k = 0; k < N; ++k) {
-    const double* z = a.normals + size_t(k / 2) * d;
-    const double sign = (k % 2 == 0) ? 1.0 : -1.0;
-    double* xu = a.samples + size_t(k) * d;
-    for (int r = 0; r < n; ++r) {  // x = mu + Lx z_x
-      double v = 0;
-      for (int c = 0; c <= r; ++c) v += a.x_factor[c * n + r] * z[c];
-      xu[r] = x_mean[r] + sign * v;
-    }
-    double* e = xu + n;  // e = Ls z_e, then u = policy(x, e) in place
-    for (int r = 0; r < nu; ++r) {
-      double v = 0;
-      for (int c = 0; c <= r; ++c) v += a.noise_factor[c * nu + r] * z[n + c];
-      e[r] = sign * v;
-    }
-    policy_action(policy, xu, e, e);
-  }
+  draw_policy_samples(policy, x_mean, a.x_factor, a.noise_factor, a.normals, N, a.samples);
   if (!svm_classify(model.guard, a.sv_rows, a.samples, N, a.sample_label, nullptr, ws.scratch))
     return HGP_ERR_NUMERICAL;
   flops += (kGuardFastDefault && N >= kGuardFastMin ? svm_fast_flops_per_point(model.guard)
@@ -431,8 +416,9 @@ hgp_status Rollout::step(int t) {
 }
 
 // After `done` steps at `now`: when the rest, at this rung's time per propagation and with
-// one propagation per component now alive (at least: a split adds more), would not be
-// done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
+// one propagation per component for as many components as the mixture has had at its
+// largest (pruning keeps a step light until a split brings components back), would not
+// be done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
 // admission (the cheapest loss of accuracy first, BENCHMARKS.md).
 // - The time per propagation is thread CPU time, the median over the rung's last
 //   kPaceWindow steps: it follows a machine that got slower within a few steps, while one
@@ -481,7 +467,7 @@ void Rollout::keep_pace(int done, int64_t now) {
   double share = counted_wall_ns > 0 ? double(cpu_so_far_ns) / counted_wall_ns : 1.0;
   share = share < 0.05 ? 0.05 : share;
   const double per_propagation_ns = cpu_per_propagation_ns / share;
-  if (double(now) + per_propagation_ns * n_segments * left <= double(request.deadline_ns)) return;
+  if (double(now) + per_propagation_ns * segments_max * left <= double(request.deadline_ns)) return;
   if (n_samples > request.pace_min_mc_samples)
     n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
   else if (!centre_variance)

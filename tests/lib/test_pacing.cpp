@@ -121,6 +121,7 @@ TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps
   for (int attempt = 0; attempt < 3 && status != HGP_OK; ++attempt) {
     r.request.deadline_ns = hgp::monotonic_ns() + budget_ns;
     status = r.run();
+    WARN("attempt " << attempt << ": status " << status << ", steps " << r.stats.steps_completed << ", paced at " << r.stats.paced_at_step << ", samples " << r.stats.mc_samples << ", centre " << r.stats.variance_at_centre_used << ", segments " << r.stats.max_segments_used << ", elapsed " << r.stats.elapsed_seconds * 1e3 << " ms of budget " << budget_ns * 1e-6);
   }
   REQUIRE(status == HGP_OK);
   CHECK(r.stats.steps_completed == 60);
