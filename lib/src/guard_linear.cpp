@@ -262,14 +262,6 @@ void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* 
   }
 }
 
-// Classifies `count` gathered samples (n_in x count) with the guard's own path: its fast
-// path wherever svm_classify would take it, whatever the batch size.
-bool classify_gathered(const SvmView& svm, const double* sv_rows, const double* samples, int count,
-                       int32_t* labels, ScratchArena& scratch) {
-  if (kGuardFastDefault) return svm_classify_fast(svm, sv_rows, samples, count, labels, scratch);
-  return svm_classify_exact(svm, sv_rows, samples, count, labels, nullptr, scratch);
-}
-
 }  // namespace
 
 size_t guard_linear_scratch_bytes(const SvmView& svm) {
@@ -344,7 +336,7 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
   int n_gathered = 0;
   auto flush = [&]() {
     if (n_gathered == 0) return true;
-    if (!classify_gathered(svm, support_vector_rows, gathered, n_gathered, gathered_label, scratch))
+    if (!svm_classify(svm, support_vector_rows, gathered, n_gathered, gathered_label, nullptr, scratch))
       return false;
     for (int j = 0; j < n_gathered; ++j) labels[gathered_index[j]] = gathered_label[j];
     tally.exact += n_gathered;

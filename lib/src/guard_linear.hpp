@@ -32,7 +32,7 @@ namespace hgp {
 // 3/4 leaves room for a pass of up to a quarter of the guard's cost.
 constexpr int kGuardLinearProbe = 32;
 constexpr int kGuardLinearProbeMaxUncertain = 24;
-// Uncertain samples are gathered into batches of this many for the guard's fast path.
+// Uncertain samples are gathered into batches of up to this many for svm_classify.
 constexpr int kGuardLinearGather = 64;
 
 // Counters, accumulated by every call (the caller resets them).

@@ -1,6 +1,6 @@
 // hgp-bench - latency of the runtime's hot paths, on synthetic models or a model file.
 //   hgp-bench rollout [--rollouts N] [--horizon T] [--samples N] [--segments S] [--seed S]
-//   hgp-bench guard   [--points N] [--model M]
+//   hgp-bench guard   [--points N] [--model M] [--linearised [--gamma G]]
 //   hgp-bench gp      [--repeats N] [--model M]
 // Single thread, pinned to one core. Prints hgp_build_info() first so every figure
 // says which build produced it. FLOP counts are analytic (gp_predict_flops,
@@ -23,6 +23,7 @@
 
 #include "gp_predict.hpp"
 #include "gp_reference.hpp"
+#include "guard_linear.hpp"
 #include "hgp/clock.hpp"
 #include "hgp/gp_builder.hpp"
 #include "hgp/hgp.h"
@@ -61,6 +62,8 @@ void usage(FILE* out) {
                "  guard    flat guard vs libsvm svm_predict on the same points: labels, speed\n"
                "           --points N (20000)\n"
                "           --model M: the guard of a model file, at points near its support vectors\n"
+               "           --linearised: also the guard linearised per sample cloud (guard_linear.hpp)\n"
+               "           --gamma G: the synthetic guard's RBF gamma (1/21)\n"
                "  gp       batched sparse GP vs a dense exact evaluation\n"
                "           --repeats N (2000)\n"
                "           --model M: every GP of a model file vs the direct evaluation of its equations\n"
@@ -348,9 +351,70 @@ int compare_guard(const hgp::SvmView& view, const svm_model* libsvm, const hgp_m
   return identical ? 0 : 1;
 }
 
+// The guard linearised per Monte Carlo cloud (guard_linear.hpp) against its fast path, on
+// clouds as a rollout makes them: 210 samples from N(centre, diag(spread^2)) in standardised
+// units, centres a random support vector plus N(0, 0.5^2) per input. Per spread: CPU us
+// per sample of both, the share sent to the exact path, labels against svm_predict.
+int compare_guard_linearised(const hgp::SvmView& view, const svm_model* libsvm, int points) {
+  const int d = view.n_in, batch = 210, clouds = std::max(1, points / batch);
+  std::vector<double> sv_rows(size_t(view.n_sv) * d);
+  hgp::transpose_support_vectors(view, sv_rows.data());
+  hgp_test::AlignedBuffer memory(hgp::guard_linear_scratch_bytes(view));
+  hgp::ScratchArena scratch(memory.data, memory.size);
+  std::printf("linearised guard, %d clouds of %d samples per spread (standardised units):\n", clouds, batch);
+  std::printf("  spread  fast+fallback us/pt  linearised us/pt  speed-up  to exact path  whole batches  "
+              "labels = svm_predict\n");
+  int status = 0;
+  for (double spread : {0.003, 0.01, 0.03, 0.1, 0.3}) {
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> normal(0, 1);
+    std::uniform_int_distribution<int> pick(0, view.n_sv - 1);
+    std::vector<double> centres(size_t(clouds) * d), x(size_t(clouds) * batch * d);
+    for (int c = 0; c < clouds; ++c) {
+      const int sv = pick(rng);
+      for (int i = 0; i < d; ++i) {
+        const double z = view.support_vectors[size_t(i) * view.n_sv + sv] + 0.5 * normal(rng);
+        centres[size_t(c) * d + i] = view.input_mean[i] + view.input_std[i] * z;
+      }
+      for (int p = 0; p < batch; ++p)
+        for (int i = 0; i < d; ++i)
+          x[(size_t(c) * batch + p) * d + i] =
+              centres[size_t(c) * d + i] + view.input_std[i] * spread * normal(rng);
+    }
+    const int n = clouds * batch;
+    std::vector<int32_t> fast(n), linear(n);
+    double cpu0 = thread_cpu_seconds();
+    for (int c = 0; c < clouds; ++c)
+      hgp::svm_classify_fast(view, sv_rows.data(), x.data() + size_t(c) * batch * d, batch,
+                             fast.data() + size_t(c) * batch, scratch);
+    const double c_fast = thread_cpu_seconds() - cpu0;
+    hgp::GuardLinearCounts counts;
+    cpu0 = thread_cpu_seconds();
+    for (int c = 0; c < clouds; ++c)
+      hgp::guard_classify_linearised(view, sv_rows.data(), centres.data() + size_t(c) * d,
+                                     x.data() + size_t(c) * batch * d, batch,
+                                     linear.data() + size_t(c) * batch, &counts, scratch);
+    const double c_linear = thread_cpu_seconds() - cpu0;
+    int mismatches = 0;
+    std::vector<svm_node> query(d + 1);
+    for (int p = 0; p < n; ++p) {
+      for (int i = 0; i < d; ++i)
+        query[i] = svm_node{i + 1, (x[size_t(p) * d + i] - view.input_mean[i]) / view.input_std[i]};
+      query[d].index = -1;
+      const int expected = int(svm_predict(libsvm, query.data()));
+      mismatches += (linear[p] != expected) + (fast[p] != expected);
+    }
+    std::printf("  %6.3f  %19.3f  %16.3f  %7.2fx  %12.1f%%  %13ld  %s\n", spread, c_fast / n * 1e6,
+                c_linear / n * 1e6, c_fast / c_linear, 100.0 * counts.exact / n, counts.whole_batches,
+                mismatches ? "NO" : "yes");
+    if (mismatches) status = 1;
+  }
+  return status;
+}
+
 // A model file's guard at points near its support vectors (where the classes meet):
 // a random support vector plus N(0, 0.5^2) per standardised input, back in raw units.
-int bench_guard_of_model(const std::string& path, int points) {
+int bench_guard_of_model(const std::string& path, int points, bool linearised) {
   hgp_model* model = nullptr;
   char error[256] = "";
   if (hgp_model_load_file(path.c_str(), &model, error, sizeof(error)) != HGP_OK) {
@@ -377,6 +441,7 @@ int bench_guard_of_model(const std::string& path, int points) {
       }
     }
     status = compare_guard(view, libsvm.model(), model, x, points);
+    if (linearised) status |= compare_guard_linearised(view, libsvm.model(), points);
   }
   hgp_model_free(model);
   return status;
@@ -385,13 +450,23 @@ int bench_guard_of_model(const std::string& path, int points) {
 int bench_guard(int argc, char** argv) {
   int points = 20000;
   std::string model_path;
+  bool linearised = false;
+  double gamma = 0;  // 0: 1 / d
   for (int i = 2; i < argc; ++i) {
     if (parse_path(argc, argv, &i, "--model", &model_path)) continue;
     if (parse_int(argc, argv, &i, "--points", &points)) continue;
+    if (!std::strcmp(argv[i], "--linearised")) {
+      linearised = true;
+      continue;
+    }
+    if (!std::strcmp(argv[i], "--gamma") && i + 1 < argc) {
+      gamma = std::strtod(argv[++i], nullptr);
+      continue;
+    }
     std::fprintf(stderr, "hgp-bench guard: unknown option '%s'\n", argv[i]);
     return 2;
   }
-  if (!model_path.empty()) return bench_guard_of_model(model_path, points);
+  if (!model_path.empty()) return bench_guard_of_model(model_path, points, linearised);
   // An 8-class RBF C-SVC in 21-D trained here with libsvm on clustered data.
   const int d = 21, n_class = 8, n_train = 1600;
   std::mt19937_64 rng(7);
@@ -413,7 +488,7 @@ int bench_guard(int argc, char** argv) {
   svm_parameter param{};
   param.svm_type = C_SVC;
   param.kernel_type = RBF;
-  param.gamma = 1.0 / d;
+  param.gamma = gamma > 0 ? gamma : 1.0 / d;
   param.C = 1;
   param.cache_size = 50;
   param.eps = 1e-3;
@@ -435,7 +510,8 @@ int bench_guard(int argc, char** argv) {
   std::printf("guard: %d classes, %d support vectors, %d inputs, %d points\n", view.n_class, view.n_sv, d, points);
   std::vector<double> x(size_t(points) * d);
   for (double& v : x) v = 1.1 * normal(rng);
-  const int status = compare_guard(view, libsvm, loaded.model, x, points);
+  int status = compare_guard(view, libsvm, loaded.model, x, points);
+  if (linearised) status |= compare_guard_linearised(view, libsvm, points);
   svm_free_and_destroy_model(&libsvm);
   return status;
 }
