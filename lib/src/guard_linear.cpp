@@ -2,9 +2,9 @@
 // with a rigorous bound to libsvm's; uncertain samples go to svm_classify.
 #include "guard_linear.hpp"
 
-#include <cfloat>
 #include <cmath>
 
+#include "rounding_bounds.hpp"
 #include "svm_guard.hpp"
 
 namespace hgp {
@@ -78,10 +78,7 @@ namespace hgp {
 
 namespace {
 
-constexpr double kUnit = DBL_EPSILON / 2;
 constexpr int kLanes = 8;  // samples evaluated together (vectorised across them)
-
-double gamma_bound(double k) { return k * kUnit / (1 - k * kUnit); }
 
 // The centre's linearisation: per pair its decision value, gradient and bound coefficients.
 struct Linearisation {
@@ -155,7 +152,7 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
   }
   if (!lin.usable) return true;
   const double minus_two_gamma = -2 * gamma;
-  const double norm_factor = 1 + 2 * gamma_bound(n_in + 4);
+  const double norm_factor = 1 + 2 * rounding_gamma(n_in + 4);
   for (int cls = 0; cls < n_class; ++cls) {
     for (int k = svm.sv_start[cls]; k < svm.sv_start[cls] + svm.n_sv_per_class[cls]; ++k) {
       const double* v = sv_rows + size_t(k) * n_in;
@@ -180,12 +177,12 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
     }
   }
 
-  const double u = kUnit, gamma_n = gamma_bound(n_in);
-  const double e_kernel = gamma_bound(n_in + 3) + 2 * u + 1e-300;
-  const double margin = 1 + 2 * gamma_bound(2 * n_in + 64);
+  const double u = kUnitRoundoff, gamma_n = rounding_gamma(n_in);
+  const double e_kernel = rounding_gamma(n_in + 3) + 2 * u + 1e-300;
+  const double margin = 1 + 2 * rounding_gamma(2 * n_in + 64);
   // A, R1, R2 are sums of up to n_sv nonnegative terms (each computed with <= 4
   // roundings): times this they are upper bounds before the margin above is applied.
-  const double sum_margin = 1 + 2 * gamma_bound(n_sv + 8);
+  const double sum_margin = 1 + 2 * rounding_gamma(n_sv + 8);
   int q = 0;
   for (int a = 0; a < n_class; ++a)
     for (int b = a + 1; b < n_class; ++b, ++q) {
@@ -200,7 +197,7 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
         g2 += g * g;
       }
       const double m = svm.n_sv_per_class[a] + svm.n_sv_per_class[b];
-      const double gamma_m = gamma_bound(m + 1), gamma_m4 = gamma_bound(m + 4);
+      const double gamma_m = rounding_gamma(m + 1), gamma_m4 = rounding_gamma(m + 4);
       const double A = (abs_sum[sa] + abs_sum[sb]) * sum_margin;
       const double R1 = (r1[sa] + r1[sb]) * sum_margin, R2 = (r2[sa] + r2[sb]) * sum_margin;
       const double G = std::sqrt(g2) * margin;
@@ -235,7 +232,7 @@ void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* 
       delta[i * kLanes + l] = s - lin.centre[i];
     }
   }
-  const double margin = 1 + 2 * gamma_bound(2 * n_in + 64);
+  const double margin = 1 + 2 * rounding_gamma(2 * n_in + 64);
   for (int l = 0; l < kLanes; ++l) norm2[l] = 0;
   for (int i = 0; i < n_in; ++i)
     for (int l = 0; l < kLanes; ++l) norm2[l] += delta[i * kLanes + l] * delta[i * kLanes + l];
