@@ -81,12 +81,17 @@ namespace {
 constexpr int kLanes = 8;  // samples evaluated together (vectorised across them)
 
 // The centre's linearisation: per pair its decision value, gradient and bound coefficients.
+// Made in two steps: the kernels, decision values and every coefficient but c1 (n_sv x n_in
+// work), then the gradients and c1 pair by pair ((n_sv_a + n_sv_b) x n_in each), so that a
+// batch whose first pairs already show the bound useless does not pay for the rest.
 struct Linearisation {
   double* centre;  // (n_in) standardised
+  double* diff;    // (n_sv x n_in) computed c - v_k, one SV per row
+  double* kernel;  // (n_sv) computed K_k at the centre
   double* value;   // (n_pairs) D
-  double* grad;    // (n_pairs x n_in) G, one pair per row
+  double* grad;    // (n_pairs x n_in) G, one pair per row (pair_gradient)
   double* c0;      // (n_pairs) each: see the bound above
-  double* c1;
+  double* c1;      // (pair_gradient; before it, E_G)
   double* t_max;   // gamma A
   double* t0;
   double* t1;
@@ -96,15 +101,22 @@ struct Linearisation {
 
 size_t linearisation_bytes(const SvmView& svm) {
   const size_t n_pairs = size_t(svm_pair_count(svm)), n_in = size_t(svm.n_in);
-  return aligned_bytes<double>(n_in) + 7 * aligned_bytes<double>(n_pairs) +
+  const size_t n_sv = size_t(svm.n_sv);
+  return aligned_bytes<double>(n_in) + aligned_bytes<double>(n_sv * n_in) +
+         aligned_bytes<double>(n_sv) + 7 * aligned_bytes<double>(n_pairs) +
          aligned_bytes<double>(n_pairs * n_in);
 }
 
 // Per-class partial sums while the centre is linearised ([class][coefficient row]).
 size_t partials_bytes(const SvmView& svm) {
-  const size_t slots = size_t(svm.n_class) * size_t(svm.n_class - 1), n_in = size_t(svm.n_in);
-  return 4 * aligned_bytes<double>(slots) + aligned_bytes<double>(slots * n_in) +
-         aligned_bytes<double>(n_in);
+  const size_t slots = size_t(svm.n_class) * size_t(svm.n_class - 1);
+  return 4 * aligned_bytes<double>(slots) + aligned_bytes<double>(size_t(svm.n_sv));
+}
+
+// The probe's samples: standardised differences and norms (kLanes-sample blocks), flags.
+size_t probe_bytes(const SvmView& svm) {
+  return aligned_bytes<double>(size_t(svm.n_in) * kGuardLinearProbe) +
+         3 * aligned_bytes<double>(kGuardLinearProbe);
 }
 
 size_t block_bytes(const SvmView& svm) {
@@ -118,11 +130,17 @@ size_t gather_bytes(const SvmView& svm) {
          2 * aligned_bytes<int32_t>(kGuardLinearGather) + aligned_bytes<int32_t>(size_t(svm.n_class));
 }
 
-bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_raw,
-               Linearisation& lin, ScratchArena& scratch) {
+double bound_margin(int n_in) { return 1 + 2 * rounding_gamma(2 * n_in + 64); }
+
+// First pass: the centre, its kernels, decision values and the coefficients of the bound
+// but c1. Returns false only when scratch is too small.
+bool linearise_values(const SvmView& svm, const double* sv_rows, const double* centre_raw,
+                      Linearisation& lin, ScratchArena& scratch) {
   const int n_in = svm.n_in, n_sv = svm.n_sv, n_class = svm.n_class, n_coef = n_class - 1;
   const int n_pairs = svm_pair_count(svm);
   lin.centre = scratch.push<double>(n_in);
+  lin.diff = scratch.push<double>(size_t(n_sv) * n_in);
+  lin.kernel = scratch.push<double>(n_sv);
   lin.value = scratch.push<double>(n_pairs);
   lin.grad = scratch.push<double>(size_t(n_pairs) * n_in);
   lin.c0 = scratch.push<double>(n_pairs);
@@ -138,11 +156,9 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
   double* abs_sum = scratch.push<double>(slots);  // sum |alpha|
   double* r1 = scratch.push<double>(slots);       // sum |alpha| |c - v|
   double* r2 = scratch.push<double>(slots);       // sum |alpha| |c - v|^2
-  double* grad = scratch.push<double>(slots * n_in);
-  double* diff = scratch.push<double>(n_in);
-  if (!diff) return false;
+  double* dist2 = scratch.push<double>(n_sv);     // computed |c - v|^2 per SV
+  if (!dist2) return false;
   for (size_t j = 0; j < slots; ++j) sum[j] = abs_sum[j] = r1[j] = r2[j] = 0;
-  for (size_t j = 0; j < slots * n_in; ++j) grad[j] = 0;
 
   const double gamma = svm.gamma;
   lin.usable = gamma > 0 && gamma <= 1e10;  // false for NaN
@@ -151,35 +167,39 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
     lin.usable &= std::isfinite(lin.centre[i]);
   }
   if (!lin.usable) return true;
-  const double minus_two_gamma = -2 * gamma;
+  for (int k = 0; k < n_sv; ++k) {
+    const double* v = sv_rows + size_t(k) * n_in;
+    double* r = lin.diff + size_t(k) * n_in;
+    double d2 = 0;
+    for (int i = 0; i < n_in; ++i) {
+      r[i] = lin.centre[i] - v[i];
+      d2 += r[i] * r[i];
+    }
+    dist2[k] = d2;
+    lin.kernel[k] = std::exp(-gamma * d2);
+  }
   const double norm_factor = 1 + 2 * rounding_gamma(n_in + 4);
   for (int cls = 0; cls < n_class; ++cls) {
+    double* sum_c = sum + size_t(cls) * n_coef;
+    double* abs_c = abs_sum + size_t(cls) * n_coef;
+    double* r1_c = r1 + size_t(cls) * n_coef;
+    double* r2_c = r2 + size_t(cls) * n_coef;
     for (int k = svm.sv_start[cls]; k < svm.sv_start[cls] + svm.n_sv_per_class[cls]; ++k) {
-      const double* v = sv_rows + size_t(k) * n_in;
-      double d2 = 0;
-      for (int i = 0; i < n_in; ++i) {
-        diff[i] = lin.centre[i] - v[i];
-        d2 += diff[i] * diff[i];
-      }
-      const double kernel = std::exp(-gamma * d2);
-      const double distance = std::sqrt(d2) * norm_factor, distance2 = d2 * norm_factor;
+      const double kernel = lin.kernel[k];
+      const double distance = std::sqrt(dist2[k]) * norm_factor, distance2 = dist2[k] * norm_factor;
       for (int j = 0; j < n_coef; ++j) {
-        const double alpha = svm.sv_coef[size_t(j) * n_sv + k];
-        const double term = alpha * kernel, weight = term * minus_two_gamma, a = std::fabs(alpha);
-        const size_t slot = size_t(cls) * n_coef + j;
-        sum[slot] += term;
-        abs_sum[slot] += a;
-        r1[slot] += a * distance;
-        r2[slot] += a * distance2;
-        double* g = grad + slot * n_in;
-        for (int i = 0; i < n_in; ++i) g[i] += weight * diff[i];
+        const double alpha = svm.sv_coef[size_t(j) * n_sv + k], a = std::fabs(alpha);
+        sum_c[j] += alpha * kernel;
+        abs_c[j] += a;
+        r1_c[j] += a * distance;
+        r2_c[j] += a * distance2;
       }
     }
   }
 
-  const double u = kUnitRoundoff, gamma_n = rounding_gamma(n_in);
+  const double u = kUnitRoundoff;
   const double e_kernel = rounding_gamma(n_in + 3) + 2 * u + 1e-300;
-  const double margin = 1 + 2 * rounding_gamma(2 * n_in + 64);
+  const double margin = bound_margin(n_in);
   // A, R1, R2 are sums of up to n_sv nonnegative terms (each computed with <= 4
   // roundings): times this they are upper bounds before the margin above is applied.
   const double sum_margin = 1 + 2 * rounding_gamma(n_sv + 8);
@@ -190,41 +210,67 @@ bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_r
       const size_t sa = size_t(a) * n_coef + (b - 1), sb = size_t(b) * n_coef + a;
       const double s_value = sum[sa] + sum[sb];
       lin.value[q] = s_value - svm.rho[q];
-      double g2 = 0;
-      for (int i = 0; i < n_in; ++i) {
-        const double g = grad[sa * n_in + i] + grad[sb * n_in + i];
-        lin.grad[size_t(q) * n_in + i] = g;
-        g2 += g * g;
-      }
       const double m = svm.n_sv_per_class[a] + svm.n_sv_per_class[b];
       const double gamma_m = rounding_gamma(m + 1), gamma_m4 = rounding_gamma(m + 4);
       const double A = (abs_sum[sa] + abs_sum[sb]) * sum_margin;
       const double R1 = (r1[sa] + r1[sb]) * sum_margin, R2 = (r2[sa] + r2[sb]) * sum_margin;
-      const double G = std::sqrt(g2) * margin;
       const double rho = std::fabs(svm.rho[q]);
       const double e_sum = A * e_kernel + gamma_m * A * (1 + e_kernel) + 1e-300;
       const double e_dec = e_sum + u * ((1 + gamma_m) * (1 + e_kernel) * A + rho);
       const double e_grad = 2 * gamma * (e_kernel + gamma_m4 * (1 + e_kernel)) * R1 + 1e-300;
       lin.c0[q] = 2 * (2 * e_dec + u * std::fabs(lin.value[q])) * margin;
-      lin.c1[q] = 2 * (G * (3 * u + 2 * gamma_n) + e_grad) * margin;
+      lin.c1[q] = e_grad;
       lin.t_max[q] = gamma * A * margin;
       lin.t0[q] = (gamma * (std::fabs(s_value) + e_sum) + 2 * gamma * gamma * R2) * margin;
       lin.t1[q] = 6 * gamma * gamma * R1 * margin;
       lin.t2[q] = 4 * gamma * gamma * A * margin;
-      const bool finite = std::fabs(lin.value[q]) < 1e300 && G < 1e100 &&
-                          std::isfinite(lin.c0[q]) && std::isfinite(lin.c1[q]) &&
-                          std::isfinite(lin.t_max[q]) && std::isfinite(lin.t0[q]) &&
-                          std::isfinite(lin.t1[q]) && std::isfinite(lin.t2[q]);
-      lin.usable &= finite;
+      lin.usable &= std::fabs(lin.value[q]) < 1e300 && std::isfinite(lin.c0[q]) &&
+                    std::isfinite(e_grad) && std::isfinite(lin.t_max[q]) &&
+                    std::isfinite(lin.t0[q]) && std::isfinite(lin.t1[q]) && std::isfinite(lin.t2[q]);
     }
   return true;
 }
 
-// Linearised decision values and bounds of `count` <= kLanes samples: decision and bound
-// (n_pairs x kLanes, [pair][lane]); lanes beyond count repeat the last sample.
-void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* samples, int count,
-                    double* delta, double* norm, double* norm2, double* decision, double* bound) {
-  const int n_in = svm.n_in, n_pairs = svm_pair_count(svm);
+// Pair q = (a, b)'s gradient (the first step's kernels and differences; class a's SVs,
+// then class b's) and c1; clears lin.usable if they are too large.
+void pair_gradient(const SvmView& svm, Linearisation& lin, int q, int a, int b) {
+  const int n_in = svm.n_in, n_sv = svm.n_sv;
+  const double minus_two_gamma = -2 * svm.gamma;
+  double* g = lin.grad + size_t(q) * n_in;
+  for (int i = 0; i < n_in; ++i) g[i] = 0;
+  for (int side = 0; side < 2; ++side) {
+    const int cls = side == 0 ? a : b;
+    const double* coef = svm.sv_coef + size_t(side == 0 ? b - 1 : a) * n_sv;  // libsvm's rows
+    for (int k = svm.sv_start[cls]; k < svm.sv_start[cls] + svm.n_sv_per_class[cls]; ++k) {
+      const double weight = coef[k] * lin.kernel[k] * minus_two_gamma;
+      const double* r = lin.diff + size_t(k) * n_in;
+      for (int i = 0; i < n_in; ++i) g[i] += weight * r[i];
+    }
+  }
+  double g2 = 0;
+  for (int i = 0; i < n_in; ++i) g2 += g[i] * g[i];
+  const double margin = bound_margin(n_in);
+  const double G = std::sqrt(g2) * margin;
+  const double u = kUnitRoundoff, gamma_n = rounding_gamma(n_in);
+  lin.c1[q] = 2 * (G * (3 * u + 2 * gamma_n) + lin.c1[q]) * margin;  // c1 held E_G
+  lin.usable &= G < 1e100 && std::isfinite(lin.c1[q]);
+}
+
+bool linearise(const SvmView& svm, const double* sv_rows, const double* centre_raw,
+               Linearisation& lin, ScratchArena& scratch) {
+  if (!linearise_values(svm, sv_rows, centre_raw, lin, scratch)) return false;
+  int q = 0;
+  for (int a = 0; a < svm.n_class && lin.usable; ++a)
+    for (int b = a + 1; b < svm.n_class; ++b, ++q) pair_gradient(svm, lin, q, a, b);
+  return true;
+}
+
+// The standardised differences d' = s - c of `count` <= kLanes samples ([feature][lane];
+// lanes beyond count repeat the last sample) and upper bounds of |d| and |d|^2 (inf where
+// d' is not finite or too long for the products to stay finite).
+void sample_deltas(const SvmView& svm, const Linearisation& lin, const double* samples, int count,
+                   double* delta, double* norm, double* norm2) {
+  const int n_in = svm.n_in;
   for (int l = 0; l < kLanes; ++l) {
     const double* x = samples + size_t(l < count ? l : count - 1) * n_in;
     for (int i = 0; i < n_in; ++i) {
@@ -232,24 +278,59 @@ void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* 
       delta[i * kLanes + l] = s - lin.centre[i];
     }
   }
-  const double margin = 1 + 2 * rounding_gamma(2 * n_in + 64);
+  const double margin = bound_margin(n_in);
   for (int l = 0; l < kLanes; ++l) norm2[l] = 0;
   for (int i = 0; i < n_in; ++i)
     for (int l = 0; l < kLanes; ++l) norm2[l] += delta[i * kLanes + l] * delta[i * kLanes + l];
   for (int l = 0; l < kLanes; ++l) {
-    // Not finite or too far for the products to stay finite: nothing is certain.
-    const bool ok = norm2[l] < 1e200;
+    const bool ok = norm2[l] < 1e200;  // false for NaN
     norm[l] = ok ? std::sqrt(norm2[l]) * margin : INFINITY;
     norm2[l] = ok ? norm2[l] * margin : INFINITY;
   }
+}
+
+// Whether the linearised value of pair q at one sample (its difference d' at stride
+// `stride`, norms as sample_deltas makes them) is certain: |dec_lin| > B (false for NaN).
+bool pair_certain(const Linearisation& lin, int n_in, int q, const double* delta, int stride,
+                  double norm, double norm2) {
+  const double* g = lin.grad + size_t(q) * n_in;
+  double dot = 0;
+  for (int i = 0; i < n_in; ++i) dot += g[i] * delta[i * stride];
+  const double dec = dot + lin.value[q];
+  const double taylor = lin.t0[q] + lin.t1[q] * norm + lin.t2[q] * norm2;
+  const double bound = lin.c0[q] + lin.c1[q] * norm + norm2 * (taylor < lin.t_max[q] ? taylor : lin.t_max[q]);
+  return std::fabs(dec) > bound;
+}
+
+// Linearised decision values and bounds of `count` <= kLanes samples: decision and bound
+// (n_pairs x kLanes, [pair][lane]); lanes beyond count repeat the last sample.
+void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* samples, int count,
+                    double* delta, double* norm, double* norm2, double* decision, double* bound) {
+  const int n_in = svm.n_in, n_pairs = svm_pair_count(svm);
+  sample_deltas(svm, lin, samples, count, delta, norm, norm2);
+  // Dot products two pairs at a time, accumulated in registers (each delta row loaded once).
+  for (int q = 0; q < n_pairs; q += 2) {
+    const bool two = q + 1 < n_pairs;
+    const double* g0 = lin.grad + size_t(q) * n_in;
+    const double* g1 = two ? g0 + n_in : g0;
+    double acc0[kLanes] = {}, acc1[kLanes] = {};
+    for (int i = 0; i < n_in; ++i) {
+      const double a = g0[i], b = g1[i];
+      const double* di = delta + i * kLanes;
+      for (int l = 0; l < kLanes; ++l) {
+        acc0[l] += a * di[l];
+        acc1[l] += b * di[l];
+      }
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      decision[size_t(q) * kLanes + l] = acc0[l];
+      if (two) decision[size_t(q + 1) * kLanes + l] = acc1[l];
+    }
+  }
   for (int q = 0; q < n_pairs; ++q) {
-    const double* g = lin.grad + size_t(q) * n_in;
-    double* dec = decision + size_t(q) * kLanes;
-    for (int l = 0; l < kLanes; ++l) dec[l] = 0;
-    for (int i = 0; i < n_in; ++i)
-      for (int l = 0; l < kLanes; ++l) dec[l] += g[i] * delta[i * kLanes + l];
     const double value = lin.value[q], c0 = lin.c0[q], c1 = lin.c1[q], t_max = lin.t_max[q];
     const double t0 = lin.t0[q], t1 = lin.t1[q], t2 = lin.t2[q];
+    double* dec = decision + size_t(q) * kLanes;
     double* bq = bound + size_t(q) * kLanes;
     for (int l = 0; l < kLanes; ++l) {
       dec[l] += value;
@@ -263,9 +344,9 @@ void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* 
 
 size_t guard_linear_scratch_bytes(const SvmView& svm) {
   if (svm.n_class <= 1 || svm.n_sv == 0) return svm_scratch_bytes(svm);
-  const size_t own = linearisation_bytes(svm) + block_bytes(svm) + gather_bytes(svm);
-  const size_t during_linearise = linearisation_bytes(svm) + partials_bytes(svm);
-  return (own > during_linearise ? own : during_linearise) + svm_scratch_bytes(svm);
+  const size_t after = block_bytes(svm) + gather_bytes(svm) + probe_bytes(svm) + svm_scratch_bytes(svm);
+  const size_t during = partials_bytes(svm);  // released before the rest is pushed
+  return linearisation_bytes(svm) + (after > during ? after : during);
 }
 
 bool guard_linearised_decisions(const SvmView& svm, const double* support_vector_rows,
@@ -310,7 +391,7 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
   }
   ScratchScope scope(scratch);
   Linearisation lin;
-  if (!linearise(svm, support_vector_rows, centre, lin, scratch)) return false;
+  if (!linearise_values(svm, support_vector_rows, centre, lin, scratch)) return false;
   const int n_in = svm.n_in, n_pairs = svm_pair_count(svm), n_class = svm.n_class;
   double* delta = scratch.push<double>(size_t(n_in) * kLanes);
   double* norm = scratch.push<double>(kLanes);
@@ -322,11 +403,40 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
   int32_t* gathered_label = scratch.push<int32_t>(kGuardLinearGather);
   int32_t* votes = scratch.push<int32_t>(size_t(n_class));
   if (!votes) return false;
-  if (!lin.usable) {
+  double* probe_delta = scratch.push<double>(size_t(n_in) * kGuardLinearProbe);
+  double* probe_norm = scratch.push<double>(kGuardLinearProbe);
+  double* probe_norm2 = scratch.push<double>(kGuardLinearProbe);
+  double* probe_open = scratch.push<double>(kGuardLinearProbe);  // 1: certain so far
+  if (!probe_open) return false;
+  // The gradients pair by pair, each tried on the first kGuardLinearProbe samples at once:
+  // as soon as too many of them are uncertain the batch goes to svm_classify whole.
+  const bool probing = lin.usable && n_samples >= kGuardLinearProbe;
+  for (int first = 0; probing && first < kGuardLinearProbe; first += kLanes) {
+    sample_deltas(svm, lin, samples + size_t(first) * n_in, kLanes, probe_delta + size_t(first) * n_in,
+                  probe_norm + first, probe_norm2 + first);
+    for (int l = 0; l < kLanes; ++l) probe_open[first + l] = 1;
+  }
+  int probe_uncertain = 0, formed = 0;
+  for (int a = 0, q = 0; a < n_class; ++a)
+    for (int b = a + 1; b < n_class && lin.usable && probe_uncertain <= kGuardLinearProbeMaxUncertain;
+         ++b, ++q) {
+      pair_gradient(svm, lin, q, a, b);
+      ++formed;
+      for (int p = 0; probing && p < kGuardLinearProbe; ++p) {
+        const double* d = probe_delta + size_t(p / kLanes) * n_in * kLanes + p % kLanes;
+        if (probe_open[p] != 0 && !pair_certain(lin, n_in, q, d, kLanes, probe_norm[p], probe_norm2[p])) {
+          probe_open[p] = 0;
+          ++probe_uncertain;
+        }
+      }
+    }
+  if (!lin.usable || probe_uncertain > kGuardLinearProbeMaxUncertain) {
+    // No linearisation, or a useless bound: the batch goes whole.
     if (!svm_classify(svm, support_vector_rows, samples, n_samples, labels, nullptr, scratch))
       return false;
     tally.exact += n_samples;
     ++tally.whole_batches;
+    tally.screened += lin.usable && formed < n_pairs;
     return true;
   }
 
@@ -340,19 +450,7 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
     n_gathered = 0;
     return true;
   };
-  const int probe_end = n_samples < kGuardLinearProbe ? n_samples : kGuardLinearProbe;
-  int probe_uncertain = 0;
   for (int first = 0; first < n_samples; first += kLanes) {
-    if (first == probe_end && probe_uncertain > kGuardLinearProbeMaxUncertain) {
-      // The bound is useless here: the rest of the batch goes to the guard's path whole.
-      if (!flush()) return false;
-      if (!svm_classify(svm, support_vector_rows, samples + size_t(first) * n_in, n_samples - first,
-                        labels + first, nullptr, scratch))
-        return false;
-      tally.exact += n_samples - first;
-      ++tally.whole_batches;
-      return true;
-    }
     const int count = n_samples - first < kLanes ? n_samples - first : kLanes;
     evaluate_block(svm, lin, samples + size_t(first) * n_in, count, delta, norm, norm2, dec, bnd);
     for (int l = 0; l < count; ++l) {
@@ -378,7 +476,6 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
         ++tally.linear;
         continue;
       }
-      if (p < probe_end) ++probe_uncertain;
       const double* x = samples + size_t(p) * n_in;
       for (int i = 0; i < n_in; ++i) gathered[size_t(n_gathered) * n_in + i] = x[i];
       gathered_index[n_gathered++] = p;

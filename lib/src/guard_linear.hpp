@@ -13,9 +13,11 @@
 // svm_classify's.
 //
 // When the bound is useless (large gamma or a wide cloud: most samples uncertain), the
-// linearised pass would be paid on top of the guard's: the first kGuardLinearProbe samples
-// are classified linearly, and if more than kGuardLinearProbeMaxUncertain of them are
-// uncertain the rest of the batch goes to svm_classify whole.
+// linearised pass would be paid on top of the guard's. So the gradients are formed pair by
+// pair after the centre's kernels and decision values, each tried at once on the first
+// kGuardLinearProbe samples; as soon as more than kGuardLinearProbeMaxUncertain of those
+// are uncertain the batch goes to svm_classify whole, usually before most gradients are
+// formed. (Batches of fewer samples are classified linearly without the probe.)
 #pragma once
 
 #include <cstddef>
@@ -26,8 +28,8 @@
 
 namespace hgp {
 
-// Samples classified linearly before deciding whether the rest of the batch is, and how
-// many of them may be uncertain for it to be: with a fraction f uncertain a sample costs
+// Samples tried before deciding whether the batch is classified linearly, and how many of
+// them may be uncertain for it to be: with a fraction f uncertain a sample costs
 // the linearised pass plus f times the guard's, which pays while f < 1 - (pass / guard);
 // 3/4 leaves room for a pass of up to a quarter of the guard's cost.
 constexpr int kGuardLinearProbe = 32;
@@ -40,6 +42,7 @@ struct GuardLinearCounts {
   long linear = 0;         // samples labelled from the linearised decision values
   long exact = 0;          // samples labelled by svm_classify (uncertain, non-finite, or whole batch)
   long whole_batches = 0;  // calls whose remainder the probe (or an unusable centre) sent to svm_classify
+  long screened = 0;       // of which decided before every pair's gradient was formed
 };
 
 // Scratch bytes guard_classify_linearised and guard_linearised_decisions need (svm_classify's

@@ -383,18 +383,23 @@ int compare_guard_linearised(const hgp::SvmView& view, const svm_model* libsvm, 
     }
     const int n = clouds * batch;
     std::vector<int32_t> fast(n), linear(n);
-    double cpu0 = thread_cpu_seconds();
-    for (int c = 0; c < clouds; ++c)
-      hgp::svm_classify_fast(view, sv_rows.data(), x.data() + size_t(c) * batch * d, batch,
-                             fast.data() + size_t(c) * batch, scratch);
-    const double c_fast = thread_cpu_seconds() - cpu0;
+    // The fastest of three runs of each (the machine may be shared).
+    double c_fast = 1e30, c_linear = 1e30;
     hgp::GuardLinearCounts counts;
-    cpu0 = thread_cpu_seconds();
-    for (int c = 0; c < clouds; ++c)
-      hgp::guard_classify_linearised(view, sv_rows.data(), centres.data() + size_t(c) * d,
-                                     x.data() + size_t(c) * batch * d, batch,
-                                     linear.data() + size_t(c) * batch, &counts, scratch);
-    const double c_linear = thread_cpu_seconds() - cpu0;
+    for (int run = 0; run < 3; ++run) {
+      double cpu0 = thread_cpu_seconds();
+      for (int c = 0; c < clouds; ++c)
+        hgp::svm_classify_fast(view, sv_rows.data(), x.data() + size_t(c) * batch * d, batch,
+                               fast.data() + size_t(c) * batch, scratch);
+      c_fast = std::min(c_fast, thread_cpu_seconds() - cpu0);
+      counts = hgp::GuardLinearCounts{};
+      cpu0 = thread_cpu_seconds();
+      for (int c = 0; c < clouds; ++c)
+        hgp::guard_classify_linearised(view, sv_rows.data(), centres.data() + size_t(c) * d,
+                                       x.data() + size_t(c) * batch * d, batch,
+                                       linear.data() + size_t(c) * batch, &counts, scratch);
+      c_linear = std::min(c_linear, thread_cpu_seconds() - cpu0);
+    }
     int mismatches = 0;
     std::vector<svm_node> query(d + 1);
     for (int p = 0; p < n; ++p) {

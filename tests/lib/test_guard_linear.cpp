@@ -222,7 +222,8 @@ TEST_CASE("linearised guard, large gamma (sliding-mass shape): svm_predict's lab
     LinearGuardFixture f(3, 6, gamma, 100, 600, 1.2, 31);
     const CloudTally wide = check_clouds(f, 10, 10, 0.5, 5);
     INFO("gamma " << gamma);
-    CHECK(wide.counts.whole_batches > 0);  // the probe saw the bound fail and gave up
+    CHECK(wide.counts.whole_batches > 0);  // the probe saw the bound fail and gave up,
+    CHECK(wide.counts.screened > 0);       // some before forming the gradients
     // Narrow clouds are still mostly linear at these gammas.
     const CloudTally narrow = check_clouds(f, 10, 10, 1e-4, 6);
     CHECK(narrow.counts.linear >= 0.5 * narrow.samples);
@@ -335,6 +336,7 @@ TEST_CASE("linearised guard: non-finite samples and centres, one-class guards, b
                                            &counts, *f.scratch));
     CHECK(counts.linear == 0);
     CHECK(counts.whole_batches == 1);
+    CHECK(counts.screened == 0);
     CHECK(expect_libsvm(got, 100) == 0);
   }
   // Batch sizes around the lane block, the probe and the gather buffer.
