@@ -132,7 +132,7 @@ size_t gather_bytes(const SvmView& svm) {
 
 double bound_margin(int n_in) { return 1 + 2 * rounding_gamma(2 * n_in + 64); }
 
-// First pass: the centre, its kernels, decision values and the coefficients of the bound
+// First step: the centre, its kernels, decision values and the coefficients of the bound
 // but c1. Returns false only when scratch is too small.
 bool linearise_values(const SvmView& svm, const double* sv_rows, const double* centre_raw,
                       Linearisation& lin, ScratchArena& scratch) {

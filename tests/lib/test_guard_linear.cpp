@@ -99,8 +99,12 @@ struct LinearGuardFixture {
 };
 
 // A point on a decision boundary: the segment between two random points (standardised
-// N(0, 1.4^2)) of different libsvm labels bisected to adjacent doubles in t.
-std::vector<double> boundary_point(const LinearGuardFixture& f, std::mt19937_64& rng) {
+// N(0, 1.4^2)) of different libsvm labels bisected to adjacent doubles in t; and the
+// segment's unit direction in standardised units (it crosses the boundary there).
+struct BoundaryPoint {
+  std::vector<double> x, direction;
+};
+BoundaryPoint boundary_point(const LinearGuardFixture& f, std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0, 1);
   std::vector<double> a(f.n_in), b(f.n_in), x(f.n_in);
   for (;;) {
@@ -123,7 +127,14 @@ std::vector<double> boundary_point(const LinearGuardFixture& f, std::mt19937_64&
       (f.libsvm_label(x.data()) == la ? lo : hi) = mid;
     }
     at(lo);
-    return x;
+    std::vector<double> direction(f.n_in);
+    double length = 0;
+    for (int i = 0; i < f.n_in; ++i) {
+      direction[i] = zb[i] - za[i];
+      length += direction[i] * direction[i];
+    }
+    for (double& v : direction) v /= std::sqrt(length);
+    return BoundaryPoint{x, direction};
   }
 }
 
@@ -165,8 +176,9 @@ void check_cloud(const LinearGuardFixture& f, const std::vector<double>& centre,
   tally.mixed_clouds += mixed;
 }
 
-// Clouds of 256 samples: n_random around random training points, n_boundary centred on a
-// boundary point (straddling it), at the given spread; every label must equal svm_predict.
+// Clouds of 256 samples: n_random around random training points, n_boundary around
+// boundary points moved along the crossing segment by 0, 0.5, 1, 2, 4 cloud spreads (the
+// first three straddle the boundary); every label must equal svm_predict.
 CloudTally check_clouds(const LinearGuardFixture& f, int n_random, int n_boundary, double spread,
                         uint64_t seed) {
   REQUIRE(f.model != nullptr);
@@ -174,25 +186,35 @@ CloudTally check_clouds(const LinearGuardFixture& f, int n_random, int n_boundar
                  << " SVs, gamma " << f.param.gamma << ", cloud spread " << spread);
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> pick(0, int(f.nodes.size()) - 1);
+  const double offsets[5] = {0, 0.5, 1, 2, 4};
   CloudTally tally;
+  long straddling = 0, straddling_mixed = 0;
   for (int c = 0; c < n_random + n_boundary; ++c) {
     std::vector<double> centre;
+    const double offset = offsets[c % 5];
     if (c < n_random) {
       const auto& node = f.nodes[pick(rng)];
       std::vector<double> z(f.n_in);
       for (int i = 0; i < f.n_in; ++i) z[i] = node[i].value;
       centre = f.raw(z);
     } else {
-      centre = boundary_point(f, rng);
+      const BoundaryPoint boundary = boundary_point(f, rng);
+      centre = boundary.x;
+      for (int i = 0; i < f.n_in; ++i) centre[i] += offset * spread * boundary.direction[i] * f.std_dev[i];
     }
+    const long mixed_before = tally.mixed_clouds;
     check_cloud(f, centre, cloud(f, centre, 256, spread, rng), tally);
+    if (c >= n_random && offset <= 1) {
+      ++straddling;
+      straddling_mixed += tally.mixed_clouds - mixed_before;
+    }
   }
   INFO("samples " << tally.samples << ", linear " << tally.counts.linear << ", exact "
                   << tally.counts.exact << ", whole batches " << tally.counts.whole_batches
                   << ", clouds with two labels " << tally.mixed_clouds);
   CHECK(tally.mismatches == 0);
   CHECK(tally.counts.linear + tally.counts.exact == tally.samples);
-  CHECK(tally.mixed_clouds >= n_boundary);  // boundary clouds do straddle the boundary
+  CHECK(straddling_mixed == straddling);  // clouds at and next to a boundary straddle it
   return tally;
 }
 
@@ -301,7 +323,7 @@ TEST_CASE("linearised guard: non-finite samples and centres, one-class guards, b
   const hgp::SvmView& view = f.view();
   const int d = f.n_in;
   std::mt19937_64 rng(2);
-  const std::vector<double> centre = boundary_point(f, rng);
+  const std::vector<double> centre = boundary_point(f, rng).x;
   std::vector<double> x = cloud(f, centre, 100, 0.05, rng);
   x[3] = std::nan("");
   x[size_t(10) * d] = INFINITY;
