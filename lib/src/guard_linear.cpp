@@ -33,7 +33,21 @@ namespace hgp {
 //    <= 4 gamma^2 sum |alpha_k| (|c - v_k| + |d|)^2, so
 //      1/2 sup |H_f| <= gamma |S(c)| + 2 gamma^2 R2 + 6 gamma^2 R1 |d| + 4 gamma^2 A |d|^2,
 //    which, since sum_k alpha_k = 0 in a trained pair and then |S(c)| ~ gamma R2, is about
-//    3 gamma^2 R2 instead of gamma A. The remainder is |d|^2 times the smaller of the two.
+//    3 gamma^2 R2 instead of gamma A.
+// 1b. Sharper for few inputs (n <= kCurvatureMaxInputs, where M below costs little): to
+//    third order, f(s) = f(c) + grad f(c) . d + 1/2 d^T H_f(c) d + R3 with |R3| <= 1/6
+//    sup |D^3 f [h, h, h]| |d|^3 over unit h. Along a line, K_k = e^{-gamma b^2}
+//    e^{-gamma (a + tau)^2} (a = r . h, b^2 = |r|^2 - a^2), whose third derivative is
+//    gamma^{3/2} (12 y - 8 y^3) e^{-y^2} (the Hermite H3, y = sqrt(gamma) (a + tau)); its
+//    largest modulus is 3.904 (at y^2 = (12 - sqrt 96) / 8; the other critical point gives
+//    1.06), so |R3| <= 4/6 gamma^{3/2} A |d|^3 <= 0.67 gamma^{3/2} A |d|^3. And
+//    |H_f(c)| <= 2 gamma |S(c)| + 4 gamma^2 |M|_F, M = sum_k alpha_k K_k r_k r_k^T: its
+//    computed entries (products and sums of m terms: gamma_{m+5}, kernels: e_K) are within
+//    E_M = (e_K + gamma_{m+5} (1 + e_K)) R2 of the real ones in Frobenius norm (each term's
+//    |r_k||r_k|^T has norm |r_k|^2). So the remainder is <= |d|^2 (Q0 + Q1 |d|), Q0 =
+//    gamma (|S_computed| + E_S) + 2 gamma^2 (|M_computed|_F + E_M), Q1 = 0.67 gamma^{3/2} A,
+//    which keeps the cancellation between the coefficients that 1 gives up.
+//    The remainder is |d|^2 times the smallest of the three.
 // 2. Kernel rounding (both libsvm's and the centre's, same expression): the computed
 //    squared distance is |r|^2 (1 + theta), |theta| <= gamma_{n+2} (difference, square,
 //    n - 1 additions of nonnegative terms), the scaled one -t (1 + theta'), |theta'| <=
@@ -56,7 +70,8 @@ namespace hgp {
 // 5. Per sample: fl(s_i - c_i) = d_i (1 + delta), so |d| <= |d'| / (1 - u) for the computed
 //    d'; the dot product rounds by gamma_n |G| |d'|; |G . (d' - d)| <= u |G| |d|; the last
 //    addition by u (|D| + (1 + gamma_n) |G| |d'|); the error of G contributes E_G |d|.
-// So |dec_lin - dec_libsvm| <= C0 + C1 |d| + |d|^2 min(gamma A, T0 + T1 |d| + T2 |d|^2) with
+// So |dec_lin - dec_libsvm| <= C0 + C1 |d| + |d|^2 min(gamma A, T0 + T1 |d| + T2 |d|^2,
+// Q0 + Q1 |d|) with
 //   C0 = 2 (E_dec [libsvm] + E_dec [centre] + u |D|),  C1 = 2 (|G| (3 u + 2 gamma_n) + E_G),
 //   T0 = gamma (|S_computed| + E_S) + 2 gamma^2 R2,  T1 = 6 gamma^2 R1,  T2 = 4 gamma^2 A,
 // the rounding terms doubled for slack. Computing the bound: A, R1, R2 (sums of up to
@@ -96,6 +111,8 @@ struct Linearisation {
   double* t0;
   double* t1;
   double* t2;
+  double* q0;      // (n_pairs) the curvature-at-the-centre remainder (1b), inf when not formed
+  double* q1;
   bool usable = false;
 };
 
@@ -103,7 +120,7 @@ size_t linearisation_bytes(const SvmView& svm) {
   const size_t n_pairs = size_t(svm_pair_count(svm)), n_in = size_t(svm.n_in);
   const size_t n_sv = size_t(svm.n_sv);
   return aligned_bytes<double>(n_in) + aligned_bytes<double>(n_sv * n_in) +
-         aligned_bytes<double>(n_sv) + 7 * aligned_bytes<double>(n_pairs) +
+         aligned_bytes<double>(n_sv) + 9 * aligned_bytes<double>(n_pairs) +
          aligned_bytes<double>(n_pairs * n_in);
 }
 
@@ -132,6 +149,35 @@ size_t gather_bytes(const SvmView& svm) {
 
 double bound_margin(int n_in) { return 1 + 2 * rounding_gamma(2 * n_in + 64); }
 
+// Inputs up to which the centre's curvature matrix is formed (its cost per SV and pair,
+// n_in (n_in + 1) / 2, stays within 4.5x the gradient's n_in).
+constexpr int kCurvatureMaxInputs = 8;
+
+// |M|_F of pair (a, b)'s M = sum_k alpha_k K_k r_k r_k^T at the centre (the computed kernels
+// and differences), n_in <= kCurvatureMaxInputs.
+double curvature_norm(const SvmView& svm, const Linearisation& lin, int a, int b) {
+  const int n_in = svm.n_in, n_sv = svm.n_sv;
+  double m[kCurvatureMaxInputs * (kCurvatureMaxInputs + 1) / 2] = {};  // upper triangle by rows
+  for (int side = 0; side < 2; ++side) {
+    const int cls = side == 0 ? a : b;
+    const double* coef = svm.sv_coef + size_t(side == 0 ? b - 1 : a) * n_sv;  // libsvm's rows
+    for (int k = svm.sv_start[cls]; k < svm.sv_start[cls] + svm.n_sv_per_class[cls]; ++k) {
+      const double weight = coef[k] * lin.kernel[k];
+      const double* r = lin.diff + size_t(k) * n_in;
+      int e = 0;
+      for (int i = 0; i < n_in; ++i) {
+        const double wi = weight * r[i];
+        for (int j = i; j < n_in; ++j) m[e++] += wi * r[j];
+      }
+    }
+  }
+  double sum = 0;
+  int e = 0;
+  for (int i = 0; i < n_in; ++i)
+    for (int j = i; j < n_in; ++j, ++e) sum += (i == j ? 1 : 2) * m[e] * m[e];
+  return std::sqrt(sum);
+}
+
 // First step: the centre, its kernels, decision values and the coefficients of the bound
 // but c1. Returns false only when scratch is too small.
 bool linearise_values(const SvmView& svm, const double* sv_rows, const double* centre_raw,
@@ -149,7 +195,9 @@ bool linearise_values(const SvmView& svm, const double* sv_rows, const double* c
   lin.t0 = scratch.push<double>(n_pairs);
   lin.t1 = scratch.push<double>(n_pairs);
   lin.t2 = scratch.push<double>(n_pairs);
-  if (!lin.t2) return false;
+  lin.q0 = scratch.push<double>(n_pairs);
+  lin.q1 = scratch.push<double>(n_pairs);
+  if (!lin.q1) return false;
   ScratchScope scope(scratch);  // the partial sums are needed only here
   const size_t slots = size_t(n_class) * n_coef;
   double* sum = scratch.push<double>(slots);      // sum alpha K
@@ -224,6 +272,14 @@ bool linearise_values(const SvmView& svm, const double* sv_rows, const double* c
       lin.t0[q] = (gamma * (std::fabs(s_value) + e_sum) + 2 * gamma * gamma * R2) * margin;
       lin.t1[q] = 6 * gamma * gamma * R1 * margin;
       lin.t2[q] = 4 * gamma * gamma * A * margin;
+      lin.q0[q] = INFINITY;
+      lin.q1[q] = 0;
+      if (n_in <= kCurvatureMaxInputs) {
+        const double e_curvature = (e_kernel + rounding_gamma(m + 5) * (1 + e_kernel)) * R2;
+        const double curvature = curvature_norm(svm, lin, a, b) * margin + e_curvature;
+        lin.q0[q] = (gamma * (std::fabs(s_value) + e_sum) + 2 * gamma * gamma * curvature) * margin;
+        lin.q1[q] = 0.67 * gamma * std::sqrt(gamma) * A * margin;
+      }
       lin.usable &= std::fabs(lin.value[q]) < 1e300 && std::isfinite(lin.c0[q]) &&
                     std::isfinite(e_grad) && std::isfinite(lin.t_max[q]) &&
                     std::isfinite(lin.t0[q]) && std::isfinite(lin.t1[q]) && std::isfinite(lin.t2[q]);
@@ -289,6 +345,15 @@ void sample_deltas(const SvmView& svm, const Linearisation& lin, const double* s
   }
 }
 
+// The Taylor remainder's bound over |d|^2 (1, 1b or the smallest), at |d| <= norm,
+// |d|^2 <= norm2.
+inline double remainder_factor(const Linearisation& lin, int q, double norm, double norm2) {
+  double factor = lin.t0[q] + lin.t1[q] * norm + lin.t2[q] * norm2;
+  const double curvature = lin.q0[q] + lin.q1[q] * norm;
+  if (curvature < factor) factor = curvature;
+  return lin.t_max[q] < factor ? lin.t_max[q] : factor;
+}
+
 // Whether the linearised value of pair q at one sample (its difference d' at stride
 // `stride`, norms as sample_deltas makes them) is certain: |dec_lin| > B (false for NaN).
 bool pair_certain(const Linearisation& lin, int n_in, int q, const double* delta, int stride,
@@ -297,8 +362,7 @@ bool pair_certain(const Linearisation& lin, int n_in, int q, const double* delta
   double dot = 0;
   for (int i = 0; i < n_in; ++i) dot += g[i] * delta[i * stride];
   const double dec = dot + lin.value[q];
-  const double taylor = lin.t0[q] + lin.t1[q] * norm + lin.t2[q] * norm2;
-  const double bound = lin.c0[q] + lin.c1[q] * norm + norm2 * (taylor < lin.t_max[q] ? taylor : lin.t_max[q]);
+  const double bound = lin.c0[q] + lin.c1[q] * norm + norm2 * remainder_factor(lin, q, norm, norm2);
   return std::fabs(dec) > bound;
 }
 
@@ -328,14 +392,12 @@ void evaluate_block(const SvmView& svm, const Linearisation& lin, const double* 
     }
   }
   for (int q = 0; q < n_pairs; ++q) {
-    const double value = lin.value[q], c0 = lin.c0[q], c1 = lin.c1[q], t_max = lin.t_max[q];
-    const double t0 = lin.t0[q], t1 = lin.t1[q], t2 = lin.t2[q];
+    const double value = lin.value[q], c0 = lin.c0[q], c1 = lin.c1[q];
     double* dec = decision + size_t(q) * kLanes;
     double* bq = bound + size_t(q) * kLanes;
     for (int l = 0; l < kLanes; ++l) {
       dec[l] += value;
-      const double taylor = t0 + t1 * norm[l] + t2 * norm2[l];
-      bq[l] = c0 + c1 * norm[l] + norm2[l] * (taylor < t_max ? taylor : t_max);
+      bq[l] = c0 + c1 * norm[l] + norm2[l] * remainder_factor(lin, q, norm[l], norm2[l]);
     }
   }
 }

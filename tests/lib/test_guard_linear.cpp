@@ -1,8 +1,8 @@
 // Tests of the guard linearised at a component's centre (guard_linear.hpp): labels of
 // Monte Carlo clouds equal libsvm's svm_predict, centres on decision boundaries and
 // clouds straddling them included; small gamma labels most samples linearly, large gamma
-// falls back and still agrees; non-finite samples and centres; 3- to 5-class guards; the
-// bound holds against the exact path's decision values.
+// falls back on wide clouds and still agrees; non-finite samples and centres; 3- to
+// 5-class guards; the bound holds against the exact path's decision values.
 #include <catch2/catch.hpp>
 
 #include <libsvm/svm.h>
@@ -246,9 +246,10 @@ TEST_CASE("linearised guard, large gamma (sliding-mass shape): svm_predict's lab
     INFO("gamma " << gamma);
     CHECK(wide.counts.whole_batches > 0);  // the probe saw the bound fail and gave up,
     CHECK(wide.counts.screened > 0);       // some before forming the gradients
-    // Narrow clouds are still mostly linear at these gammas.
-    const CloudTally narrow = check_clouds(f, 10, 10, 1e-4, 6);
-    CHECK(narrow.counts.linear >= 0.5 * narrow.samples);
+    // Narrow clouds are still mostly linear at these gammas (the curvature bound, 3 inputs).
+    const CloudTally narrow = check_clouds(f, 10, 10, 0.003, 6);
+    INFO("gamma " << gamma << ": narrow clouds " << narrow.counts.linear << " of " << narrow.samples << " linear");
+    CHECK(narrow.counts.linear >= 0.9 * narrow.samples);
   }
 }
 
