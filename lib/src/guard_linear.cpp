@@ -547,4 +547,9 @@ bool guard_classify_linearised(const SvmView& svm, const double* support_vector_
   return flush();
 }
 
+double guard_linear_flops_per_point(const SvmView& svm) {
+  const double n_in = svm.n_in, pairs = svm.n_class * (svm.n_class - 1) / 2.0;
+  return 2 * n_in + 3 * n_in + pairs * (2 * n_in + 4);
+}
+
 }  // namespace hgp

@@ -68,4 +68,9 @@ bool guard_linearised_decisions(const SvmView& svm, const double* support_vector
                                 const double* centre, const double* samples, int n_samples,
                                 double* decision, double* bound, ScratchArena& scratch);
 
+// Floating-point operations per linearly classified sample (standardising, |s - c|^2, one
+// dot product and bound per pair; the per-component gradients not included), for the
+// benchmark's GFLOP/s.
+double guard_linear_flops_per_point(const SvmView& svm);
+
 }  // namespace hgp

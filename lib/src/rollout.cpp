@@ -16,8 +16,9 @@
 //     come in antithetic pairs (z, -z), which cancels the odd-order error of the split
 //     probabilities and means at no cost and stays exactly reproducible. Each draw is
 //     mapped through the (clipped) policy to an exact sample of (x, u) and classified
-//     by the guard (in builds with AVX2+ by the GEMM fast path whose uncertain points
-//     are recomputed exactly, svm_guard.hpp: the labels are libsvm's either way);
+//     by the guard linearised at the joint's mean where its certified bound decides,
+//     else by the guard's fast path, else exactly (guard_linear.hpp, svm_guard.hpp: the
+//     labels are libsvm's either way);
 //     p(j) = n_j / N. The draws that went to j give p(x, u | s -> j):
 //       - n_j == N (no split): the joint of step 1 itself, free of sampling noise;
 //       - otherwise the sample mean m_j and a shrunk covariance
@@ -65,6 +66,7 @@
 
 #include "gaussian_merge.hpp"
 #include "gp_predict.hpp"
+#include "guard_linear.hpp"
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
 #include "hgp/clock.hpp"
@@ -120,6 +122,8 @@ struct Rollout {
   double prune_weight = 0;      // of the step's mass; 0: prune nothing
   double step_mass_dropped = 0; // splits of this step not propagated
   int segments_max = 0;
+  long guard_samples = 0, guard_exact_samples = 0;
+  int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
 
   Rollout(const ModelView& m, hgp_workspace& w, const hgp_rollout_request& r,
           hgp_rollout_result& res)
@@ -334,10 +338,32 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
   Rng rng(request.seed, uint64_t(t) * uint64_t(modes) + uint64_t(i));
   rng.normals(a.normals, size_t(pairs) * d);
   draw_policy_samples(policy, x_mean, a.x_factor, a.noise_factor, a.normals, N, a.samples);
-  if (!svm_classify(model.guard, a.sv_rows, a.samples, N, a.sample_label, nullptr, ws.scratch))
-    return HGP_ERR_NUMERICAL;
-  flops += (kGuardFastDefault && N >= kGuardFastMin ? svm_fast_flops_per_point(model.guard)
-                                : svm_flops_per_point(model.guard)) * N;
+  // The linearised guard where it has been certifying samples; after kLinearMisses
+  // batches in a row in which it certified fewer than half (a large gamma, wide
+  // components: then it costs more than it saves), the next kLinearRest go to the guard's
+  // own path directly. Labels are libsvm's either way.
+  constexpr int kLinearMisses = 4, kLinearRest = 16;
+  GuardLinearCounts counts;
+  if (linear_rest > 0) {
+    --linear_rest;
+    if (!svm_classify(model.guard, a.sv_rows, a.samples, N, a.sample_label, nullptr, ws.scratch))
+      return HGP_ERR_NUMERICAL;
+    counts.exact = N;
+  } else {
+    if (!guard_classify_linearised(model.guard, a.sv_rows, a.joint_mean, a.samples, N, a.sample_label,
+                                   &counts, ws.scratch))
+      return HGP_ERR_NUMERICAL;
+    linear_misses = 2 * counts.linear < N ? linear_misses + 1 : 0;
+    if (linear_misses >= kLinearMisses) {
+      linear_misses = 0;
+      linear_rest = kLinearRest;
+    }
+  }
+  guard_samples += counts.linear + counts.exact;
+  guard_exact_samples += counts.exact;
+  flops += guard_linear_flops_per_point(model.guard) * double(counts.linear) +
+           (kGuardFastDefault ? svm_fast_flops_per_point(model.guard) : svm_flops_per_point(model.guard)) *
+               double(counts.exact);
 
   for (int j = 0; j < modes; ++j) a.dest_count[j] = 0;
   int not_in_table = 0;
@@ -572,6 +598,8 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
     stats->paced_at_step = rollout.paced_at_step;
     stats->max_segments_used = rollout.max_segments;
     stats->variance_at_centre_used = rollout.centre_variance ? 1 : 0;
+    stats->guard_samples = rollout.guard_samples;
+    stats->guard_exact_samples = rollout.guard_exact_samples;
   }
   return status;
 }

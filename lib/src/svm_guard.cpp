@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "kernel_table.hpp"
+#include "rounding_bounds.hpp"
 
 namespace hgp {
 
@@ -179,11 +180,6 @@ bool svm_classify_exact(const SvmView& svm, const double* support_vector_rows,
 namespace {
 
 constexpr int kBlock = kGuardChunk;  // points per block of the fast path
-constexpr double kUnit = DBL_EPSILON / 2;  // u, the unit roundoff
-
-// gamma_k = k u / (1 - k u), the classical bound of k successive roundings (Higham 3.1):
-// prod (1 + d_i)^(+-1) over k roundings lies in [1 - gamma_k, 1 + gamma_k].
-double gamma_bound(double k) { return k * kUnit / (1 - k * kUnit); }
 
 // The fast path; see svm_guard.hpp. Requires n_class >= 2, n_sv >= 1.
 //
@@ -249,13 +245,13 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
   block.votes = scratch.push<double>(size_t(n_class) * 8);
   if (!block.votes) return false;
   // The fallback's exact-path scratch is pushed after ours (svm_scratch_bytes has both).
-  const double u = kUnit;
+  const double u = kUnitRoundoff;
   constexpr double kLog2e = 0x1.71547652b82fep0;
   const double c = svm.gamma * kLog2e;
   // V >= max_k |v_k|: the computed sqrt(fl(|v|^2)) is >= |v| / (1 + gamma_{n+2}), so
   // times (1 + 2 gamma_{n+2}), rounded, it is >= |v| (2 gamma (1 - u) - u >= gamma).
   // The same factor makes |s| <= fl(sqrt(fl(|s|^2)) (1 + 2 gamma_{n+2})) per point.
-  const double norm_factor = 1 + 2 * gamma_bound(n_in + 2);
+  const double norm_factor = 1 + 2 * rounding_gamma(n_in + 2);
   double sv_max = 0;
   bool sv_bounded = true;
   for (int k = 0; k < n_sv; ++k) {
@@ -275,8 +271,8 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
   // Per pair: A = sum |coef| over its SVs (an upper bound: times 1 + gamma_{n_sv+1}), then
   // alpha, beta (<= 8 more roundings of nonnegative terms: margin 1 + 2 gamma_12, which
   // also covers the two roundings of alpha + beta e in the vote loop).
-  const double gamma_sum = gamma_bound(n_sv + 2);
-  const double bound_margin = 1 + 2 * gamma_bound(12);
+  const double gamma_sum = rounding_gamma(n_sv + 2);
+  const double bound_margin = 1 + 2 * rounding_gamma(12);
   {
     int q = 0;
     for (int a = 0; a < n_class; ++a)
@@ -286,7 +282,7 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
         const double* coef_b = svm.sv_coef + size_t(a) * n_sv;
         for (int k = 0; k < svm.n_sv_per_class[a]; ++k) sum += std::fabs(coef_a[svm.sv_start[a] + k]);
         for (int k = 0; k < svm.n_sv_per_class[b]; ++k) sum += std::fabs(coef_b[svm.sv_start[b] + k]);
-        const double A = sum * (1 + gamma_bound(n_sv + 1));
+        const double A = sum * (1 + rounding_gamma(n_sv + 1));
         const double rho = std::fabs(svm.rho[q]);
         alpha[q] = (2 * (2 * gamma_sum * A + 2 * u * (A + rho)) + 1e-300) * bound_margin;
         beta[q] = 2 * A * (1 + 2 * gamma_sum + 2 * u) * bound_margin;
@@ -294,9 +290,9 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
   }
   // Kernel error per point: e = 4 x + error_const, x = x_scale R^2 (margins: the
   // <= 2 n + 12 roundings of x and e from the exact inputs).
-  const double error_margin = 1 + 2 * gamma_bound(2 * n_in + 16);
+  const double error_margin = 1 + 2 * rounding_gamma(2 * n_in + 16);
   const double error_const = (kGuardExpRelError + 4 * u + 1e-300) * error_margin;
-  const double x_scale = svm.gamma * gamma_bound(3 * n_in + 8) * error_margin;
+  const double x_scale = svm.gamma * rounding_gamma(3 * n_in + 8) * error_margin;
   long fallbacks = 0;
 
   block.sv_rows = sv_rows;

@@ -5,6 +5,7 @@
 #include <new>
 
 #include "gp_predict.hpp"
+#include "guard_linear.hpp"
 #include "model_internal.hpp"
 #include "svm_guard.hpp"
 
@@ -33,7 +34,7 @@ WorkspaceDims make_dims(const ModelView& model, const hgp_limits& limits) {
   D.guard_sv = size_t(model.guard.n_sv);
   D.guard_in = size_t(model.guard.n_in);
   const size_t gp_bytes = gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points), int(D.n));
-  const size_t guard_bytes = svm_scratch_bytes(model.guard);
+  const size_t guard_bytes = guard_linear_scratch_bytes(model.guard);
   D.scratch = gp_bytes > guard_bytes ? gp_bytes : guard_bytes;
   return D;
 }

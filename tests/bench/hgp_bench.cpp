@@ -219,7 +219,7 @@ int bench_rollout(int argc, char** argv) {
               centre_variance ? "at the centre point (--centre-variance)" : "expected over sigma points (default)");
   for (int w = 0; w < 3; ++w) r.run();  // warm-up
   std::vector<double> latency, cpu;
-  double flops = 0, segment_steps = 0, segments_max = 0;
+  double flops = 0, segment_steps = 0, segments_max = 0, guard_samples = 0, guard_exact = 0, pruned = 0;
   for (int i = 0; i < rollouts; ++i) {
     r.request.seed = uint64_t(seed) * 1000003 + i;
     const auto start = Clock::now();
@@ -234,6 +234,9 @@ int bench_rollout(int argc, char** argv) {
     flops += r.workspace->last_flops;
     for (int t = 0; t < horizon; ++t) segment_steps += r.result.n_components[t];
     segments_max = std::max(segments_max, double(r.stats.segments_max));
+    guard_samples += double(r.stats.guard_samples);
+    guard_exact += double(r.stats.guard_exact_samples);
+    pruned += r.stats.mass_pruned;
   }
   double total_time = 0;
   for (double t : latency) total_time += t;
@@ -248,6 +251,12 @@ int bench_rollout(int argc, char** argv) {
   std::printf("segments: %.2f per step on average, max %d; workspace %zu bytes, scratch high water %zu bytes\n",
               segment_steps / (double(rollouts) * horizon), int(segments_max), r.stats.workspace_bytes,
               r.stats.workspace_high_water);
+  std::printf("guard: %.0f samples per rollout, %.1f %% certified by the linearised guard, the rest by its "
+              "fast or exact path; kernels %s\n",
+              guard_samples / rollouts, guard_samples > 0 ? 100 * (1 - guard_exact / guard_samples) : 0.0,
+              hgp::active_kernels().path);
+  std::printf("pruned: %.3g of the mixture's mass per rollout (prune_weight %g and the component cap)\n",
+              pruned / rollouts, HGP_DEFAULT_PRUNE_WEIGHT);
   std::printf("work: %.1f MFLOP per rollout (analytic: guard + GP kernels), achieved %.2f GFLOP/s\n",
               flops / rollouts * 1e-6, flops / total_time * 1e-9);
   const double gemm = eigen_gemm_gflops(256);

@@ -211,6 +211,9 @@ typedef struct hgp_rollout_stats {
   int32_t paced_at_step;        /* first step run cheaper by pacing (1..horizon); 0 = none */
   int32_t max_segments_used;    /* component cap at the end (below the request's when paced) */
   int32_t variance_at_centre_used; /* 1 when the last step took the variance at the centre */
+  int64_t guard_samples;        /* Monte Carlo samples the guard classified */
+  int64_t guard_exact_samples;  /* of which the linearised guard could not certify: they took
+                                   the guard's own (libsvm-identical) path */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.
