@@ -14,6 +14,8 @@
 #   EVAL_OPTS  extra options of hgp-train eval (default: none)
 #   GP_OPTS    options of hgp-train baseline gp (default: --inducing 64)
 #   SETS       which datasets (default: "D15 D40")
+#   METHODS    which rows (default: "gp ours"; "ours" alone skips the GP baseline, whose code
+#              a runtime or fit change does not touch)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -24,6 +26,7 @@ python="${PYTHON3:-/usr/bin/python3}"
 fit_opts="${FIT_OPTS:---kmax 4 --inducing 32}"
 gp_opts="${GP_OPTS:---inducing 64}"
 sets="${SETS:-D15 D40}"
+methods="${METHODS:-gp ours}"
 for tool in hgp-sim hgp-train; do
   [[ -x "$bin/$tool" ]] || { echo "arm_table.sh: $bin/$tool not found (build first or set HGP_BIN)" >&2; exit 2; }
 done
@@ -51,15 +54,16 @@ for seed in $(seq 1 "$seeds"); do
     # shellcheck disable=SC2086
     timed "$dir/${set}_eval.cpu" "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" \
       --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_ours.json" ${EVAL_OPTS:-}
+    [[ " $methods " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
     timed "$dir/${set}_gp.cpu" "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
       --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_gp.json" $gp_opts
   done
 done
 
-"$python" - "$work" "$seeds" "$sets" <<'PY'
+"$python" - "$work" "$seeds" "$sets" "$methods" <<'PY'
 import json, math, re, sys
-work, seeds, sets = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
+work, seeds, sets, methods = sys.argv[1], int(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
 paper = {("D15", "gp"): ("-4.6", "0.25"), ("D15", "ours"): ("-22.7", "0.17"),
          ("D40", "gp"): ("- (did not scale)", "-"), ("D40", "ours"): ("-24", "0.15")}
 names = {"gp": "GP (sparse VFE)", "ours": "ours (hgp)"}
@@ -76,7 +80,7 @@ def cpu(path):
         return float("nan")
 rows, dump = [], {}
 for data in sets:
-    for method in ("gp", "ours"):
+    for method in [m for m in ("gp", "ours") if m in methods]:
         runs, fit_wall, fit_cpu, pred_wall, modes = [], [], [], [], []
         for s in range(1, seeds + 1):
             d = "%s/seed%d" % (work, s)

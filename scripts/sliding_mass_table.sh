@@ -12,6 +12,8 @@
 #   FIT_OPTS   extra options of hgp-train fit       (default: none)
 #   EVAL_OPTS  extra options of hgp-train eval      (default: none)
 #   GP_OPTS    extra options of hgp-train baseline gp (default: none)
+#   METHODS    which rows (default: "gp ours"; "ours" alone skips the GP baseline, whose code
+#              a runtime or fit change does not touch)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 # Metrics: NLL = mean over test trials and steps of -log p_t(x_t) under the predicted mixture
 # (full covariances; the diagonal variant in its own column), RMSE of the highest-weight
@@ -39,15 +41,16 @@ for seed in $(seq 1 "$seeds"); do
     # shellcheck disable=SC2086
     "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" --scenario "$dir/scenario.json" \
       --seed "$seed" --json "$dir/${set}_ours.json" ${EVAL_OPTS:-} >>"$log"
+    [[ " ${METHODS:-gp ours} " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
     "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
       --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_gp.json" ${GP_OPTS:-} >>"$log"
   done
 done
 
-"$python" - "$work" "$seeds" <<'EOF'
+"$python" - "$work" "$seeds" "${METHODS:-gp ours}" <<'EOF'
 import json, math, sys
-work, seeds = sys.argv[1], int(sys.argv[2])
+work, seeds, methods = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
 paper = {("D15", "gp"): ("0.84", "1.77"), ("D15", "ours"): ("-2.32", "0.63"),
          ("D40", "gp"): ("-", "-"), ("D40", "ours"): ("-2.3", "0.76")}
 names = {"gp": "GP", "ours": "ours (hgp)"}
@@ -57,7 +60,7 @@ def stat(values):
     return "%.2f ± %.2f [%.2f..%.2f]" % (m, sd, min(values), max(values))
 rows, dump = [], {}
 for data in ("D15", "D40"):
-    for method in ("gp", "ours"):
+    for method in [m for m in ("gp", "ours") if m in methods]:
         runs = [json.load(open("%s/seed%d/%s_%s.json" % (work, s, data, method))) for s in range(1, seeds + 1)]
         key = "%s_%s" % (data, method)
         dump[key] = [{k: r[k] for k in ("nll_mean", "nll_std", "nll_diag_mean", "rmse")} for r in runs]
