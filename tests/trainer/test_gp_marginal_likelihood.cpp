@@ -7,6 +7,7 @@
 
 #include "gp_marginal_likelihood.hpp"
 #include "gp_trainer.hpp"
+#include "gradient_check.hpp"
 
 namespace {
 
@@ -21,27 +22,6 @@ void make_data(int n, int d, uint64_t seed, Eigen::MatrixXd* x, Eigen::VectorXd*
     (*y)(a) = std::sin(2 * (*x)(a, 0)) + 0.3 * (*x).row(a).squaredNorm() + 0.1 * normal(rng);
   }
   y->array() -= y->mean();
-}
-
-// Largest |analytic - central difference| relative to max(1, |gradient|_inf).
-double gradient_check(hgp::GpObjective& objective, const Eigen::VectorXd& params, double step) {
-  const int np = objective.NumParameters();
-  Eigen::VectorXd analytic(np);
-  double value = 0;
-  REQUIRE(objective.Evaluate(params.data(), &value, analytic.data()));
-  double worst = 0;
-  const double scale = std::max(1.0, analytic.cwiseAbs().maxCoeff());
-  for (int i = 0; i < np; ++i) {
-    Eigen::VectorXd plus = params, minus = params;
-    plus(i) += step;
-    minus(i) -= step;
-    double f_plus = 0, f_minus = 0;
-    REQUIRE(objective.Evaluate(plus.data(), &f_plus, nullptr));
-    REQUIRE(objective.Evaluate(minus.data(), &f_minus, nullptr));
-    const double numeric = (f_plus - f_minus) / (2 * step);
-    worst = std::max(worst, std::abs(numeric - analytic(i)) / scale);
-  }
-  return worst;
 }
 
 }  // namespace
@@ -83,7 +63,7 @@ TEST_CASE("exact NLML gradient matches central differences", "[trainer][gp]") {
     for (int i = 0; i < 4; ++i) p(i) = std::log(1.5) + normal(rng);
     p(4) = normal(rng);
     p(5) = std::log(0.05) + normal(rng);
-    worst = std::max(worst, gradient_check(nlml, p, 1e-5));
+    worst = std::max(worst, hgp_test::gradient_check(nlml, p, 1e-5));
   }
   INFO("worst relative gradient error " << worst);
   CHECK(worst < 1e-7);

@@ -8,6 +8,7 @@
 
 #include "gp_marginal_likelihood.hpp"
 #include "gp_trainer.hpp"
+#include "gradient_check.hpp"
 #include "sparse_gp_trainer.hpp"
 
 namespace {
@@ -26,25 +27,6 @@ void make_data(int n, int d, double noise_std, uint64_t seed, Eigen::MatrixXd* x
     for (int i = 0; i < d; ++i) (*x)(a, i) = normal(rng);
     (*y)(a) = test_function(x->row(a).transpose()) + noise_std * normal(rng);
   }
-}
-
-double gradient_check(hgp::GpObjective& objective, const Eigen::VectorXd& params, double step) {
-  const int np = objective.NumParameters();
-  Eigen::VectorXd analytic(np);
-  double value = 0;
-  REQUIRE(objective.Evaluate(params.data(), &value, analytic.data()));
-  double worst = 0;
-  const double scale = std::max(1.0, analytic.cwiseAbs().maxCoeff());
-  for (int i = 0; i < np; ++i) {
-    Eigen::VectorXd plus = params, minus = params;
-    plus(i) += step;
-    minus(i) -= step;
-    double f_plus = 0, f_minus = 0;
-    REQUIRE(objective.Evaluate(plus.data(), &f_plus, nullptr));
-    REQUIRE(objective.Evaluate(minus.data(), &f_minus, nullptr));
-    worst = std::max(worst, std::abs((f_plus - f_minus) / (2 * step) - analytic(i)) / scale);
-  }
-  return worst;
 }
 
 }  // namespace
@@ -66,13 +48,13 @@ TEST_CASE("VFE gradient matches central differences (hyperparameters and inducin
     hyper(3) = normal(rng);
     hyper(4) = std::log(0.05) + normal(rng);
     hgp::VfeBound fixed(x, y, z, false);
-    worst_fixed = std::max(worst_fixed, gradient_check(fixed, hyper, 1e-5));
+    worst_fixed = std::max(worst_fixed, hgp_test::gradient_check(fixed, hyper, 1e-5));
 
     hgp::VfeBound joint(x, y, z, true);
     Eigen::VectorXd params(5 + 3 * m);
     params.head(5) = hyper;
     for (int k = 0; k < 3 * m; ++k) params(5 + k) = z(k % 3, k / 3) + 0.2 * normal(rng);
-    worst_joint = std::max(worst_joint, gradient_check(joint, params, 1e-5));
+    worst_joint = std::max(worst_joint, hgp_test::gradient_check(joint, params, 1e-5));
   }
   INFO("worst relative error: fixed Z " << worst_fixed << ", joint " << worst_joint);
   std::printf("VFE gradient check: worst relative error %.2e (hyperparameters), %.2e (joint)\n",
