@@ -14,6 +14,7 @@
 #include <thread>
 #include <utility>
 
+#include "shared_kernel_objective.hpp"
 #include "sparse_gp_trainer.hpp"
 
 namespace hgp {
@@ -28,16 +29,33 @@ uint64_t splitmix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// The soft box of every output on its own parameters, summed: a shared lengthscale meets
+// one wall per output, as its likelihood gradient is a sum over the outputs.
+double box_penalty(const SharedKernelObjective& objective, const std::vector<LogHyperBox>& boxes,
+                   const double* params, double* gradient) {
+  double penalty = 0;
+  Eigen::VectorXd output_gradient;
+  for (int k = 0; k < objective.num_outputs(); ++k) {
+    const Eigen::VectorXd p = objective.output_params(params, k);
+    if (gradient != nullptr) output_gradient.setZero(p.size());
+    penalty += soft_box_penalty(boxes[size_t(k)], p.data(),
+                                gradient != nullptr ? output_gradient.data() : nullptr);
+    if (gradient != nullptr) objective.add_output_gradient(k, output_gradient.data(), gradient);
+  }
+  return penalty;
+}
+
 // Objective + soft box as Ceres sees it.
 class PenalisedFunction final : public ceres::FirstOrderFunction {
  public:
-  PenalisedFunction(GpObjective* objective, const LogHyperBox* box, int* evaluations)
-      : objective_(objective), box_(box), evaluations_(evaluations) {}
+  PenalisedFunction(SharedKernelObjective* objective, const std::vector<LogHyperBox>* boxes,
+                    int* evaluations)
+      : objective_(objective), boxes_(boxes), evaluations_(evaluations) {}
   bool Evaluate(const double* params, double* cost, double* gradient) const override {
     double value = 0;
     ++*evaluations_;
     if (!objective_->Evaluate(params, &value, gradient)) return false;
-    value += soft_box_penalty(*box_, params, gradient);
+    value += box_penalty(*objective_, *boxes_, params, gradient);
     if (!std::isfinite(value)) return false;
     *cost = value;
     return true;
@@ -45,8 +63,8 @@ class PenalisedFunction final : public ceres::FirstOrderFunction {
   int NumParameters() const override { return objective_->NumParameters(); }
 
  private:
-  GpObjective* objective_;
-  const LogHyperBox* box_;
+  SharedKernelObjective* objective_;
+  const std::vector<LogHyperBox>* boxes_;
   int* evaluations_;
 };
 
@@ -70,7 +88,8 @@ struct MinimiseOutcome {
 };
 
 // LBFGS from *params (updated in place when the result is usable).
-MinimiseOutcome minimise(GpObjective* objective, const LogHyperBox& box, Eigen::VectorXd* params,
+MinimiseOutcome minimise(SharedKernelObjective* objective, const std::vector<LogHyperBox>& boxes,
+                         Eigen::VectorXd* params,
                          int max_iterations, const GpTrainOptions& train_options, int* evaluations,
                          const std::function<void(int, double)>& on_iteration) {
   ceres::GradientProblemSolver::Options options;
@@ -83,7 +102,7 @@ MinimiseOutcome minimise(GpObjective* objective, const LogHyperBox& box, Eigen::
   IterationReporter reporter(on_iteration);
   if (on_iteration) options.callbacks.push_back(&reporter);
 
-  ceres::GradientProblem problem(new PenalisedFunction(objective, &box, evaluations));
+  ceres::GradientProblem problem(new PenalisedFunction(objective, &boxes, evaluations));
   ceres::GradientProblemSolver::Summary summary;
   Eigen::VectorXd trial = *params;
   ceres::Solve(options, problem, trial.data(), &summary);
@@ -144,6 +163,7 @@ PreparedGp prepare(const GpDataset& set, const GpTrainOptions& options, uint64_t
   if (prep.sparse) prep.z0 = kmeans_inducing(prep.x, options.max_inducing, seed);
 
   result->sparse = prep.sparse;
+  result->shared_kernel = options.shared_kernel;
   result->n_inducing = prep.sparse ? options.max_inducing : set.n;
   result->input_mean.assign(in_mean.data(), in_mean.data() + set.n_in);
   result->input_std.assign(in_std.data(), in_std.data() + set.n_in);
@@ -176,21 +196,40 @@ void to_natural(const TrainedGp& gp, int out, TrainedGpOutput* result) {
   }
 }
 
-TrainedGpOutput train_output(const PreparedGp& prep, const TrainedGp& gp, int gp_index, int out,
-                             const GpTrainOptions& options, uint64_t seed,
-                             const std::function<void(const GpProgress&)>& report) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const int d_in = gp.n_in, n = gp.n;
-  const int n_hyper = num_hyperparameters(d_in);
-  TrainedGpOutput result;
-  const LogHyperBox box =
-      make_log_box(options.box, d_in, n, noise_floor_rel(options, gp.output_scale[out]));
-  const std::vector<Eigen::VectorXd> starts = hyper_starts(d_in, options.random_starts, seed);
-  const Eigen::VectorXd targets = prep.y.col(out);
+// The objective of a work item: its outputs' exact NLMLs or VFE bounds on one kernel.
+std::unique_ptr<SharedKernelObjective> make_objective(const PreparedGp& prep, const std::vector<int>& outs,
+                                                      bool train_inducing, const GpTrainOptions& options) {
+  std::vector<std::unique_ptr<GpObjective>> per_output;
+  for (int out : outs) {
+    Eigen::VectorXd targets = prep.y.col(out);
+    if (prep.sparse)
+      per_output.push_back(std::make_unique<VfeBound>(prep.x, std::move(targets), prep.z0, train_inducing,
+                                                      options.kuu_jitter));
+    else
+      per_output.push_back(std::make_unique<ExactGpNlml>(prep.x, std::move(targets)));
+  }
+  return std::make_unique<SharedKernelObjective>(static_cast<int>(prep.x.cols()), std::move(per_output));
+}
 
+// One work item: the outputs `outs` of one GP on one kernel (one output, or all of them
+// with options.shared_kernel). Returns their results in the order of outs.
+std::vector<TrainedGpOutput> train_item(const PreparedGp& prep, const TrainedGp& gp, int gp_index,
+                                        const std::vector<int>& outs, const GpTrainOptions& options,
+                                        uint64_t seed, const std::function<void(const GpProgress&)>& report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int d_in = gp.n_in, n = gp.n, n_outs = static_cast<int>(outs.size());
+  std::vector<LogHyperBox> boxes;
+  for (int out : outs)
+    boxes.push_back(make_log_box(options.box, d_in, n, noise_floor_rel(options, gp.output_scale[out])));
+  std::vector<Eigen::VectorXd> starts;
+  for (const Eigen::VectorXd& start : hyper_starts(d_in, options.random_starts, seed))
+    starts.push_back(broadcast_hyper_start(start, d_in, n_outs));
+
+  // What every output of the item shares: the starts, iterations, and the stages' outcome.
+  TrainedGpOutput common;
   GpProgress progress;
   progress.gp = gp_index;
-  progress.output = out;
+  progress.output = n_outs == 1 ? outs.front() : -1;
   auto on_iteration = [&](int iteration, double value) {
     progress.iteration = iteration;
     progress.value = value;
@@ -198,11 +237,7 @@ TrainedGpOutput train_output(const PreparedGp& prep, const TrainedGp& gp, int gp
   };
 
   // Stage 1: every start (exact: to convergence; sparse: hyperparameters only, Z = k-means).
-  std::unique_ptr<GpObjective> objective;
-  if (prep.sparse)
-    objective = std::make_unique<VfeBound>(prep.x, targets, prep.z0, false, options.kuu_jitter);
-  else
-    objective = std::make_unique<ExactGpNlml>(prep.x, targets);
+  std::unique_ptr<SharedKernelObjective> objective = make_objective(prep, outs, false, options);
   const int stage1_iterations = prep.sparse ? options.restart_iterations : options.max_iterations;
   Eigen::VectorXd best = starts[0];
   double best_value = std::numeric_limits<double>::infinity();
@@ -211,62 +246,71 @@ TrainedGpOutput train_output(const PreparedGp& prep, const TrainedGp& gp, int gp
     progress.start = static_cast<int>(s);
     Eigen::VectorXd params = starts[s];
     const MinimiseOutcome outcome =
-        minimise(objective.get(), box, &params, stage1_iterations, options,
-                 &result.evaluations, on_iteration);
-    result.iterations += outcome.iterations;
-    result.start_values.push_back(outcome.value);
-    result.message = outcome.message;
+        minimise(objective.get(), boxes, &params, stage1_iterations, options, &common.evaluations, on_iteration);
+    common.iterations += outcome.iterations;
+    common.start_values.push_back(outcome.value);
+    common.message = outcome.message;
     if (outcome.usable && outcome.value < best_value) {
       best_value = outcome.value;
       best = params;
-      result.best_start = static_cast<int>(s);
+      common.best_start = static_cast<int>(s);
     }
   }
-  result.ok = result.best_start >= 0;
-  if (!result.ok) result.message = "every start failed (last: " + result.message + ")";
+  common.ok = common.best_start >= 0;
+  if (!common.ok) common.message = "every start failed (last: " + common.message + ")";
 
   // Stage 2 (sparse): hyperparameters and inducing inputs together.
   Eigen::VectorXd final_params = best;
+  std::vector<long> escalations(size_t(n_outs), 0);
   if (prep.sparse) {
-    final_params.resize(n_hyper + prep.z0.size());
-    final_params.head(n_hyper) = best;
+    final_params.resize(best.size() + prep.z0.size());
+    final_params.head(best.size()) = best;
     final_params.tail(prep.z0.size()) = Eigen::Map<const Eigen::VectorXd>(prep.z0.data(), prep.z0.size());
-    auto joint = std::make_unique<VfeBound>(prep.x, targets, prep.z0, true, options.kuu_jitter);
-    if (result.ok) {
+    std::unique_ptr<SharedKernelObjective> joint = make_objective(prep, outs, true, options);
+    if (common.ok) {
       progress.stage = "joint";
-      progress.start = result.best_start;
-      const MinimiseOutcome outcome =
-          minimise(joint.get(), box, &final_params, options.joint_iterations, options,
-                   &result.evaluations, on_iteration);
-      result.iterations += outcome.iterations;
+      progress.start = common.best_start;
+      const MinimiseOutcome outcome = minimise(joint.get(), boxes, &final_params, options.joint_iterations,
+                                               options, &common.evaluations, on_iteration);
+      common.iterations += outcome.iterations;
       if (outcome.usable) best_value = outcome.value;  // else: stage 1's best with Z = k-means
-      result.message = outcome.usable ? outcome.message : "joint stage unusable: " + outcome.message;
+      common.message = outcome.usable ? outcome.message : "joint stage unusable: " + outcome.message;
     }
-    result.jitter_escalations += objective->jitter_escalations();
+    for (int k = 0; k < n_outs; ++k) escalations[size_t(k)] += objective->output(k).jitter_escalations();
     objective = std::move(joint);
   }
 
-  // The reported NLML is the plain objective at the optimum, without the box.
+  // The reported NLMLs are the plain objectives at the optimum, without the box.
   double value = kNaN;
-  if (objective->Evaluate(final_params.data(), &value, nullptr)) {
-    result.nlml = value + n * std::log(gp.output_scale[out]);
-    result.jitter = objective->last_jitter();
-  } else {
-    result.ok = false;
-    result.nlml = kNaN;
-    result.message = "objective fails at the returned parameters";
+  const bool evaluated = objective->Evaluate(final_params.data(), &value, nullptr);
+  if (!evaluated) {
+    common.ok = false;
+    common.message = "objective fails at the returned parameters";
   }
-  result.objective = result.ok ? best_value : kNaN;
-  result.jitter_escalations += objective->jitter_escalations();
-  result.log_params.assign(final_params.data(), final_params.data() + final_params.size());
-  to_natural(gp, out, &result);
-
-  progress.stage = "done";
-  progress.iteration = result.iterations;
-  progress.value = result.nlml;
-  report(progress);
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return result;
+  common.objective = common.ok ? best_value : kNaN;
+  std::vector<TrainedGpOutput> results(size_t(n_outs), common);
+  for (int k = 0; k < n_outs; ++k) {
+    TrainedGpOutput& result = results[size_t(k)];
+    const int out = outs[size_t(k)];
+    if (evaluated) {
+      result.nlml = objective->output_value(k) + n * std::log(gp.output_scale[out]);
+      result.jitter = objective->output(k).last_jitter();
+    } else {
+      result.nlml = kNaN;
+    }
+    result.jitter_escalations = escalations[size_t(k)] + objective->output(k).jitter_escalations();
+    const Eigen::VectorXd own = objective->output_params(final_params.data(), k);
+    result.log_params.assign(own.data(), own.data() + own.size());
+    to_natural(gp, out, &result);
+    progress.stage = "done";
+    progress.output = out;
+    progress.iteration = result.iterations;
+    progress.value = result.nlml;
+    report(progress);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (TrainedGpOutput& result : results) result.seconds = seconds;
+  return results;
 }
 
 }  // namespace
@@ -335,7 +379,8 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
   std::vector<TrainedGp> results(sets.size());
   std::vector<PreparedGp> prepared(sets.size());
   struct Item {
-    int gp, out;
+    int gp;
+    std::vector<int> outs;
     double cost;
   };
   std::vector<Item> items;
@@ -347,7 +392,13 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
     }
     const double n = sets[g].n, m = options.max_inducing;
     const double cost = prepared[g].sparse ? n * m * m : n * n * n;
-    for (int d = 0; d < sets[g].n_out; ++d) items.push_back({static_cast<int>(g), d, cost});
+    if (options.shared_kernel) {
+      std::vector<int> outs(size_t(sets[g].n_out));
+      for (int d = 0; d < sets[g].n_out; ++d) outs[size_t(d)] = d;
+      items.push_back({static_cast<int>(g), outs, cost * sets[g].n_out});
+    } else {
+      for (int d = 0; d < sets[g].n_out; ++d) items.push_back({static_cast<int>(g), {d}, cost});
+    }
   }
   // Largest first, so the last items to finish are short ones.
   std::stable_sort(items.begin(), items.end(),
@@ -359,22 +410,25 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
     std::lock_guard<std::mutex> lock(progress_mutex);
     progress(p);
   };
+  std::vector<double> item_seconds(items.size(), 0.0);
   std::atomic<size_t> next{0};
   auto worker = [&]() {
     for (;;) {
       const size_t k = next.fetch_add(1);
       if (k >= items.size()) return;
-      const Item item = items[k];
-      TrainedGpOutput& slot = results[item.gp].outputs[item.out];
+      const Item& item = items[k];
       const uint64_t seed =
-          splitmix64(options.seed + 0x9E3779B97F4A7C15ull * (1 + item.gp * 4099ull + item.out));
+          splitmix64(options.seed + 0x9E3779B97F4A7C15ull * (1 + item.gp * 4099ull + item.outs.front()));
+      std::vector<TrainedGpOutput> trained;
       try {
-        slot = train_output(prepared[item.gp], results[item.gp], item.gp, item.out, options, seed,
-                            report);
+        trained = train_item(prepared[item.gp], results[item.gp], item.gp, item.outs, options, seed, report);
       } catch (const std::exception& e) {
-        slot = TrainedGpOutput{};
-        slot.message = std::string("training failed: ") + e.what();
+        trained.assign(item.outs.size(), TrainedGpOutput{});
+        for (TrainedGpOutput& o : trained) o.message = std::string("training failed: ") + e.what();
       }
+      item_seconds[k] = trained.front().seconds;
+      for (size_t j = 0; j < item.outs.size(); ++j)
+        results[item.gp].outputs[size_t(item.outs[j])] = std::move(trained[j]);
     }
   };
   const int n_threads =
@@ -384,10 +438,8 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
   worker();
   for (std::thread& t : pool) t.join();
 
-  for (TrainedGp& gp : results) {
-    gp.seconds = 0;
-    for (const TrainedGpOutput& o : gp.outputs) gp.seconds += o.seconds;
-  }
+  for (TrainedGp& gp : results) gp.seconds = 0;
+  for (size_t k = 0; k < items.size(); ++k) results[size_t(items[k].gp)].seconds += item_seconds[k];
   return results;
 }
 

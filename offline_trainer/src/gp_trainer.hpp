@@ -1,6 +1,7 @@
 // gp_trainer.hpp - hyperparameter training of multi-output GPs (independent outputs,
 // zero mean around the training mean, SE-ARD kernel, Gaussian noise), many GPs at once
-// on a pool of std::threads. One work item = one output of one GP.
+// on a pool of std::threads. One work item = one output of one GP, or with shared_kernel
+// all outputs of one GP.
 //
 // Per output:
 //   * inputs are standardised (per-dimension mean/std of the GP's training inputs) and
@@ -25,6 +26,13 @@
 //     (l = sqrt(D) / 2, s_n^2 = 1e-3), then random_starts seeded random ones.
 //     l = sqrt(D) because standardised points are ~sqrt(2D) apart: l = 1 in 21-D would
 //     start from an almost diagonal kernel matrix with vanishing gradients.
+//   * shared_kernel: the outputs of a GP share one set of lengthscales (and inducing
+//     inputs) and keep their own s_f^2 and s_n^2, all fitted on the sum of the outputs'
+//     objectives (shared_kernel_objective.hpp) with the same starts (every output starting
+//     from the start's s_f^2 and s_n^2) and stages. Lengthscales are in the GP's
+//     standardised input units, common to its outputs, so sharing them means the same
+//     kernel in natural units too; the exported outputs carry identical lengthscale and
+//     inducing arrays, which is how the runtime can tell.
 //
 // Timing (Release, no -march=native, one core of the 2-core dev box, n = 600, D = 21):
 // one VFE (M = 64) value + gradient 2.0 ms; exact 46 ms (Cholesky + K^-1, n^3).
@@ -93,14 +101,15 @@ struct GpTrainOptions {
   double min_target_std = 1e-9;    // natural units: y_scale = max(std(y), this)
   double min_noise_var = 0;        // natural units: raises the box's noise floor
   GpHyperBox box;
-  int threads = 1;                 // worker threads; items are (GP, output) pairs
+  bool shared_kernel = false;      // one kernel (lengthscales, inducing inputs) per GP
+  int threads = 1;                 // worker threads; items are (GP, output) pairs or GPs
 };
 
 // Progress of one work item. Calls are serialised by the trainer (the callback need
 // not be thread-safe) and arrive from worker threads.
 struct GpProgress {
   int gp = 0;              // index into the sets passed to train_gps
-  int output = 0;
+  int output = 0;          // -1: all outputs of a shared kernel (every stage but "done")
   const char* stage = "";  // "start" (per-start LBFGS), "joint" (sparse refinement), "done"
   int start = 0;           // start index within the "start" stage
   int iteration = 0;       // LBFGS iteration (0 = initial point)
@@ -113,6 +122,8 @@ struct TrainedGpOutput {
   std::vector<double> inducing;     // (n_in x m) natural units; empty for an exact GP
   std::vector<double> log_params;   // the minimiser's parameters (standardised units)
   double nlml = 0;                  // NLML_nat (exact) or negative VFE bound (sparse), no penalty
+  // The fields below up to `seconds` describe the output's work item: with a shared
+  // kernel the same for all the GP's outputs, objectives summed over them.
   double objective = 0;             // minimised value: standardised NLML + box penalty
   int best_start = -1;
   std::vector<double> start_values; // objective after each start (NaN: start failed)
@@ -120,7 +131,7 @@ struct TrainedGpOutput {
   int evaluations = 0;              // objective + gradient evaluations, all stages
   long jitter_escalations = 0;
   double jitter = 0;                // relative jitter the optimum needed (sparse: on K_uu)
-  double seconds = 0;               // wall time of this item on its worker
+  double seconds = 0;               // wall time of the work item on its worker
   bool ok = false;
   std::string message;              // why !ok, or Ceres' last termination message
 };
@@ -128,13 +139,14 @@ struct TrainedGpOutput {
 struct TrainedGp {
   int n_in = 0, n_out = 0, n = 0;
   bool sparse = false;
+  bool shared_kernel = false;       // outputs share lengthscales and inducing inputs
   int n_inducing = 0;               // m (= n when exact)
   std::vector<double> input_mean;   // (n_in)
   std::vector<double> input_std;    // (n_in)
   std::vector<double> output_mean;  // (n_out) training mean, the GP's constant mean
   std::vector<double> output_scale; // (n_out) y_scale
   std::vector<TrainedGpOutput> outputs;  // (n_out)
-  double seconds = 0;               // summed worker time of its outputs
+  double seconds = 0;               // summed worker time of its work items
   bool ok() const;
 };
 

@@ -9,6 +9,7 @@
 #include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -193,6 +194,8 @@ TEST_CASE("exported GpSpec predicts what the trainer predicts", "[trainer][gp][e
   hgp::GpTrainOptions options;
   options.max_inducing = 16;
   options.max_iterations = 50;
+  options.shared_kernel = GENERATE(false, true);
+  INFO("shared kernel " << options.shared_kernel);
   const std::vector<hgp::TrainedGp> gps =
       hgp::train_gps({exact_data.set(), sparse_data.set()}, options);
   const Data queries = make_data(30, 3, 1, 0, 7);
@@ -233,6 +236,109 @@ TEST_CASE("exported GpSpec predicts what the trainer predicts", "[trainer][gp][e
     INFO((g == 0 ? "exact" : "sparse") << ": worst mean error " << worst_mean << ", var error " << worst_var);
     CHECK(worst_mean < 1e-6);
     CHECK(worst_var < 1e-6);
+    // A shared kernel is exported as identical arrays in every output (how the runtime
+    // recognises it); independent kernels differ.
+    bool identical = true;
+    for (int d = 1; d < spec.n_out; ++d) {
+      identical = identical && std::memcmp(spec.lengthscale.data(), spec.lengthscale.data() + size_t(d) * n_in,
+                                           sizeof(double) * n_in) == 0;
+      identical = identical && std::memcmp(spec.inducing.data(), spec.inducing.data() + size_t(d) * n_in * m,
+                                           sizeof(double) * n_in * m) == 0;
+    }
+    CHECK(identical == options.shared_kernel);
+    CHECK(spec.signal_var[0] != spec.signal_var[1]);
+    CHECK(spec.noise_var[0] != spec.noise_var[1]);
+  }
+}
+
+TEST_CASE("shared-kernel training: one kernel per GP, its own variances per output, any thread count",
+          "[trainer][gp][shared]") {
+  const Data exact_data = make_data(18, 4, 3, 0.05, 1);
+  const Data sparse_data = make_data(150, 4, 3, 0.05, 2);
+  std::vector<hgp::GpDataset> sets = {exact_data.set("exact"), sparse_data.set("sparse")};
+  hgp::GpTrainOptions options;
+  options.max_inducing = 20;
+  options.max_iterations = 40;
+  options.random_starts = 1;
+  options.shared_kernel = true;
+
+  int done = 0, whole_gp_reports = 0, other_reports = 0;
+  options.threads = 1;
+  const std::vector<hgp::TrainedGp> one = hgp::train_gps(sets, options, [&](const hgp::GpProgress& p) {
+    if (std::string(p.stage) == "done")
+      ++done;
+    else
+      ++(p.output == -1 ? whole_gp_reports : other_reports);
+  });
+  options.threads = 2;
+  const std::vector<hgp::TrainedGp> two = hgp::train_gps(sets, options);
+  CHECK(done == 6);
+  CHECK(whole_gp_reports > 10);
+  CHECK(other_reports == 0);
+  for (int g = 0; g < 2; ++g) {
+    INFO(sets[size_t(g)].name);
+    REQUIRE(one[g].ok());
+    CHECK(one[g].shared_kernel);
+    const hgp::TrainedGpOutput& first = one[g].outputs[0];
+    for (int d = 0; d < one[g].n_out; ++d) {
+      const hgp::TrainedGpOutput& o = one[g].outputs[d];
+      CHECK(o.log_params == two[g].outputs[d].log_params);
+      CHECK(o.nlml == two[g].outputs[d].nlml);
+      CHECK(o.hyper.lengthscale == first.hyper.lengthscale);
+      CHECK(o.inducing == first.inducing);
+      CHECK(o.start_values == first.start_values);
+      CHECK(o.start_values.size() == 4);
+      CHECK(std::isfinite(o.nlml));
+    }
+    // Each output keeps its own signal and noise variance, in its own standardised units.
+    const int signal = hgp::log_signal_index(4), noise = hgp::log_noise_index(4);
+    for (int d = 1; d < one[g].n_out; ++d) {
+      CHECK(one[g].outputs[d].log_params[signal] != first.log_params[signal]);
+      CHECK(one[g].outputs[d].log_params[noise] != first.log_params[noise]);
+    }
+  }
+  CHECK(one[1].outputs[2].inducing.size() == 4 * 20);
+}
+
+TEST_CASE("a shared kernel finds the input no output depends on", "[trainer][gp][shared]") {
+  // Output 0 depends on input 0, output 1 on input 1, neither on input 2.
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> normal(0, 1);
+  Data data;
+  data.n_in = 3;
+  data.n_out = 2;
+  data.n = 60;
+  data.inputs.resize(3, data.n);
+  data.targets.resize(data.n, 2);
+  for (int a = 0; a < data.n; ++a) {
+    for (int i = 0; i < 3; ++i) data.inputs(i, a) = normal(rng);
+    data.targets(a, 0) = std::sin(1.5 * data.inputs(0, a)) + 0.05 * normal(rng);
+    data.targets(a, 1) = 4 * std::cos(data.inputs(1, a)) + 0.2 * normal(rng);
+  }
+  hgp::GpTrainOptions options;
+  options.max_inducing = 0;
+  options.shared_kernel = true;
+  const hgp::TrainedGp gp = hgp::train_gp(data.set(), options);
+  REQUIRE(gp.ok());
+  const std::vector<double>& l = gp.outputs[0].hyper.lengthscale;
+  INFO("lengthscales " << l[0] << " " << l[1] << " " << l[2]);
+  CHECK(l[2] > 10 * std::max(l[0], l[1]));
+}
+
+TEST_CASE("a shared kernel of a single output trains as the output alone", "[trainer][gp][shared]") {
+  const Data exact_data = make_data(20, 3, 1, 0.05, 12);
+  const Data sparse_data = make_data(100, 3, 1, 0.05, 13);
+  hgp::GpTrainOptions options;
+  options.max_inducing = 16;
+  options.max_iterations = 40;
+  const std::vector<hgp::TrainedGp> alone = hgp::train_gps({exact_data.set(), sparse_data.set()}, options);
+  options.shared_kernel = true;
+  const std::vector<hgp::TrainedGp> shared = hgp::train_gps({exact_data.set(), sparse_data.set()}, options);
+  for (int g = 0; g < 2; ++g) {
+    REQUIRE(alone[g].ok());
+    REQUIRE(shared[g].ok());
+    CHECK(alone[g].outputs[0].log_params == shared[g].outputs[0].log_params);
+    CHECK(alone[g].outputs[0].nlml == shared[g].outputs[0].nlml);
   }
 }
 
