@@ -52,6 +52,9 @@ constexpr const char* kFitUsage =
     "  --inducing M         sparse (VFE) GP with M inducing points above M points (default 64)\n"
     "  --gp-iterations N    LBFGS iterations per start (default 100)\n"
     "  --gp-random-starts N extra random hyperparameter starts (default 0)\n"
+    "  --shared-kernel      one set of lengthscales (and inducing inputs) per GP, shared by its\n"
+    "                       outputs, each output keeping its signal and noise variance; fitted on\n"
+    "                       the summed likelihoods (default: a kernel per output)\n"
     "  --min-reset-samples N transitions with fewer samples get fixed reset hyperparameters (default 5)\n"
     "  --guard-folds K      cross-validation folds of the guard grid search (default 5)\n"
     "  --guard-search-points N  subsample for the grid search (default 1500, 0 = all)\n"
@@ -72,7 +75,7 @@ std::string base_name(const std::string& path) {
 }
 
 int run_fit(int argc, char** argv) {
-  hgp::FlagParser flags(argc, argv, {"quiet"});
+  hgp::FlagParser flags(argc, argv, {"quiet", "shared-kernel"});
   if (flags.help_requested()) {
     std::fputs(kFitUsage, stdout);
     return 0;
@@ -95,7 +98,8 @@ int run_fit(int argc, char** argv) {
       !flags.get_int("guard-folds", 2, 100, &options.guard.folds) ||
       !flags.get_int("guard-search-points", 0, 1 << 30, &options.guard.max_search_points) ||
       !flags.get_uint64("seed", &seed) || !flags.get_int("threads", 1, 256, &threads) ||
-      !flags.get_switch("quiet", &quiet) || !flags.finish())
+      !flags.get_switch("quiet", &quiet) || !flags.get_switch("shared-kernel", &options.gp.shared_kernel) ||
+      !flags.finish())
     return fail("fit", flags.error());
   if (data_path.empty()) return fail("fit", "--data TRAIN.csv is required");
   if (out_path.empty()) return fail("fit", "--out MODEL is required");

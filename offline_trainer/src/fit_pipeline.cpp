@@ -215,7 +215,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
   say("gp: training " + std::to_string(learned_sets.size()) + " GPs (" + std::to_string(n_modes) + " modes, " +
       std::to_string(table.transitions.size()) + " reset maps) x " + std::to_string(n_x) + " outputs on " +
       std::to_string(options.gp.threads) + " threads, sparse above " + std::to_string(options.gp.max_inducing) +
-      " points");
+      " points" + (options.gp.shared_kernel ? ", one kernel per GP" : ""));
   auto on_gp_progress = [&](const GpProgress& p) {
     if (std::string(p.stage) != "done") return;
     char line[256];
@@ -313,6 +313,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
              << options.dpgmm.n_init << " seed " << options.dpgmm.seed << "; min_cluster_size "
              << options.postprocess.min_cluster_size << " max_glitch " << options.postprocess.max_glitch_length
              << "; gp inducing " << options.gp.max_inducing << " (VFE above) iterations " << options.gp.max_iterations
+             << " kernel " << (options.gp.shared_kernel ? "shared" : "per-output")
              << "; min_learned_samples " << options.transitions.min_learned_samples << " min_learned_mode_pairs "
              << options.min_learned_mode_pairs << "; guard C " << report->guard.c << " gamma " << report->guard.gamma
              << " cv_accuracy " << report->guard.cv_accuracy;

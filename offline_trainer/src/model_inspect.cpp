@@ -2,6 +2,7 @@
 #include "model_inspect.hpp"
 
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -35,10 +36,23 @@ int32_t recorded_min_learned_samples(const std::string& provenance) {
   return int32_t(std::atoi(provenance.c_str() + at + key.size()));
 }
 
+// Every output with output 0's lengthscales and inducing inputs, bit for bit (what
+// hgp-train fit --shared-kernel writes).
+bool shares_kernel(const GpView& g) {
+  const size_t lengthscale_bytes = sizeof(double) * size_t(g.n_in);
+  const size_t inducing_bytes = lengthscale_bytes * size_t(g.n_inducing);
+  for (int32_t d = 1; d < g.n_out; ++d)
+    if (std::memcmp(g.lengthscale, g.lengthscale + size_t(d) * g.n_in, lengthscale_bytes) != 0 ||
+        std::memcmp(g.inducing, g.inducing + size_t(d) * g.n_in * g.n_inducing, inducing_bytes) != 0)
+      return false;
+  return g.n_out > 1;
+}
+
 std::string gp_size(const GpView& g, int32_t points) {
   char text[128];
-  std::snprintf(text, sizeof(text), "%d inducing (%s), %.1f KiB", g.n_inducing,
-                g.n_inducing == points ? "exact" : "sparse", 8.0 * (2.0 * g.n_inducing * g.n_inducing + g.n_inducing * (g.n_in + 1.0)) * g.n_out / 1024);
+  std::snprintf(text, sizeof(text), "%d inducing (%s%s), %.1f KiB", g.n_inducing,
+                g.n_inducing == points ? "exact" : "sparse", shares_kernel(g) ? ", shared kernel" : "",
+                8.0 * (2.0 * g.n_inducing * g.n_inducing + g.n_inducing * (g.n_in + 1.0)) * g.n_out / 1024);
   return text;
 }
 
