@@ -15,6 +15,32 @@ constexpr double kLog2Pi = 1.8378770664093454836;
 
 }  // namespace
 
+void se_input_gradient(const Eigen::MatrixXd& v, const Eigen::MatrixXd& u, const Eigen::MatrixXd& x_scaled,
+                       const Eigen::MatrixXd& z_scaled, const Eigen::VectorXd& inv_lengthscale,
+                       double* lengthscale_gradient, double* inducing_gradient) {
+  const int m = static_cast<int>(z_scaled.rows()), n_in = static_cast<int>(z_scaled.cols());
+  // Contractions of V and U with the scaled inputs.
+  const Eigen::VectorXd v_row = v.rowwise().sum();                // (m)
+  const Eigen::VectorXd v_col = v.colwise().sum().transpose();    // (n)
+  const Eigen::VectorXd u_row = u.rowwise().sum();                // (m)
+  const Eigen::MatrixXd vx = v * x_scaled;                         // V X~ (m x D)
+  const Eigen::MatrixXd uz = u * z_scaled;                         // U Z~ (m x D)
+  for (int d = 0; d < n_in; ++d) {
+    const auto z = z_scaled.col(d);
+    const Eigen::VectorXd z2 = z.array().square();
+    lengthscale_gradient[d] = z2.dot(v_row) + x_scaled.col(d).array().square().matrix().dot(v_col) -
+                              2 * z.dot(vx.col(d)) + 2 * z2.dot(u_row) - 2 * z.dot(uz.col(d));
+  }
+  if (inducing_gradient == nullptr) return;
+  for (int j = 0; j < m; ++j) {
+    for (int d = 0; d < n_in; ++d) {
+      const double zs = z_scaled(j, d);
+      inducing_gradient[j * n_in + d] =
+          -inv_lengthscale(d) * ((v_row(j) * zs - vx(j, d)) + 2 * (u_row(j) * zs - uz(j, d)));
+    }
+  }
+}
+
 VfeBound::VfeBound(Eigen::MatrixXd inputs, Eigen::VectorXd targets, Eigen::MatrixXd inducing,
                    bool train_inducing, double kuu_jitter)
     : n_(static_cast<int>(inputs.rows())),
@@ -38,7 +64,6 @@ VfeBound::VfeBound(Eigen::MatrixXd inputs, Eigen::VectorXd targets, Eigen::Matri
   chol_b_.resize(m_, m_);
   g_uu_.resize(m_, m_);
   m_by_m_.resize(m_, m_);
-  m_by_d_.resize(m_, n_in_);
 }
 
 int VfeBound::NumParameters() const {
@@ -144,28 +169,8 @@ bool VfeBound::Evaluate(const double* params, double* value, double* gradient) {
                                       jitter_abs_ * (g_uu_.diagonal().array() / k_uu_.diagonal().array()).sum() +
                                       0.5 * n * sf2 / s;
 
-  // Lengthscales and inducing inputs: contractions of V and U with the scaled inputs.
-  const Eigen::VectorXd v_row = g_uf_.rowwise().sum();     // (m)
-  const Eigen::VectorXd v_col = g_uf_.colwise().sum().transpose();  // (n)
-  const Eigen::VectorXd u_row = g_uu_.rowwise().sum();     // (m)
-  m_by_d_.noalias() = g_uf_ * x_scaled_;                   // V X~ (m x D)
-  Eigen::MatrixXd uz = g_uu_ * z_scaled_;                  // U Z~ (m x D)
-  for (int d = 0; d < n_in_; ++d) {
-    const auto z = z_scaled_.col(d);
-    const Eigen::VectorXd z2 = z.array().square();
-    gradient[d] = z2.dot(v_row) + x_scaled_.col(d).array().square().matrix().dot(v_col) -
-                  2 * z.dot(m_by_d_.col(d)) + 2 * z2.dot(u_row) - 2 * z.dot(uz.col(d));
-  }
-  if (train_inducing_) {
-    double* g_z = gradient + num_hyperparameters(n_in_);
-    for (int j = 0; j < m_; ++j) {
-      for (int d = 0; d < n_in_; ++d) {
-        const double zs = z_scaled_(j, d);
-        g_z[j * n_in_ + d] = -inv_lengthscale_(d) * ((v_row(j) * zs - m_by_d_(j, d)) +
-                                                     2 * (u_row(j) * zs - uz(j, d)));
-      }
-    }
-  }
+  se_input_gradient(g_uf_, g_uu_, x_scaled_, z_scaled_, inv_lengthscale_, gradient,
+                    train_inducing_ ? gradient + num_hyperparameters(n_in_) : nullptr);
   for (int i = 0; i < NumParameters(); ++i)
     if (!std::isfinite(gradient[i])) return false;
   return true;

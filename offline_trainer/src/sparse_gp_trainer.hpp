@@ -79,9 +79,16 @@ class VfeBound final : public GpObjective {
   Eigen::MatrixXd g_uu_;            // (m x m) dF/dK_uu
   Eigen::MatrixXd g_uf_;            // (m x n) dF/dK_uf
   Eigen::MatrixXd m_by_m_;          // (m x m) scratch
-  Eigen::MatrixXd m_by_d_;          // (m x D) scratch
   double signal_var_ = 0, noise_var_ = 0, jitter_abs_ = 0;
 };
+
+// The gradient of a VFE bound F in the log lengthscales and the inducing inputs, from
+// V = dF/dK_uf o K_uf (m x n) and U = dF/dK_uu o K_uu (m x m), both linear in F: the
+// scaled inputs X~ = X / l (n x D) and Z~ = Z^T / l (m x D) carry the rest. Writes
+// lengthscale_gradient[0, D) and, if not null, inducing_gradient (D x m column-major).
+void se_input_gradient(const Eigen::MatrixXd& v, const Eigen::MatrixXd& u, const Eigen::MatrixXd& x_scaled,
+                       const Eigen::MatrixXd& z_scaled, const Eigen::VectorXd& inv_lengthscale,
+                       double* lengthscale_gradient, double* inducing_gradient);
 
 // M inducing inputs (D x m) for inputs (n x D) by k-means++ seeding and Lloyd
 // iterations; a cluster left empty is re-seeded at the point farthest from its centre.
