@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "shared_kernel_objective.hpp"
+#include "shared_vfe_bound.hpp"
 #include "sparse_gp_trainer.hpp"
 
 namespace hgp {
@@ -196,9 +197,16 @@ void to_natural(const TrainedGp& gp, int out, TrainedGpOutput* result) {
   }
 }
 
-// The objective of a work item: its outputs' exact NLMLs or VFE bounds on one kernel.
+// The objective of a work item: its outputs' exact NLMLs or VFE bounds on one kernel. A
+// single output is its own objective; several sparse ones share the kernel's factorisation.
 std::unique_ptr<SharedKernelObjective> make_objective(const PreparedGp& prep, const std::vector<int>& outs,
                                                       bool train_inducing, const GpTrainOptions& options) {
+  const int n_in = static_cast<int>(prep.x.cols());
+  if (prep.sparse && outs.size() > 1) {
+    Eigen::MatrixXd targets(prep.y.rows(), Eigen::Index(outs.size()));
+    for (size_t k = 0; k < outs.size(); ++k) targets.col(Eigen::Index(k)) = prep.y.col(outs[k]);
+    return std::make_unique<SharedVfeBound>(prep.x, std::move(targets), prep.z0, train_inducing, options.kuu_jitter);
+  }
   std::vector<std::unique_ptr<GpObjective>> per_output;
   for (int out : outs) {
     Eigen::VectorXd targets = prep.y.col(out);
@@ -208,7 +216,7 @@ std::unique_ptr<SharedKernelObjective> make_objective(const PreparedGp& prep, co
     else
       per_output.push_back(std::make_unique<ExactGpNlml>(prep.x, std::move(targets)));
   }
-  return std::make_unique<SharedKernelObjective>(static_cast<int>(prep.x.cols()), std::move(per_output));
+  return std::make_unique<SharedKernelSum>(n_in, std::move(per_output));
 }
 
 // One work item: the outputs `outs` of one GP on one kernel (one output, or all of them
@@ -276,7 +284,7 @@ std::vector<TrainedGpOutput> train_item(const PreparedGp& prep, const TrainedGp&
       if (outcome.usable) best_value = outcome.value;  // else: stage 1's best with Z = k-means
       common.message = outcome.usable ? outcome.message : "joint stage unusable: " + outcome.message;
     }
-    for (int k = 0; k < n_outs; ++k) escalations[size_t(k)] += objective->output(k).jitter_escalations();
+    for (int k = 0; k < n_outs; ++k) escalations[size_t(k)] += objective->output_jitter_escalations(k);
     objective = std::move(joint);
   }
 
@@ -294,11 +302,11 @@ std::vector<TrainedGpOutput> train_item(const PreparedGp& prep, const TrainedGp&
     const int out = outs[size_t(k)];
     if (evaluated) {
       result.nlml = objective->output_value(k) + n * std::log(gp.output_scale[out]);
-      result.jitter = objective->output(k).last_jitter();
+      result.jitter = objective->output_jitter(k);
     } else {
       result.nlml = kNaN;
     }
-    result.jitter_escalations = escalations[size_t(k)] + objective->output(k).jitter_escalations();
+    result.jitter_escalations = escalations[size_t(k)] + objective->output_jitter_escalations(k);
     const Eigen::VectorXd own = objective->output_params(final_params.data(), k);
     result.log_params.assign(own.data(), own.data() + own.size());
     to_natural(gp, out, &result);

@@ -41,11 +41,11 @@ std::unique_ptr<hgp::GpObjective> make_output(Kind kind, const Eigen::MatrixXd& 
   return std::make_unique<hgp::VfeBound>(x, y, z, kind == Kind::kVfeJoint);
 }
 
-hgp::SharedKernelObjective make_shared(Kind kind, const Eigen::MatrixXd& x, const Eigen::MatrixXd& y,
+hgp::SharedKernelSum make_shared(Kind kind, const Eigen::MatrixXd& x, const Eigen::MatrixXd& y,
                                        const Eigen::MatrixXd& z, int n_outputs) {
   std::vector<std::unique_ptr<hgp::GpObjective>> outputs;
   for (int k = 0; k < n_outputs; ++k) outputs.push_back(make_output(kind, x, y.col(k), z));
-  return hgp::SharedKernelObjective(kInputs, std::move(outputs));
+  return hgp::SharedKernelSum(kInputs, std::move(outputs));
 }
 
 // Shared lengthscales, a different signal and noise variance per output, and (joint VFE)
@@ -73,7 +73,7 @@ TEST_CASE("shared-kernel value is the sum of the outputs' objectives at their ow
   const Eigen::MatrixXd z = hgp::kmeans_inducing(x, 6, 4);
   std::mt19937_64 rng(8);
   for (Kind kind : {Kind::kExact, Kind::kVfeFixed, Kind::kVfeJoint}) {
-    hgp::SharedKernelObjective shared = make_shared(kind, x, y, z, kOutputs);
+    hgp::SharedKernelSum shared = make_shared(kind, x, y, z, kOutputs);
     const int tail = kind == Kind::kVfeJoint ? kInputs * 6 : 0;
     REQUIRE(shared.NumParameters() == kInputs + 2 * kOutputs + tail);
     const Eigen::VectorXd p = random_params(shared, z, &rng);
@@ -101,7 +101,7 @@ TEST_CASE("shared-kernel gradient matches central differences", "[trainer][share
   const Eigen::MatrixXd z = hgp::kmeans_inducing(x, 8, 9);
   std::mt19937_64 rng(21);
   for (Kind kind : {Kind::kExact, Kind::kVfeFixed, Kind::kVfeJoint}) {
-    hgp::SharedKernelObjective shared = make_shared(kind, x, y, z, kOutputs);
+    hgp::SharedKernelSum shared = make_shared(kind, x, y, z, kOutputs);
     double worst = 0;
     for (int trial = 0; trial < 3; ++trial)
       worst = std::max(worst, hgp_test::gradient_check(shared, random_params(shared, z, &rng), 1e-5));
@@ -116,7 +116,7 @@ TEST_CASE("a shared kernel of one output is that output's objective, bit for bit
   const Eigen::MatrixXd z = hgp::kmeans_inducing(x, 5, 2);
   std::mt19937_64 rng(3);
   for (Kind kind : {Kind::kExact, Kind::kVfeJoint}) {
-    hgp::SharedKernelObjective shared = make_shared(kind, x, y, z, 1);
+    hgp::SharedKernelSum shared = make_shared(kind, x, y, z, 1);
     const std::unique_ptr<hgp::GpObjective> alone = make_output(kind, x, y.col(0), z);
     REQUIRE(shared.NumParameters() == alone->NumParameters());
     const Eigen::VectorXd p = random_params(shared, z, &rng);
