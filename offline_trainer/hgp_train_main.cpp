@@ -50,7 +50,11 @@ constexpr const char* kFitUsage =
     "  --min-cluster N      reassign clusters with fewer points (default 0 = off)\n"
     "  --smooth-glitch L    smooth label runs of at most L steps within a trial (default 0 = off)\n"
     "  --inducing M         sparse (VFE) GP with M inducing points above M points (default 64)\n"
-    "  --gp-iterations N    LBFGS iterations per start (default 100)\n"
+    "  --gp-iterations N    exact GPs: LBFGS iterations per start (default 200)\n"
+    "  --gp-restart-iterations N  sparse GPs: LBFGS iterations per start, hyperparameters only\n"
+    "                       (default 15)\n"
+    "  --gp-joint-iterations N    sparse GPs: LBFGS iterations of the best start's joint refinement\n"
+    "                       with the inducing inputs (default 60)\n"
     "  --gp-random-starts N extra random hyperparameter starts (default 0)\n"
     "  --shared-kernel      one set of lengthscales (and inducing inputs) per GP, shared by its\n"
     "                       outputs, each output keeping its signal and noise variance; fitted on\n"
@@ -93,6 +97,8 @@ int run_fit(int argc, char** argv) {
       !flags.get_int("smooth-glitch", 0, 100, &options.postprocess.max_glitch_length) ||
       !flags.get_int("inducing", 0, 4096, &options.gp.max_inducing) ||
       !flags.get_int("gp-iterations", 1, 100000, &options.gp.max_iterations) ||
+      !flags.get_int("gp-restart-iterations", 1, 100000, &options.gp.restart_iterations) ||
+      !flags.get_int("gp-joint-iterations", 1, 100000, &options.gp.joint_iterations) ||
       !flags.get_int("gp-random-starts", 0, 100, &options.gp.random_starts) ||
       !flags.get_int("min-reset-samples", 1, 1 << 20, &min_reset) ||
       !flags.get_int("guard-folds", 2, 100, &options.guard.folds) ||

@@ -313,6 +313,8 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
              << options.dpgmm.n_init << " seed " << options.dpgmm.seed << "; min_cluster_size "
              << options.postprocess.min_cluster_size << " max_glitch " << options.postprocess.max_glitch_length
              << "; gp inducing " << options.gp.max_inducing << " (VFE above) iterations " << options.gp.max_iterations
+             << " restart_iterations " << options.gp.restart_iterations << " joint_iterations "
+             << options.gp.joint_iterations
              << " kernel " << (options.gp.shared_kernel ? "shared" : "per-output")
              << "; min_learned_samples " << options.transitions.min_learned_samples << " min_learned_mode_pairs "
              << options.min_learned_mode_pairs << "; guard C " << report->guard.c << " gamma " << report->guard.gamma
@@ -331,10 +333,11 @@ std::string format_fit_report(const FitReport& r) {
   out << line;
   for (int i = 0; i < r.n_modes; ++i) {
     const TrainedGp& g = r.mode_gps[size_t(i)];
-    std::snprintf(line, sizeof(line), "  mode %d: %zu pairs, %s\n", i, r.table.self_pairs[size_t(i)].size(),
+    std::snprintf(line, sizeof(line), "  mode %d: %zu pairs, %s%s\n", i, r.table.self_pairs[size_t(i)].size(),
                   r.mode_fixed[size_t(i)] ? "fixed hyperparameters"
                                           : (g.sparse ? ("sparse VFE, " + std::to_string(g.n_inducing) + " inducing").c_str()
-                                                      : "exact GP"));
+                                                      : "exact GP"),
+                  !r.mode_fixed[size_t(i)] && g.shared_kernel ? ", shared kernel" : "");
     out << line;
   }
   for (const TransitionEntry& t : r.table.transitions) {

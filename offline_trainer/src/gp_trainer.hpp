@@ -28,11 +28,12 @@
 //     start from an almost diagonal kernel matrix with vanishing gradients.
 //   * shared_kernel: the outputs of a GP share one set of lengthscales (and inducing
 //     inputs) and keep their own s_f^2 and s_n^2, all fitted on the sum of the outputs'
-//     objectives (shared_kernel_objective.hpp) with the same starts (every output starting
-//     from the start's s_f^2 and s_n^2) and stages. Lengthscales are in the GP's
-//     standardised input units, common to its outputs, so sharing them means the same
-//     kernel in natural units too; the exported outputs carry identical lengthscale and
-//     inducing arrays, which is how the runtime can tell.
+//     objectives (shared_kernel_objective.hpp; sparse: shared_vfe_bound.hpp, which
+//     factorises the shared kernel once) with the same starts (every output starting from
+//     the start's s_f^2 and s_n^2), stages and box (applied to each output's parameters).
+//     Lengthscales are in the GP's standardised input units, common to its outputs, so
+//     sharing them means the same kernel in natural units too; the exported outputs carry
+//     bitwise identical lengthscale and inducing arrays, which is how the runtime can tell.
 //
 // Timing (Release, no -march=native, one core of the 2-core dev box, n = 600, D = 21):
 // one VFE (M = 64) value + gradient 2.0 ms; exact 46 ms (Cholesky + K^-1, n^3).
