@@ -50,8 +50,15 @@ constexpr const char* kFitUsage =
     "  --min-cluster N      reassign clusters with fewer points (default 0 = off)\n"
     "  --smooth-glitch L    smooth label runs of at most L steps within a trial (default 0 = off)\n"
     "  --inducing M         sparse (VFE) GP with M inducing points above M points (default 64)\n"
-    "  --gp-iterations N    LBFGS iterations per start (default 100)\n"
+    "  --gp-iterations N    exact GPs: LBFGS iterations per start (default 200)\n"
+    "  --gp-restart-iterations N  sparse GPs: LBFGS iterations per start, hyperparameters only\n"
+    "                       (default 15)\n"
+    "  --gp-joint-iterations N    sparse GPs: LBFGS iterations of the best start's joint refinement\n"
+    "                       with the inducing inputs (default 60)\n"
     "  --gp-random-starts N extra random hyperparameter starts (default 0)\n"
+    "  --shared-kernel      one set of lengthscales (and inducing inputs) per GP, shared by its\n"
+    "                       outputs, each output keeping its signal and noise variance; fitted on\n"
+    "                       the summed likelihoods (default: a kernel per output)\n"
     "  --min-reset-samples N transitions with fewer samples get fixed reset hyperparameters (default 5)\n"
     "  --guard-folds K      cross-validation folds of the guard grid search (default 5)\n"
     "  --guard-search-points N  subsample for the grid search (default 1500, 0 = all)\n"
@@ -72,7 +79,7 @@ std::string base_name(const std::string& path) {
 }
 
 int run_fit(int argc, char** argv) {
-  hgp::FlagParser flags(argc, argv, {"quiet"});
+  hgp::FlagParser flags(argc, argv, {"quiet", "shared-kernel"});
   if (flags.help_requested()) {
     std::fputs(kFitUsage, stdout);
     return 0;
@@ -90,12 +97,15 @@ int run_fit(int argc, char** argv) {
       !flags.get_int("smooth-glitch", 0, 100, &options.postprocess.max_glitch_length) ||
       !flags.get_int("inducing", 0, 4096, &options.gp.max_inducing) ||
       !flags.get_int("gp-iterations", 1, 100000, &options.gp.max_iterations) ||
+      !flags.get_int("gp-restart-iterations", 1, 100000, &options.gp.restart_iterations) ||
+      !flags.get_int("gp-joint-iterations", 1, 100000, &options.gp.joint_iterations) ||
       !flags.get_int("gp-random-starts", 0, 100, &options.gp.random_starts) ||
       !flags.get_int("min-reset-samples", 1, 1 << 20, &min_reset) ||
       !flags.get_int("guard-folds", 2, 100, &options.guard.folds) ||
       !flags.get_int("guard-search-points", 0, 1 << 30, &options.guard.max_search_points) ||
       !flags.get_uint64("seed", &seed) || !flags.get_int("threads", 1, 256, &threads) ||
-      !flags.get_switch("quiet", &quiet) || !flags.finish())
+      !flags.get_switch("quiet", &quiet) || !flags.get_switch("shared-kernel", &options.gp.shared_kernel) ||
+      !flags.finish())
     return fail("fit", flags.error());
   if (data_path.empty()) return fail("fit", "--data TRAIN.csv is required");
   if (out_path.empty()) return fail("fit", "--out MODEL is required");
