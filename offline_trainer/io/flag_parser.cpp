@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace hgp {
@@ -110,8 +111,9 @@ bool FlagParser::get_double(const char* name, double low, double high, double* v
   char* end = nullptr;
   const double v = f->has_value ? std::strtod(f->value.c_str(), &end) : NAN;
   if (!f->has_value || f->value.empty() || *end != 0 || !(v >= low && v <= high)) {
-    error_ = std::string("--") + name + " needs a number in [" + std::to_string(low) + ", " +
-             std::to_string(high) + "]";
+    char range[64];
+    std::snprintf(range, sizeof(range), "[%g, %g]", low, high);
+    error_ = std::string("--") + name + " needs a number in " + range;
     return false;
   }
   *value = v;

@@ -360,6 +360,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   request.initial_mode = -1;
   fill_hgp_policy(scenario, &request.policy);
   request.mc_samples = options.mc_samples;
+  request.prune_weight = options.prune_weight;
   request.max_segments = limits.max_segments;
   request.variance_at_centre = options.variance_at_centre ? 1 : 0;
 
@@ -428,6 +429,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"initial_mode", "model prior (-1)"},
                {"deadline_ms", options.deadline_ms},
                {"pace_min_mc_samples", options.pace_min_mc_samples},
+               {"prune_weight", options.prune_weight == 0 ? HGP_DEFAULT_PRUNE_WEIGHT : options.prune_weight},
                {"rollouts", rollout_stats}};
   r.timings = {{"load", load_seconds},
                {"predict", predict_total},

@@ -92,6 +92,7 @@ struct EvalOptions {
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1
   double deadline_ms = 0;      // per rollout from its start; 0 = none (a short rollout is an error)
   int pace_min_mc_samples = 0; // > 0 with a deadline: pace as hgpd does (hgp_rollout_request)
+  double prune_weight = 0;     // hgp_rollout_request.prune_weight: 0 the runtime's default, < 0 none
 };
 
 // Loads the model, the test trials and the scenario, runs the rollouts and scores them. *test

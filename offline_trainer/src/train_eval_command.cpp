@@ -31,6 +31,9 @@ constexpr const char* kEvalUsage =
     "                        mode weights); the plot data go to PATH.png.json\n"
     "  --mc-samples N        guard Monte Carlo samples per segment and step (default 2000)\n"
     "  --max-components K    mixture components kept per step (default: one per mode)\n"
+    "  --prune-weight W      drop components lighter than W of their step's mass (0 < W < 1;\n"
+    "                        default 1e-6, the runtime's); the mass dropped is in the JSON\n"
+    "  --no-pruning          keep every component (the paper's setting)\n"
     "  --centre-variance     GP variance at the UT's centre point only (the authors' choice and\n"
     "                        hgpd's cheapest degradation) instead of over the sigma points\n"
     "  --deadline-ms MS      give each rollout MS milliseconds from its start (default: none);\n"
@@ -49,7 +52,7 @@ int fail(const std::string& message) {
 }  // namespace
 
 int run_eval_command(int argc, char** argv) {
-  FlagParser flags(argc, argv, {"centre-variance"});
+  FlagParser flags(argc, argv, {"centre-variance", "no-pruning"});
   if (flags.help_requested()) {
     std::fputs(kEvalUsage, stdout);
     return 0;
@@ -57,11 +60,14 @@ int run_eval_command(int argc, char** argv) {
   EvalOptions options;
   std::string json_path, plot_path;
   int32_t mc_samples = options.mc_samples, max_components = 0, seeds = 1;
+  bool no_pruning = false;
   if (!flags.get_string("model", &options.model_path) || !flags.get_string("test", &options.test_path) ||
       !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
       !flags.get_string("plot", &plot_path) || !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
       !flags.get_switch("centre-variance", &options.variance_at_centre) ||
+      !flags.get_double("prune-weight", 1e-12, 0.999, &options.prune_weight) ||
+      !flags.get_switch("no-pruning", &no_pruning) ||
       !flags.get_double("deadline-ms", 0.001, 3.6e6, &options.deadline_ms) ||
       !flags.get_int("pace-min-mc-samples", 1, 1 << 20, &options.pace_min_mc_samples) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
@@ -72,6 +78,8 @@ int run_eval_command(int argc, char** argv) {
   if (options.scenario_path.empty()) return fail("--scenario S.json is required");
   if (options.pace_min_mc_samples > 0 && options.deadline_ms <= 0)
     return fail("--pace-min-mc-samples needs --deadline-ms");
+  if (no_pruning && options.prune_weight > 0) return fail("--prune-weight and --no-pruning contradict each other");
+  if (no_pruning) options.prune_weight = -1;
   options.mc_samples = mc_samples;
   options.max_components = max_components;
   options.seeds = seeds;
