@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <random>
 
+#include "hgp/model_spec.hpp"
 #include "model_view.hpp"
 
 namespace hgp_test {
@@ -35,5 +37,33 @@ inline void direct_gp_predict(const hgp::GpView& g, const double* x, int d, doub
   const Eigen::VectorXd t = l_b.triangularView<Eigen::Lower>().solve(v);
   *var = std::max(0.0, g.signal_var[d] - v.squaredNorm() + t.squaredNorm());
 }
+
+// Random GP arrays with distinct per-output lengthscales and inducing points, and random
+// lower-triangular factors (not a trained GP: the equations hold for any factors).
+inline hgp::GpSpec random_gp_spec(int n_in, int n_out, int m, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  hgp::GpSpec g;
+  g.n_in = n_in;
+  g.n_out = n_out;
+  g.n_inducing = m;
+  for (int d = 0; d < n_out; ++d) {
+    g.output_mean.push_back(u(rng));
+    g.signal_var.push_back(1.0 + 0.5 * u(rng));
+    g.noise_var.push_back(1e-3 * (2 + u(rng)));
+    for (int i = 0; i < n_in; ++i) g.lengthscale.push_back(1.0 + 0.7 * u(rng));
+  }
+  for (int k = 0; k < n_in * m * n_out; ++k) g.inducing.push_back(2 * u(rng));
+  for (int k = 0; k < m * n_out; ++k) g.weights.push_back(u(rng));
+  for (auto* factor : {&g.chol_kuu, &g.chol_b}) {
+    factor->assign(size_t(m) * m * n_out, 0.0);
+    for (int d = 0; d < n_out; ++d)
+      for (int c = 0; c < m; ++c)
+        for (int r = c; r < m; ++r)
+          (*factor)[size_t(d) * m * m + size_t(c) * m + r] = r == c ? 1.5 + 0.3 * u(rng) : 0.1 * u(rng);
+  }
+  return g;
+}
+
 
 }  // namespace hgp_test

@@ -14,38 +14,9 @@
 #include "gp_reference.hpp"
 #include "test_support.hpp"
 
-namespace {
-
-hgp::GpSpec random_spec(int n_in, int n_out, int m, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  hgp::GpSpec g;
-  g.n_in = n_in;
-  g.n_out = n_out;
-  g.n_inducing = m;
-  for (int d = 0; d < n_out; ++d) {
-    g.output_mean.push_back(u(rng));
-    g.signal_var.push_back(1.0 + 0.5 * u(rng));
-    g.noise_var.push_back(1e-3 * (2 + u(rng)));
-    for (int i = 0; i < n_in; ++i) g.lengthscale.push_back(1.0 + 0.7 * u(rng));
-  }
-  for (int k = 0; k < n_in * m * n_out; ++k) g.inducing.push_back(2 * u(rng));
-  for (int k = 0; k < m * n_out; ++k) g.weights.push_back(u(rng));
-  for (auto* factor : {&g.chol_kuu, &g.chol_b}) {
-    factor->assign(size_t(m) * m * n_out, 0.0);
-    for (int d = 0; d < n_out; ++d)
-      for (int c = 0; c < m; ++c)
-        for (int r = c; r < m; ++r)
-          (*factor)[size_t(d) * m * m + size_t(c) * m + r] = r == c ? 1.5 + 0.3 * u(rng) : 0.1 * u(rng);
-  }
-  return g;
-}
-
-}  // namespace
-
 TEST_CASE("batched sparse GP prediction equals the direct formulas", "[lib][gp]") {
   const int n_in = 5, n_out = 3, m = 12, points = 11;
-  const hgp::GpSpec spec = random_spec(n_in, n_out, m, 42);
+  const hgp::GpSpec spec = hgp_test::random_gp_spec(n_in, n_out, m, 42);
   const hgp::GpView view = hgp_test::gp_view(spec);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-2, 2);
@@ -82,7 +53,7 @@ TEST_CASE("batched sparse GP prediction equals the direct formulas", "[lib][gp]"
 }
 
 TEST_CASE("gp_predict reports too-small scratch instead of overrunning", "[lib][gp]") {
-  const hgp::GpSpec spec = random_spec(3, 2, 8, 1);
+  const hgp::GpSpec spec = hgp_test::random_gp_spec(3, 2, 8, 1);
   const hgp::GpView view = hgp_test::gp_view(spec);
   hgp_test::AlignedBuffer memory(256);
   hgp::ScratchArena scratch(memory.data, 256);
@@ -110,7 +81,7 @@ TEST_CASE("gp_predict at the arm's shape equals the direct formulas, with any co
   // (5 lanes of padding at 8), and m = 37 so the row blocking of the solves has a
   // remainder in every lane grouping.
   const int n_in = 21, n_out = 14, m = 37, points = 43;
-  const hgp::GpSpec spec = random_spec(n_in, n_out, m, 77);
+  const hgp::GpSpec spec = hgp_test::random_gp_spec(n_in, n_out, m, 77);
   const hgp::GpView view = hgp_test::gp_view(spec);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.5, 1.5);

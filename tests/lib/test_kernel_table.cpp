@@ -40,27 +40,9 @@ TEST_CASE("every kernel path predicts the GP bit for bit alike and as the direct
   // The arm's shape: 21 inputs, 14 outputs with their own lengthscales and inducing
   // points, 43 sigma points (padding in every width), m = 37 (remainders in the blocking).
   const int n_in = 21, n_out = 14, m = 37, points = 43;
-  std::mt19937_64 rng(91);
-  std::uniform_real_distribution<double> u(-1, 1);
-  hgp::GpSpec g;
-  g.n_in = n_in;
-  g.n_out = n_out;
-  g.n_inducing = m;
-  for (int d = 0; d < n_out; ++d) {
-    g.output_mean.push_back(u(rng));
-    g.signal_var.push_back(1.0 + 0.5 * u(rng));
-    g.noise_var.push_back(1e-3 * (2 + u(rng)));
-    for (int i = 0; i < n_in; ++i) g.lengthscale.push_back(1.5 + 0.7 * u(rng));
-  }
-  for (int k = 0; k < n_in * m * n_out; ++k) g.inducing.push_back(1.5 * u(rng));
-  for (int k = 0; k < m * n_out; ++k) g.weights.push_back(u(rng));
-  for (auto* factor : {&g.chol_kuu, &g.chol_b}) {
-    factor->assign(size_t(m) * m * n_out, 0.0);
-    for (int d = 0; d < n_out; ++d)
-      for (int c = 0; c < m; ++c)
-        for (int r = c; r < m; ++r)
-          (*factor)[size_t(d) * m * m + size_t(c) * m + r] = r == c ? 1.5 + 0.3 * u(rng) : 0.1 * u(rng);
-  }
+  const hgp::GpSpec g = hgp_test::random_gp_spec(n_in, n_out, m, 91);
+  std::mt19937_64 rng(92);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
   const hgp::GpView view = hgp_test::gp_view(g);
   std::vector<double> q(size_t(n_in) * points);
   for (double& v : q) v = u(rng);
