@@ -24,7 +24,7 @@ OUT=$(cd "$OUT" && pwd)
 [ -f "$BUILD/CMakeCache.txt" ] || cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$BUILD" -j2 --target hgp-bench hgpd >/dev/null
 # The simulator and trainer only when a model is missing from OUT_DIR.
-if [ ! -f "$OUT/sm_d40.hgp" ] || [ ! -f "$OUT/arm_d40.hgp" ]; then
+if [ ! -f "$OUT/sm_d40_shared.hgp" ] || [ ! -f "$OUT/arm_d40_shared.hgp" ]; then
   cmake --build "$BUILD" -j2 --target hgp-sim hgp-train >/dev/null
 fi
 B=$BUILD/bin
@@ -50,6 +50,9 @@ log() { echo "== $*"; }
 [ -f "$OUT/sm_d40.hgp" ] || "$B/hgp-train" fit --data "$OUT/sm/D40_train.csv" --out "$OUT/sm_d40.hgp" --quiet
 [ -f "$OUT/arm/D40_train.csv" ] || "$B/hgp-sim" arm --out "$OUT/arm" --seed 1 >/dev/null
 [ -f "$OUT/arm_d40.hgp" ] || "$B/hgp-train" fit --data "$OUT/arm/D40_train.csv" --out "$OUT/arm_d40.hgp" --kmax 4 --inducing 32 --seed 1 --quiet
+# The same two fits with one kernel per GP (hgp-train fit --shared-kernel, docs/SHARED_KERNEL.md).
+[ -f "$OUT/sm_d40_shared.hgp" ] || "$B/hgp-train" fit --data "$OUT/sm/D40_train.csv" --out "$OUT/sm_d40_shared.hgp" --shared-kernel --quiet
+[ -f "$OUT/arm_d40_shared.hgp" ] || "$B/hgp-train" fit --data "$OUT/arm/D40_train.csv" --out "$OUT/arm_d40_shared.hgp" --kmax 4 --inducing 32 --seed 1 --shared-kernel --quiet
 
 # cpu_median BENCH ARGS...: the thread-CPU median (ms) of one hgp-bench rollout run.
 cpu_median() {
@@ -83,9 +86,16 @@ log "runtime (trained models, their scenarios, 256 samples as hgpd)"
 side_by_side sm --model "$OUT/sm_d40.hgp" --scenario "$OUT/sm/scenario.json" --samples 256 --rollouts 50
 side_by_side arm --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 256 --rollouts 20
 for model in sm arm; do
-  [ -f "$OUT/${model}_d40_shared.hgp" ] || continue  # hgp-train fit --shared-kernel (BENCHMARKS.md)
   side_by_side "${model}_shared" --model "$OUT/${model}_d40_shared.hgp" --scenario "$OUT/$model/scenario.json" \
     --samples 256 --rollouts 20
+done
+log "kernel paths (HGP_ISA): the arm D40 full request on every instruction set this CPU runs"
+for isa in sse2 avx2 avx512; do
+  HGP_ISA=$isa "$B/hgp-bench" rollout --model "$OUT/arm_d40.hgp" --scenario "$OUT/arm/scenario.json" --samples 256 \
+    --rollouts 10 >"$OUT/rollout_arm_$isa.txt"
+  ran=$(sed -n 's/.*kernels=\([a-z0-9]*\).*/\1/p' "$OUT/rollout_arm_$isa.txt" | head -1)
+  [ "$ran" = "$isa" ] || { echo "HGP_ISA=$isa: this CPU does not run it (ran $ran)"; continue; }
+  echo "HGP_ISA=$isa: $(sed -n 's/^thread CPU per rollout: //p' "$OUT/rollout_arm_$isa.txt")"
 done
 log "guard and GPs of the trained models (against svm_predict and the direct GP equations)"
 for model in sm arm; do
