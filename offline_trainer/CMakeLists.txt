@@ -4,7 +4,7 @@ list(REMOVE_DUPLICATES HGP_IO_SOURCES)
 add_library(hgp_io STATIC ${HGP_IO_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/io/io_version.cpp)
 # scenario.hpp fills the plain-C hgp_policy of hgp.h (header only; no link to the runtime).
 target_include_directories(hgp_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/io ${PROJECT_SOURCE_DIR}/lib/include)
-target_link_libraries(hgp_io PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen)
+target_link_libraries(hgp_io PUBLIC hgp_support nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 # The trainer: Algorithm 1 with Ceres and libsvm.
 file(GLOB HGP_TRAINER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
