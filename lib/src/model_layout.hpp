@@ -11,6 +11,8 @@
 
 #include <cstdint>
 
+#include "hgp/model_limits.h"
+
 namespace hgp {
 namespace layout {
 
@@ -89,7 +91,10 @@ constexpr int64_t kSectionEntryBytes = 64;
 constexpr int64_t kDimsBytes = 64;
 
 // Sanity limits checked before any size is multiplied (so nothing can overflow).
-constexpr int32_t kMaxDim = 4096;          // n_x, n_u, GP and guard input/output dims
+constexpr int32_t kMaxStateDim = HGP_MAX_STATE_DIM;
+constexpr int32_t kMaxActionDim = HGP_MAX_ACTION_DIM;
+constexpr int32_t kMaxDim = kMaxStateDim + kMaxActionDim;  // GP and guard input/output dims
+constexpr uint64_t kMaxFileBytes = HGP_MAX_MODEL_BYTES;
 constexpr int32_t kMaxInducing = 65536;    // points per GP
 constexpr int32_t kMaxSupportVectors = 1 << 22;
 constexpr int32_t kMaxModes = 256;

@@ -19,6 +19,7 @@
 #include "byte_order.hpp"
 #include "crc32.hpp"
 #include "hgp/hgp.h"
+#include "input_file.hpp"
 #include "model_internal.hpp"
 #include "model_layout.hpp"
 
@@ -62,6 +63,13 @@ class Parser {
  public:
   Parser(const uint8_t* bytes, size_t size, std::string* error) : bytes_(bytes), size_(size), error_(error) {}
 
+  // The header alone (its first 64 bytes at bytes_), against the size of the file it opens:
+  // a file reader checks this before it reads or allocates the rest.
+  hgp_status check_header(uint64_t file_size) {
+    file_size_ = file_size;
+    return parse_header();
+  }
+
   hgp_status parse(Parsed* out) {
     hgp_status s = parse_header();
     if (s != HGP_OK) return s;
@@ -84,8 +92,9 @@ class Parser {
   }
 
   hgp_status parse_header() {
+    const uint64_t size = file_size_ ? file_size_ : size_;
     if (size_ < size_t(layout::kHeaderBytes))
-      return fail(HGP_ERR_TRUNCATED, "header: file has " + std::to_string(size_) + " bytes, the header alone needs 64");
+      return fail(HGP_ERR_TRUNCATED, "header: file has " + std::to_string(size) + " bytes, the header alone needs 64");
     if (std::memcmp(bytes_, layout::kMagic, sizeof(layout::kMagic)) != 0)
       return fail(HGP_ERR_BAD_MAGIC, "header: bad magic, not an hgp model file");
     const uint32_t endian = load_le<uint32_t>(bytes_ + 12);
@@ -102,14 +111,19 @@ class Parser {
     for (int i = 40; i < layout::kHeaderBytes; ++i)
       if (bytes_[i] != 0) return fail(HGP_ERR_BAD_LAYOUT, "header: reserved bytes are not zero");
     const uint64_t file_bytes = load_le<uint64_t>(bytes_ + 24);
-    if (file_bytes > size_)
-      return fail(HGP_ERR_TRUNCATED, "header: file has " + std::to_string(size_) + " bytes, header says " + std::to_string(file_bytes));
-    if (file_bytes < size_)
-      return fail(HGP_ERR_BAD_LAYOUT, "header: file has " + std::to_string(size_ - file_bytes) + " extra bytes after its end");
+    if (file_bytes > layout::kMaxFileBytes)
+      return fail(HGP_ERR_BAD_LAYOUT, "header: says " + std::to_string(file_bytes) + " bytes, over the largest model of " +
+                                          std::to_string(layout::kMaxFileBytes) + " (HGP_MAX_MODEL_BYTES)");
+    if (file_bytes > size)
+      return fail(HGP_ERR_TRUNCATED, "header: file has " + std::to_string(size) + " bytes, header says " + std::to_string(file_bytes));
+    if (file_bytes < size)
+      return fail(HGP_ERR_BAD_LAYOUT, "header: file has " + std::to_string(size - file_bytes) + " extra bytes after its end");
     section_count_ = load_le<uint32_t>(bytes_ + 20);
-    const uint64_t max_sections = 3u + 2u * layout::kMaxModes + uint64_t(layout::kMaxModes) * layout::kMaxModes;
+    // metadata, transitions, guard, a GP per mode and one per transition
+    const uint64_t max_sections = 3u + uint64_t(layout::kMaxModes) * layout::kMaxModes;
     if (section_count_ < 3 || section_count_ > max_sections)
-      return fail(HGP_ERR_BAD_LAYOUT, "header: section count " + std::to_string(section_count_) + " out of range");
+      return fail(HGP_ERR_BAD_LAYOUT, "header: section count " + std::to_string(section_count_) + " outside [3, " +
+                                          std::to_string(max_sections) + "]");
     return HGP_OK;
   }
 
@@ -152,26 +166,30 @@ class Parser {
     for (const SectionEntry& s : entries_)
       if (crc32(bytes_ + s.offset, size_t(s.bytes)) != s.crc)
         return fail(HGP_ERR_CHECKSUM, section_name(s.kind, s.index) + ": checksum mismatch");
+    index_sections();
     return HGP_OK;
   }
 
-  // The unique section of a kind, or the one with a given index.
-  const SectionEntry* find(uint32_t kind, uint32_t index, int* how_many) const {
-    const SectionEntry* found = nullptr;
-    *how_many = 0;
-    for (const SectionEntry& s : entries_)
-      if (s.kind == kind && s.index == index) {
-        found = &s;
-        ++*how_many;
-      }
-    return found;
+  // One pass over the table: for each kind, the entry of each index and how often it occurs,
+  // so each lookup is constant time (a scan per lookup is quadratic in the section count).
+  // An index at or past the section count cannot be a needed one: it is left out, and the
+  // section it should have been is then missing.
+  void index_sections() {
+    for (auto& by_index : lookup_) by_index.assign(section_count_, Found{});
+    for (const SectionEntry& s : entries_) {
+      if (s.index >= section_count_) continue;
+      Found& f = lookup_[s.kind - layout::kMetadata][s.index];
+      if (!f.entry) f.entry = &s;
+      ++f.count;
+    }
   }
 
+  // The section of a kind with a given index, which must appear exactly once.
   hgp_status require(uint32_t kind, uint32_t index, const SectionEntry** out) {
-    int n = 0;
-    *out = find(kind, index, &n);
-    if (n == 0) return fail(HGP_ERR_BAD_LAYOUT, section_name(kind, index) + ": missing");
-    if (n > 1) return fail(HGP_ERR_BAD_LAYOUT, section_name(kind, index) + ": appears " + std::to_string(n) + " times");
+    const Found f = index < section_count_ ? lookup_[kind - layout::kMetadata][index] : Found{};
+    *out = f.entry;
+    if (f.count == 0) return fail(HGP_ERR_BAD_LAYOUT, section_name(kind, index) + ": missing");
+    if (f.count > 1) return fail(HGP_ERR_BAD_LAYOUT, section_name(kind, index) + ": appears " + std::to_string(f.count) + " times");
     return HGP_OK;
   }
 
@@ -228,8 +246,8 @@ class Parser {
     const std::string what = "metadata";
     layout::MetadataDims dims;
     if ((st = read_dims(s, &dims)) != HGP_OK) return st;
-    if ((st = check_dim(what, "n_x", dims.n_x, 1, layout::kMaxDim)) != HGP_OK ||
-        (st = check_dim(what, "n_u", dims.n_u, 1, layout::kMaxDim)) != HGP_OK ||
+    if ((st = check_dim(what, "n_x", dims.n_x, 1, layout::kMaxStateDim)) != HGP_OK ||
+        (st = check_dim(what, "n_u", dims.n_u, 1, layout::kMaxActionDim)) != HGP_OK ||
         (st = check_dim(what, "n_modes", dims.n_modes, 1, layout::kMaxModes)) != HGP_OK ||
         (st = check_dim(what, "n_transitions", dims.n_transitions, 0, int64_t(dims.n_modes) * (dims.n_modes - 1))) != HGP_OK ||
         (st = check_dim(what, "name bytes", dims.name_bytes, 1, 64)) != HGP_OK ||
@@ -252,6 +270,9 @@ class Parser {
                                                        {target.action_names, action_names_bytes}};
     for (const auto& [text, length] : strings)
       if (text[length - 1] != '\0') return fail(HGP_ERR_BAD_LAYOUT, what + ": a string is not NUL-terminated");
+    if ((st = check_names(what, "state", target.state_names, dims.n_x)) != HGP_OK ||
+        (st = check_names(what, "action", target.action_names, dims.n_u)) != HGP_OK)
+      return st;
     ModelView& v = out->view;
     v.n_x = dims.n_x;
     v.n_u = dims.n_u;
@@ -261,6 +282,23 @@ class Parser {
     v.provenance = target.provenance;
     v.state_names = target.state_names;
     v.action_names = target.action_names;
+    return HGP_OK;
+  }
+
+  // Names joined by '\n': none at all, or exactly one non-empty name per dimension.
+  hgp_status check_names(const std::string& what, const char* kind, const char* joined, int32_t expected) {
+    if (joined[0] == '\0') return HGP_OK;
+    int64_t names = 1;
+    bool empty_name = joined[0] == '\n';
+    for (const char* c = joined; *c; ++c)
+      if (*c == '\n') {
+        ++names;
+        if (c[1] == '\n' || c[1] == '\0') empty_name = true;
+      }
+    if (names != expected)
+      return fail(HGP_ERR_BAD_LAYOUT, what + ": " + std::to_string(names) + " " + kind + " names for " +
+                                          std::to_string(expected) + " dimensions (give none or one each)");
+    if (empty_name) return fail(HGP_ERR_BAD_LAYOUT, what + ": an empty " + std::string(kind) + " name");
     return HGP_OK;
   }
 
@@ -399,7 +437,13 @@ class Parser {
   size_t size_;
   std::string* error_;
   uint32_t section_count_ = 0;
+  uint64_t file_size_ = 0;  // 0: the file is the size_ bytes at bytes_
   std::vector<SectionEntry> entries_;
+  struct Found {
+    const SectionEntry* entry = nullptr;
+    int count = 0;
+  };
+  std::vector<Found> lookup_[layout::kTransitions - layout::kMetadata + 1];  // [kind][index]
   int32_t n_x_ = 0, n_u_ = 0;
 };
 
@@ -485,23 +529,33 @@ extern "C" hgp_status hgp_model_load_file(const char* path, hgp_model** model, c
     write_error("no path or output handle", error, error_capacity);
     return HGP_ERR_NULL_ARGUMENT;
   }
-  FILE* f = std::fopen(path, "rb");
-  if (!f) {
-    write_error(std::string("cannot open ") + path + ": " + std::strerror(errno), error, error_capacity);
+  // Not blocking on a FIFO, only a regular file, the size capped; then the header against
+  // the file's size, all before the rest is read or anything is allocated for it.
+  std::string message;
+  InputFile file;
+  if (!file.open(path, layout::kMaxFileBytes, &message)) {
+    write_error(message, error, error_capacity);
     return HGP_ERR_IO;
   }
-  std::vector<uint8_t> bytes;
-  uint8_t chunk[1 << 16];
-  size_t n = 0;
-  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) bytes.insert(bytes.end(), chunk, chunk + n);
-  const bool read_error = std::ferror(f) != 0;
-  std::fclose(f);
-  if (read_error) {
-    write_error(std::string("cannot read ") + path, error, error_capacity);
+  uint8_t header[layout::kHeaderBytes] = {0};
+  const size_t header_bytes = size_t(std::min<uint64_t>(file.size(), sizeof(header)));
+  if (!file.read(header, header_bytes, &message)) {
+    write_error(message, error, error_capacity);
+    return HGP_ERR_IO;
+  }
+  hgp_status status = Parser(header, header_bytes, &message).check_header(file.size());
+  if (status != HGP_OK) {
+    write_error(std::string(path) + ": " + message, error, error_capacity);
+    return status;
+  }
+  std::vector<uint8_t> bytes(size_t(file.size()));
+  std::memcpy(bytes.data(), header, header_bytes);
+  if (!file.read(bytes.data() + header_bytes, bytes.size() - header_bytes, &message) || !file.at_end(&message)) {
+    write_error(message, error, error_capacity);
     return HGP_ERR_IO;
   }
   char inner[512] = {0};
-  const hgp_status status = hgp_model_load_memory(bytes.data(), bytes.size(), model, inner, sizeof(inner));
+  status = hgp_model_load_memory(bytes.data(), bytes.size(), model, inner, sizeof(inner));
   if (status != HGP_OK) write_error(std::string(path) + ": " + inner, error, error_capacity);
   return status;
 }

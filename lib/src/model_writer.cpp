@@ -11,6 +11,7 @@
 #include "hgp/hgp.h"
 #include "hgp/model_spec.hpp"
 #include "model_layout.hpp"
+#include "output_file.hpp"
 
 namespace hgp {
 namespace {
@@ -94,6 +95,9 @@ bool write_metadata(const ModelSpec& spec, Section* section, std::string* error)
     *error = "metadata: name longer than 63 bytes";
     return false;
   }
+  if (!dims_in_range(spec.n_x, 1, layout::kMaxStateDim, what, "n_x", error) ||
+      !dims_in_range(spec.n_u, 1, layout::kMaxActionDim, what, "n_u", error))
+    return false;
   for (int64_t bytes : {int64_t(provenance_bytes), int64_t(state_names_bytes), int64_t(action_names_bytes)})
     if (!dims_in_range(bytes, 1, layout::kMaxStringBytes, what, "string bytes", error)) return false;
   layout::MetadataDims dims{spec.n_x, spec.n_u, int32_t(spec.mode_gp.size()), int32_t(spec.transitions.size()),
@@ -223,22 +227,9 @@ bool save_model(const ModelSpec& spec, const std::string& path, std::string* err
   if (!error) error = &local_error;
   std::vector<uint8_t> bytes;
   if (!write_model(spec, &bytes, error)) return false;
-  // Write to a temporary name and rename, so a reader (hgpd's SIGHUP reload) never sees
-  // a half-written file.
-  const std::string temporary = path + ".tmp";
-  FILE* f = std::fopen(temporary.c_str(), "wb");
-  if (!f) {
-    *error = "cannot open " + temporary + " for writing";
-    return false;
-  }
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  const bool closed = std::fclose(f) == 0;
-  if (!written || !closed || std::rename(temporary.c_str(), path.c_str()) != 0) {
-    std::remove(temporary.c_str());
-    *error = "cannot write " + path;
-    return false;
-  }
-  return true;
+  // Through a temporary and a rename, so a reader (hgpd's SIGHUP reload) never sees a
+  // half-written file.
+  return write_output_file(path, bytes.data(), bytes.size(), error);
 }
 
 }  // namespace hgp

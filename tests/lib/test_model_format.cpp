@@ -3,18 +3,24 @@
 // fields, sizes that would overflow, trailing bytes) with an error, never a crash.
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "byte_order.hpp"
 #include "crc32.hpp"
 #include "hgp/hgp.h"
+#include "hgp/model_limits.h"
 #include "hgp/model_spec.hpp"
 #include "model_internal.hpp"
 #include "model_layout.hpp"
+#include "synthetic_model.hpp"
 
 namespace {
 
@@ -400,4 +406,123 @@ TEST_CASE("status messages cover every code", "[lib][format]") {
   for (int s = 0; s < HGP_STATUS_COUNT; ++s) CHECK(std::strlen(hgp_status_message(hgp_status(s))) > 0);
   CHECK(std::string(hgp_status_message(hgp_status(-1))) == "unknown status");
   CHECK(std::string(hgp_status_message(HGP_STATUS_COUNT)) == "unknown status");
+}
+
+// ---- Issue 16: inputs that are not model files, and dims beyond what hgp serves ----
+
+TEST_CASE("a model path that is a device or a FIFO is refused at once, never read", "[lib][format]") {
+  hgp_model* model = nullptr;
+  char message[512] = {0};
+  // 47f312b read /dev/zero until std::bad_alloc.
+  CHECK(hgp_model_load_file("/dev/zero", &model, message, sizeof(message)) == HGP_ERR_IO);
+  CHECK_THAT(std::string(message), Catch::Contains("/dev/zero: is a character device, not a regular file"));
+  CHECK(model == nullptr);
+  // 47f312b blocked in open() until a writer came.
+  const std::string fifo = "test_model_format_fifo.hgpm";
+  std::remove(fifo.c_str());
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK(hgp_model_load_file(fifo.c_str(), &model, message, sizeof(message)) == HGP_ERR_IO);
+  CHECK_THAT(std::string(message), Catch::Contains("is a FIFO"));
+  std::remove(fifo.c_str());
+}
+
+TEST_CASE("the header's size must match the file's before the rest is read", "[lib][format]") {
+  std::vector<uint8_t> bytes = model_bytes(make_model());
+  const std::string path = "test_model_format_size.hgpm";
+  auto load_path = [&](const std::vector<uint8_t>& b, std::string* message) {
+    FILE* f = std::fopen(path.c_str(), "wb");
+    REQUIRE(f);
+    std::fwrite(b.data(), 1, b.size(), f);
+    std::fclose(f);
+    hgp_model* model = nullptr;
+    char text[512] = {0};
+    const hgp_status status = hgp_model_load_file(path.c_str(), &model, text, sizeof(text));
+    hgp_model_free(model);
+    *message = text;
+    return status;
+  };
+  std::string message;
+  std::vector<uint8_t> longer = bytes;
+  longer.resize(bytes.size() + 64, 0);
+  CHECK(load_path(longer, &message) == HGP_ERR_BAD_LAYOUT);
+  CHECK_THAT(message, Catch::Contains("64 extra bytes"));
+  // A header claiming more than the largest model is refused on the header alone.
+  std::vector<uint8_t> huge = bytes;
+  hgp::store_le<uint64_t>(huge.data() + 24, uint64_t(HGP_MAX_MODEL_BYTES) + 64);
+  refresh_checksums(&huge);
+  CHECK(load_path(huge, &message) == HGP_ERR_BAD_LAYOUT);
+  CHECK_THAT(message, Catch::Contains("over the largest model of 1073741824 (HGP_MAX_MODEL_BYTES)"));
+  std::remove(path.c_str());
+}
+
+TEST_CASE("state and action dimensions over the caps are refused by the metadata, with the caps", "[lib][format]") {
+  // The issue's n_u 4096 (13 minutes of calibration in hgpd) and n_x 1000 (std::bad_alloc),
+  // behind valid checksums: refused on the metadata, before any other section is looked at.
+  const std::vector<uint8_t> bytes = model_bytes(make_model());
+  const Entry metadata = section_table(bytes)[0];
+  REQUIRE(metadata.kind == 1);
+  for (auto [dim, value, expected] : {std::tuple{1, 4096, "metadata: n_u = 4096 outside [1, 32]"},
+                                      std::tuple{0, 1000, "metadata: n_x = 1000 outside [1, 64]"},
+                                      std::tuple{1, 33, "metadata: n_u = 33 outside [1, 32]"}}) {
+    std::vector<uint8_t> b = bytes;
+    hgp::store_le<int32_t>(b.data() + metadata.offset + 4 * dim, value);
+    refresh_checksums(&b);
+    std::string message;
+    CHECK(load(b, &message) == HGP_ERR_BAD_LAYOUT);
+    CHECK_THAT(message, Catch::Contains(expected));
+  }
+  // The writer refuses them too, before it builds any section.
+  ModelSpec spec = make_model();
+  spec.n_u = HGP_MAX_ACTION_DIM + 1;
+  std::vector<uint8_t> out;
+  std::string error;
+  CHECK_FALSE(hgp::write_model(spec, &out, &error));
+  CHECK_THAT(error, Catch::Contains("n_u = 33 outside [1, 32]"));
+}
+
+TEST_CASE("state and action names are none or one per dimension", "[lib][format]") {
+  ModelSpec spec = make_model();
+  std::vector<uint8_t> out;
+  std::string error;
+  spec.state_names = {"position"};  // n_x is 2
+  CHECK_FALSE(hgp::write_model(spec, &out, &error));
+  CHECK_THAT(error, Catch::Contains("metadata: 1 state names for 2 dimensions"));
+  spec.state_names = {"position", ""};
+  CHECK_FALSE(hgp::write_model(spec, &out, &error));
+  CHECK_THAT(error, Catch::Contains("an empty state name"));
+  spec.state_names = {};
+  spec.action_names = {"force", "torque"};
+  CHECK_FALSE(hgp::write_model(spec, &out, &error));
+  CHECK_THAT(error, Catch::Contains("2 action names for 1 dimensions"));
+  spec.action_names = {};
+  CHECK(hgp::write_model(spec, &out, &error));  // no names at all is allowed
+}
+
+TEST_CASE("a model with many transitions finds every section once", "[lib][format]") {
+  // 12 modes, every ordered pair a transition: 3 + 12 + 132 sections, each found exactly once
+  // through the table's index, and a duplicated entry still named.
+  hgp_test::SyntheticSizes sizes;
+  sizes.n_x = 1, sizes.n_u = 1, sizes.n_modes = 12, sizes.n_transitions = 0, sizes.n_inducing = 2, sizes.n_sv = 24;
+  ModelSpec spec = hgp_test::synthetic_model(sizes, 5);
+  std::mt19937_64 rng(9);
+  for (int from = 0; from < sizes.n_modes; ++from)
+    for (int to = 0; to < sizes.n_modes; ++to) {
+      if (from == to) continue;
+      hgp::TransitionSpec t;
+      t.from = from;
+      t.to = to;
+      t.count = 3;
+      t.reset = random_gp(2, 1, 2, rng);
+      spec.transitions.push_back(t);
+    }
+  const std::vector<uint8_t> bytes = model_bytes(spec);
+  REQUIRE(section_table(bytes).size() == 3 + 12 + 132);
+  CHECK(load(bytes) == HGP_OK);
+  // Entry 20 made a copy of entry 21's kind and index: one is missing, one appears twice.
+  std::vector<uint8_t> b = bytes;
+  std::memcpy(b.data() + 64 + 64 * 20, b.data() + 64 + 64 * 21, 8);
+  refresh_checksums(&b);
+  std::string message;
+  CHECK(load(b, &message) == HGP_ERR_BAD_LAYOUT);
+  CHECK_THAT(message, Catch::Contains("missing") || Catch::Contains("appears 2 times"));
 }
