@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "hgp/ut_params.h"
 #include "wire.hpp"
 
 namespace hgpd {
@@ -104,12 +105,17 @@ bool RequestValues::decode(const uint8_t* data, const RequestView& v,
       return reject(result, RejectReason::kNonFinite, "%s[%zu] is NaN, Inf or beyond 1e100",
                     a.name, bad);
   }
-  const double options[] = {v.ut_alpha, v.ut_beta, v.ut_kappa};
-  for (double o : options)
-    if (!(std::fabs(o) <= kMaxMagnitude))
-      return reject(result, RejectReason::kNonFinite, "an unscented-transform parameter is not finite");
-  if (v.ut_alpha < 0)
-    return reject(result, RejectReason::kBadValue, "ut_alpha %g is negative", v.ut_alpha);
+  const struct {
+    const char* name;
+    double value;
+  } options[] = {{"ut_alpha", v.ut_alpha}, {"ut_beta", v.ut_beta}, {"ut_kappa", v.ut_kappa}};
+  for (const auto& o : options)
+    if (!(std::fabs(o.value) <= kMaxMagnitude))
+      return reject(result, RejectReason::kNonFinite, "%s is NaN, Inf or beyond 1e100", o.name);
+  const hgp_ut_params ut = {v.ut_alpha, v.ut_beta, v.ut_kappa};
+  char ut_problem[160];
+  if (hgp_ut_params_check(v.n_x + v.n_u, &ut, ut_problem, sizeof(ut_problem)) != HGP_OK)
+    return reject(result, RejectReason::kBadValue, "%s", ut_problem);
 
   if (!check_psd(x0_cov_.data(), v.n_x, "x0_cov", 0, result)) return false;
   for (int t = 0; t < v.policy_steps; ++t)

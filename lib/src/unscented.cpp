@@ -2,20 +2,47 @@
 #include "unscented.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "gaussian_merge.hpp"
+#include "hgp/ut_params.h"
+
+extern "C" hgp_status hgp_ut_params_check(int32_t n, const hgp_ut_params* ut, char* message,
+                                          size_t capacity) {
+  auto refuse = [&](const char* name, double value, double low, double high, const char* why) {
+    if (message && capacity > 0)
+      std::snprintf(message, capacity, "%s %g outside [%g, %g]%s", name, value, low, high, why);
+    return HGP_ERR_BAD_REQUEST;
+  };
+  if (!ut || n <= 0) {
+    if (message && capacity > 0) std::snprintf(message, capacity, "no UT parameters or no dimensions");
+    return HGP_ERR_BAD_REQUEST;
+  }
+  if (ut->alpha == 0) return HGP_OK;
+  // Written so that NaN fails every comparison.
+  if (!(ut->alpha >= HGP_UT_ALPHA_MIN && ut->alpha <= HGP_UT_ALPHA_MAX))
+    return refuse("ut_alpha", ut->alpha, HGP_UT_ALPHA_MIN, HGP_UT_ALPHA_MAX, " (0 selects the defaults)");
+  if (!(ut->beta >= HGP_UT_BETA_MIN && ut->beta <= HGP_UT_BETA_MAX))
+    return refuse("ut_beta", ut->beta, HGP_UT_BETA_MIN, HGP_UT_BETA_MAX, "");
+  const double kappa_min = HGP_UT_KAPPA_MARGIN - n;
+  if (!(ut->kappa >= kappa_min && ut->kappa <= HGP_UT_KAPPA_MAX)) {
+    char why[96];
+    std::snprintf(why, sizeof(why), " (n + kappa > 0, n = n_x + n_u = %d)", int(n));
+    return refuse("ut_kappa", ut->kappa, kappa_min, HGP_UT_KAPPA_MAX, why);
+  }
+  return HGP_OK;
+}
 
 namespace hgp {
 
 bool ut_weights(int dim, double alpha, double beta, double kappa, UtWeights* weights) {
+  const hgp_ut_params given = {alpha, beta, kappa};
+  if (hgp_ut_params_check(dim, &given, nullptr, 0) != HGP_OK) return false;
   if (alpha == 0) {
     alpha = 1;
     beta = 0;
     kappa = 2;
   }
-  if (dim <= 0 || !std::isfinite(alpha) || !std::isfinite(beta) || !std::isfinite(kappa) ||
-      alpha < 0)
-    return false;
   const double n = dim;
   const double lambda = alpha * alpha * (n + kappa) - n;
   if (!(n + lambda > 0)) return false;

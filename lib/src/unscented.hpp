@@ -20,8 +20,8 @@ struct UtWeights {
   double mean_centre = 0, cov_centre = 0, other = 0;  // wm0, wc0, wi
 };
 
-// Fills *weights; false when the parameters are not finite, alpha <= 0 or n + lambda <= 0.
-// alpha == 0 selects the defaults (alpha 1, beta 0, kappa 2).
+// Fills *weights; false when the parameters are outside the ranges of hgp/ut_params.h or
+// n + lambda <= 0. alpha == 0 selects the defaults (alpha 1, beta 0, kappa 2).
 bool ut_weights(int dim, double alpha, double beta, double kappa, UtWeights* weights);
 
 inline int ut_point_count(int dim) { return 2 * dim + 1; }

@@ -5,8 +5,10 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
+#include <string>
 
 #include "gaussian_merge.hpp"
+#include "hgp/ut_params.h"
 #include "sampler.hpp"
 #include "unscented.hpp"
 
@@ -124,4 +126,28 @@ TEST_CASE("UT through a nonlinear map agrees with a 10^6-sample Monte Carlo", "[
       CHECK(std::fabs(ut_cov(i, j) - mc_cov(i, j)) <= 4 * se_cov + 2e-4 * std::fabs(mc_cov(i, j)));
     }
   }
+}
+
+TEST_CASE("UT parameters: one rule names the parameter and its range", "[lib][ut]") {
+  char message[160];
+  auto check = [&](double alpha, double beta, double kappa, int n = 3) {
+    const hgp_ut_params ut = {alpha, beta, kappa};
+    message[0] = 0;
+    return hgp_ut_params_check(n, &ut, message, sizeof(message));
+  };
+  CHECK(check(0, -1e100, -50) == HGP_OK);  // alpha 0: the defaults, beta and kappa unused
+  CHECK(check(1, 2, 0) == HGP_OK);
+  CHECK(check(1e-3, 2, 0) == HGP_OK);
+  CHECK(check(1, -1e100, 0) == HGP_ERR_BAD_REQUEST);
+  CHECK(std::string(message) == "ut_beta -1e+100 outside [0, 10]");
+  CHECK(check(1e-300, 0, 0) == HGP_ERR_BAD_REQUEST);
+  CHECK(std::string(message) == "ut_alpha 1e-300 outside [0.0001, 1] (0 selects the defaults)");
+  CHECK(check(1, 0, -3) == HGP_ERR_BAD_REQUEST);
+  CHECK(std::string(message) == "ut_kappa -3 outside [-2.999, 100] (n + kappa > 0, n = n_x + n_u = 3)");
+  CHECK(check(NAN, 0, 0) == HGP_ERR_BAD_REQUEST);
+  // The runtime's weights follow the same rule.
+  hgp::UtWeights w;
+  CHECK_FALSE(hgp::ut_weights(3, 1, -1e100, 0, &w));
+  CHECK_FALSE(hgp::ut_weights(3, 1e-300, 0, 0, &w));
+  CHECK(hgp::ut_weights(3, 1, 0, -2.5, &w));
 }
