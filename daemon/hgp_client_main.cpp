@@ -2,14 +2,16 @@
 // predicted mixture. Exit codes: 0 ok or degraded, 1 an error status from hgpd,
 // 2 bad flags or scenario, 3 no reply in time, 4 deadline truncated (mixture written).
 #include <cstdio>
-#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include "daemon_options.hpp"
 #include "flag_parser.hpp"
 #include "lcm_url.hpp"
 #include "mixture_output.hpp"
+#include "output_file.hpp"
+#include "printable_text.hpp"
 #include "request_builder.hpp"
 #include "response_encoder.hpp"
 #include "rollout_client.hpp"
@@ -78,6 +80,10 @@ int main(int argc, char** argv) {
 
   hgp::Scenario scenario;
   std::string error;
+  if (!out_path.empty() && out_path != "-" && !hgp::check_output_path(out_path, &error)) {
+    std::fprintf(stderr, "hgp-client: %s\n", error.c_str());
+    return 2;
+  }
   if (!hgp::read_scenario(scenario_path, &scenario, &error)) {
     std::fprintf(stderr, "hgp-client: %s\n", error.c_str());
     return 2;
@@ -110,19 +116,19 @@ int main(int argc, char** argv) {
                            response.status == ResponseStatus::kDeadlineTruncated;
   if (!has_mixture) {
     std::fprintf(stderr, "hgp-client: %s: %s\n", hgpd::response_status_name(response.status),
-                 response.message.c_str());
+                 hgp::printable_text(response.message, 400).c_str());
     return 1;
   }
   if (out_path.empty() || out_path == "-") {
     hgpd::write_mixture_csv(response, std::cout);
   } else {
-    std::ofstream out(out_path);
+    std::ostringstream out;
     if (ends_with(out_path, ".json"))
       hgpd::write_mixture_json(response, out);
     else
       hgpd::write_mixture_csv(response, out);
-    if (!out) {
-      std::fprintf(stderr, "hgp-client: cannot write %s\n", out_path.c_str());
+    if (!hgp::write_output_file(out_path, out.str(), &error)) {
+      std::fprintf(stderr, "hgp-client: %s\n", error.c_str());
       return 2;
     }
   }
@@ -130,7 +136,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "hgp-client: %s%s%s: %d steps, model %s crc32 %08llx, compute %lld us, queue %lld us\n",
                  hgpd::response_status_name(response.status), response.message.empty() ? "" : ": ",
-                 response.message.c_str(), response.n_steps() - 1, response.model_name.c_str(),
+                 hgp::printable_text(response.message, 400).c_str(), response.n_steps() - 1,
+                 hgp::printable_text(response.model_name).c_str(),
                  static_cast<unsigned long long>(response.model_checksum),
                  static_cast<long long>(response.compute_us),
                  static_cast<long long>(response.queue_us));

@@ -12,6 +12,7 @@
 #include "flag_parser.hpp"
 #include "hgp/hgp.h"
 #include "model_inspect.hpp"
+#include "output_file.hpp"
 #include "trial_csv.hpp"
 
 namespace hgp {
@@ -99,6 +100,8 @@ int run_fit(int argc, char** argv) {
     return fail("fit", flags.error());
   if (data_path.empty()) return fail("fit", "--data TRAIN.csv is required");
   if (out_path.empty()) return fail("fit", "--out MODEL is required");
+  std::string output_error;
+  if (!hgp::check_output_path(out_path, &output_error)) return fail("fit", output_error);
   options.transitions.min_learned_samples = min_reset;
   options.dpgmm.seed = seed;
   options.dpgmm.threads = threads;

@@ -23,10 +23,15 @@
 #include "arm_fk_plot.hpp"
 #include "arm_play.hpp"
 #include "arm_sim.hpp"
+#include "input_file.hpp"
+#include "output_file.hpp"
 #include "sliding_mass.hpp"
 #include "trial_csv.hpp"
 
 namespace {
+
+// An `hgp-train eval --json` report: its per-step mixture for the whole horizon.
+constexpr uint64_t kMaxRolloutJsonBytes = uint64_t(256) << 20;
 
 constexpr const char* kUsage =
     "usage: hgp-sim COMMAND --out DIR [--seed S] [--model PATH]\n"
@@ -302,11 +307,15 @@ int run_arm_plot(const std::vector<std::string>& args) {
       flags.count("--model") ? flags["--model"] : hgp::default_arm_model_path();
   const std::string python = flags.count("--python") ? flags["--python"] : HGP_PYTHON3;
 
+  if (!hgp::check_output_path(flags["--out"], &error) ||
+      !hgp::check_output_path(flags["--out"] + ".json", &error))
+    return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
   nlohmann::json rollout;
   {
-    std::ifstream in(flags["--rollout"]);
-    if (!in) return std::fprintf(stderr, "hgp-sim: cannot read %s\n", flags["--rollout"].c_str()), 1;
-    rollout = nlohmann::json::parse(in, nullptr, false);
+    std::string text;
+    if (!hgp::read_input_file(flags["--rollout"], kMaxRolloutJsonBytes, &text, &error))
+      return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
+    rollout = nlohmann::json::parse(text, nullptr, false);
     if (rollout.is_discarded())
       return std::fprintf(stderr, "hgp-sim: %s is not JSON\n", flags["--rollout"].c_str()), 1;
   }
@@ -320,17 +329,18 @@ int run_arm_plot(const std::vector<std::string>& args) {
     return 1;
   }
   const std::string png = flags["--out"], data_path = png + ".json";
-  {
-    std::ofstream out(data_path);
-    out << data.dump();
-    if (!out) return std::fprintf(stderr, "hgp-sim: cannot write %s\n", data_path.c_str()), 1;
-  }
+  if (!hgp::write_output_file(data_path, data.dump(), &error))
+    return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
+  // plot_arm.py writes a temporary next to the PNG, renamed over it only when it succeeded.
+  hgp::OutputFile png_file;
+  if (!png_file.open(png, &error)) return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
   const std::string command = "'" + python + "' '" + std::string(HGP_SCRIPTS_DIR) + "/plot_arm.py' '" +
-                              data_path + "' '" + png + "'";
+                              data_path + "' '" + png_file.temporary_path() + "'";
   if (std::system(command.c_str()) != 0) {
     std::fprintf(stderr, "hgp-sim: plot_arm.py failed (data in %s)\n", data_path.c_str());
     return 1;
   }
+  if (!png_file.commit(&error)) return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
   std::printf("hgp-sim arm-plot: joint %d velocity, %zu steps, wrote %s and %s\n", data["joint"].get<int>(),
               data["t"].size(), png.c_str(), data_path.c_str());
   return 0;

@@ -3,6 +3,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+
+#include "printable_text.hpp"
 
 namespace hgp {
 
@@ -27,7 +30,11 @@ FlagParser::FlagParser(int argc, char** argv, std::vector<std::string> switches)
       flag.name = word.substr(2);
       bool is_switch = false;
       for (const std::string& s : switches) is_switch = is_switch || s == flag.name;
-      if (!is_switch && i + 1 < argc) {
+      // The next word is this flag's value unless it is itself a flag ("--kmax --quiet":
+      // --kmax has no value, rather than the value "--quiet").
+      const bool next_is_flag = i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) == 0 &&
+                                std::strlen(argv[i + 1]) > 2;
+      if (!is_switch && i + 1 < argc && !next_is_flag) {
         flag.value = argv[++i];
         flag.has_value = true;
       }
@@ -76,7 +83,7 @@ bool FlagParser::get_int(const char* name, int64_t low, int64_t high, int64_t* v
   const long long v = f->has_value ? std::strtoll(f->value.c_str(), &end, 10) : 0;
   if (!f->has_value || f->value.empty() || *end != 0 || errno != 0 || v < low || v > high) {
     error_ = std::string("--") + name + " needs an integer in " + std::to_string(low) + ".." +
-             std::to_string(high) + (f->has_value ? ", got '" + f->value + "'" : "");
+             std::to_string(high) + (f->has_value ? ", got '" + printable_text(f->value) + "'" : ", got none");
     return false;
   }
   *value = v;

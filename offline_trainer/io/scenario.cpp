@@ -6,11 +6,14 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+
+#include "input_file.hpp"
+#include "output_file.hpp"
+#include "printable_text.hpp"
 
 namespace hgp {
 
@@ -201,7 +204,8 @@ class Parser {
     const std::string prefix = field.empty() ? "" : field + ".";
     if (!j.is_object()) return fail(field.empty() ? "top level" : field, "is not an object");
     for (const auto& item : j.items())
-      if (!allowed.count(item.key())) return fail(prefix + item.key(), "is not a known key");
+      if (!allowed.count(item.key()))
+        return fail(printable_text(prefix + item.key()), "is not a known key");
     for (const auto& key : required)
       if (!j.contains(key)) return fail(prefix + key, "is missing");
     return true;
@@ -220,12 +224,14 @@ class Parser {
     if (!check_covariance(s->x0_cov.data(), s->n_x, &what)) return fail("x0_cov", what);
 
     const json& horizon = root["horizon"];
-    if (!horizon.is_number_integer()) return fail("horizon", "is not an integer");
+    const std::string horizon_range = "1.." + std::to_string(kMaxScenarioHorizon) + " (kMaxScenarioHorizon)";
+    if (!horizon.is_number_integer())
+      return fail("horizon", "is not an integer" + (horizon.is_number() ? ": " + horizon.dump() : std::string()) +
+                                 " (must be in " + horizon_range + ")");
     // nlohmann stores non-negative integers unsigned, negative ones signed.
-    if (!horizon.is_number_unsigned() || horizon.get<std::uint64_t>() == 0)
-      return fail("horizon", "must be >= 1");
-    if (horizon.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
-      return fail("horizon", "is too large");
+    if (!horizon.is_number_unsigned() || horizon.get<std::uint64_t>() == 0 ||
+        horizon.get<std::uint64_t>() > std::uint64_t(kMaxScenarioHorizon))
+      return fail("horizon", horizon.dump() + " outside " + horizon_range);
     s->horizon = horizon.get<int>();
 
     if (!number(root["dt"], "dt", &s->dt)) return false;
@@ -331,7 +337,9 @@ bool validate_scenario(const Scenario& s, std::string* error) {
   };
   if (s.n_x < 1) return fail("n_x", "must be >= 1");
   if (s.n_u < 1) return fail("n_u", "must be >= 1");
-  if (s.horizon < 1) return fail("horizon", "must be >= 1");
+  if (s.horizon < 1 || s.horizon > kMaxScenarioHorizon)
+    return fail("horizon", std::to_string(s.horizon) + " outside 1.." + std::to_string(kMaxScenarioHorizon) +
+                               " (kMaxScenarioHorizon)");
   std::string what;
   if (!check_number(s.dt, &what)) return fail("dt", what);
   if (!(s.dt > 0.0)) return fail("dt", "must be > 0");
@@ -403,7 +411,7 @@ bool parse_scenario(const std::string& text, const std::string& source, Scenario
     return false;
   }
   if (!duplicate.empty()) {
-    if (error) *error = source + ": key '" + duplicate + "' appears twice";
+    if (error) *error = source + ": key '" + printable_text(duplicate) + "' appears twice";
     return false;
   }
   Scenario parsed;
@@ -420,18 +428,12 @@ bool parse_scenario(const std::string& text, const std::string& source, Scenario
 
 bool read_scenario(const std::string& path, Scenario* out, std::string* error) {
   *out = Scenario();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = path + ": cannot open for reading";
+  std::string text, message;
+  if (!read_input_file(path, kMaxScenarioBytes, &text, &message)) {
+    if (error) *error = message;
     return false;
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) {
-    if (error) *error = path + ": read failed";
-    return false;
-  }
-  return parse_scenario(text.str(), path, out, error);
+  return parse_scenario(text, path, out, error);
 }
 
 namespace {
@@ -488,15 +490,9 @@ bool format_scenario(const Scenario& s, std::string* text, std::string* error) {
 bool write_scenario(const std::string& path, const Scenario& scenario, std::string* error) {
   std::string text;
   if (!format_scenario(scenario, &text, error)) return false;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) {
-    if (error) *error = path + ": cannot open for writing";
-    return false;
-  }
-  out << text;
-  out.close();
-  if (!out) {
-    if (error) *error = path + ": write failed";
+  std::string message;
+  if (!write_output_file(path, text, &message)) {
+    if (error) *error = message;
     return false;
   }
   return true;

@@ -21,11 +21,13 @@
 //
 // Reading is strict: a missing, unknown or duplicated key, a wrong shape, a value that is not a
 // number, a number that is not finite or larger in magnitude than kScenarioMaxMagnitude, a
-// non-symmetric or non-PSD covariance, horizon <= 0, dt <= 0 or u_min > u_max is an error whose
+// non-symmetric or non-PSD covariance, a horizon outside 1..kMaxScenarioHorizon, dt <= 0 or
+// u_min > u_max, a file over kMaxScenarioBytes or not a regular file is an error whose
 // one-line message names the field, e.g. "scenario.json: policy.S[3] is not positive semi-definite".
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,11 @@ namespace hgp {
 
 // Largest magnitude accepted for any number, so that products of two stay finite.
 constexpr double kScenarioMaxMagnitude = 1e100;
+// Longest horizon accepted: a rollout of the arm takes ~4 ms a step, so this is about 40 s
+// of prediction; a longer one is a typo more often than a plan.
+constexpr int kMaxScenarioHorizon = 10000;
+// Largest scenario file (a time-varying policy of kMaxScenarioHorizon steps fits).
+constexpr uint64_t kMaxScenarioBytes = uint64_t(256) << 20;
 
 using RowMajorMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

@@ -1,15 +1,19 @@
 // Trial CSV reader and writer (see trial_csv.hpp for the format).
 #include "trial_csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
 #include <unordered_set>
+
+#include "input_file.hpp"
+#include "output_file.hpp"
+#include "printable_text.hpp"
 
 namespace hgp {
 
@@ -78,12 +82,7 @@ bool parse_indexed_name(std::string_view name, char prefix, int* index) {
   return ec == std::errc() && end == digits.data() + digits.size();
 }
 
-std::string quoted(std::string_view s) {
-  std::string q = "\"";
-  for (char c : s.substr(0, 40)) q += (static_cast<unsigned char>(c) < 0x20) ? '?' : c;
-  if (s.size() > 40) q += "...";
-  return q + "\"";
-}
+std::string quoted(std::string_view s) { return "\"" + printable_text(s, 40) + "\""; }
 
 // Builds "PATH:LINE:COL: message" errors.
 class ErrorSink {
@@ -112,6 +111,15 @@ struct Header {
 };
 
 bool parse_header(std::string_view line, const ErrorSink& sink, Header* header) {
+  // Counted before anything is split or stored: a header of a million columns is refused
+  // without a million strings.
+  const size_t max_columns = 2 + size_t(HGP_MAX_STATE_DIM) + HGP_MAX_ACTION_DIM + kMaxFeatureColumns;
+  const size_t column_count = size_t(std::count(line.begin(), line.end(), ',')) + 1;
+  if (column_count > max_columns)
+    return sink.fail(1, 0, "header has " + std::to_string(column_count) + " columns, more than the " +
+                               std::to_string(max_columns) + " of trial, t, at most " +
+                               std::to_string(HGP_MAX_STATE_DIM) + " x, " + std::to_string(HGP_MAX_ACTION_DIM) +
+                               " u and " + std::to_string(kMaxFeatureColumns) + " f columns (hgp/model_limits.h)");
   const std::vector<std::string_view> fields = split_fields(line);
   for (std::string_view f : fields) header->names.emplace_back(f);
   if (fields.size() < 1 || fields[0] != "trial")
@@ -143,6 +151,13 @@ bool parse_header(std::string_view line, const ErrorSink& sink, Header* header) 
   }
   if (counts[0] == 0) return sink.fail(1, 0, "header has no x columns");
   if (counts[1] == 0) return sink.fail(1, 0, "header has no u columns");
+  const int caps[3] = {HGP_MAX_STATE_DIM, HGP_MAX_ACTION_DIM, kMaxFeatureColumns};
+  const char* cap_names[3] = {"HGP_MAX_STATE_DIM", "HGP_MAX_ACTION_DIM", "the feature limit"};
+  for (int b = 0; b < 3; ++b)
+    if (counts[b] > caps[b])
+      return sink.fail(1, 0, "header has " + std::to_string(counts[b]) + " " + block_order[b] +
+                                 " columns, more than " + std::to_string(caps[b]) + " (" + cap_names[b] +
+                                 ", the largest model hgp loads)");
   header->n_x = counts[0];
   header->n_u = counts[1];
   header->n_f = counts[2];
@@ -262,6 +277,7 @@ bool read_trial_stream(std::istream& in, const std::string& path, TrialSet* out,
       if (status == NumberStatus::kNotFinite)
         return sink.fail(line_number, c + 1,
                          "NaN or Inf value " + quoted(fields[c]) + " in column " + quoted(header.names[c]));
+
       pending.values.push_back(value);
     }
     ++pending.steps;
@@ -279,8 +295,12 @@ bool read_trial_stream(std::istream& in, const std::string& path, TrialSet* out,
 
 bool read_trial_csv(const std::string& path, TrialSet* out, std::string* error) {
   *out = TrialSet();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return ErrorSink(path, error).fail(0, 0, "cannot open file for reading");
+  std::string text, message;
+  if (!read_input_file(path, kMaxTrialCsvBytes, &text, &message)) {
+    if (error) *error = message;
+    return false;
+  }
+  std::istringstream in(std::move(text));
   return read_trial_stream(in, path, out, error);
 }
 
@@ -320,43 +340,52 @@ bool validate_trial_set(const TrialSet& set, std::string* error) {
   return true;
 }
 
+bool check_trainable_values(const TrialSet& set, std::string* error) {
+  for (const Trial& trial : set.trials) {
+    const std::pair<const Eigen::MatrixXd*, char> blocks[] = {{&trial.X, 'x'}, {&trial.U, 'u'}, {&trial.F, 'f'}};
+    for (const auto& [m, block] : blocks)
+      for (Eigen::Index t = 0; t < m->rows(); ++t)
+        for (Eigen::Index c = 0; c < m->cols(); ++c)
+          if (!(std::fabs((*m)(t, c)) <= kMaxTrainableValue)) {
+            char line[192];
+            std::snprintf(line, sizeof(line),
+                          "trial %lld, t = %lld: %c%lld = %g outside [-1e12, 1e12] (kMaxTrainableValue)",
+                          static_cast<long long>(trial.id), static_cast<long long>(t), block,
+                          static_cast<long long>(c), (*m)(t, c));
+            if (error != nullptr) *error = line;
+            return false;
+          }
+  }
+  return true;
+}
+
 bool write_trial_csv(const std::string& path, const TrialSet& set, std::string* error) {
   if (!validate_trial_set(set, error)) {
     if (error != nullptr) *error = path + ": not written: " + *error;
     return false;
   }
-  std::FILE* file = std::fopen(path.c_str(), "wb");
-  if (file == nullptr) {
-    if (error != nullptr) *error = path + ": cannot open file for writing";
-    return false;
-  }
-  std::string header = "trial,t";
-  for (int i = 0; i < set.n_x; ++i) header += ",x" + std::to_string(i);
-  for (int i = 0; i < set.n_u; ++i) header += ",u" + std::to_string(i);
-  for (int i = 0; i < set.n_f; ++i) header += ",f" + std::to_string(i);
-  header += '\n';
-  std::fputs(header.c_str(), file);
-
-  std::string row;
+  std::string text = "trial,t";
+  for (int i = 0; i < set.n_x; ++i) text += ",x" + std::to_string(i);
+  for (int i = 0; i < set.n_u; ++i) text += ",u" + std::to_string(i);
+  for (int i = 0; i < set.n_f; ++i) text += ",f" + std::to_string(i);
+  text += '\n';
   char number[32];
   auto append = [&](double value) {
     std::snprintf(number, sizeof(number), ",%.17g", value);
-    row += number;
+    text += number;
   };
   for (const Trial& trial : set.trials) {
     for (int t = 0; t < trial.steps(); ++t) {
-      row = std::to_string(trial.id) + "," + std::to_string(t);
+      text += std::to_string(trial.id) + "," + std::to_string(t);
       for (int i = 0; i < set.n_x; ++i) append(trial.X(t, i));
       for (int i = 0; i < set.n_u; ++i) append(trial.U(t, i));
       for (int i = 0; i < set.n_f; ++i) append(trial.F(t, i));
-      row += '\n';
-      std::fputs(row.c_str(), file);
+      text += '\n';
     }
   }
-  const bool write_failed = std::ferror(file) != 0;
-  const bool close_failed = std::fclose(file) != 0;
-  if (write_failed || close_failed) {
-    if (error != nullptr) *error = path + ": write error";
+  std::string message;
+  if (!write_output_file(path, text, &message)) {
+    if (error != nullptr) *error = message;
     return false;
   }
   return true;

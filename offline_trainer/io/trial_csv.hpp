@@ -8,9 +8,16 @@
 // positions and velocities of three points on the end effector). Columns appear in exactly this
 // order; a missing, extra, duplicated or unknown column is an error, never silently dropped.
 //
-// Numbers are read locale-independently; NaN and Inf are rejected. The writer prints every
-// value with %.17g so that write -> read reproduces each double bit for bit.
+// Numbers are read locale-independently; NaN and Inf are rejected. A file holds at most
+// kMaxTrialCsvBytes, n_x at most HGP_MAX_STATE_DIM, n_u HGP_MAX_ACTION_DIM and n_f
+// kMaxFeatureColumns (hgp/model_limits.h: the largest model hgp loads), checked on the header
+// before any row is read. The writer prints every value with %.17g so that write -> read
+// reproduces each double bit for bit.
 #pragma once
+
+#include <cstdint>
+
+#include "hgp/model_limits.h"
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -18,6 +25,13 @@
 #include <vector>
 
 namespace hgp {
+
+constexpr uint64_t kMaxTrialCsvBytes = uint64_t(1) << 30;  // 1 GiB
+constexpr int kMaxFeatureColumns = HGP_MAX_STATE_DIM + HGP_MAX_ACTION_DIM;
+// Largest magnitude training accepts (check_trainable_values): squares and sums of the data
+// must stay finite, and no robot's states, actions or features come near it.
+constexpr double kMaxTrainableValue = 1e12;
+
 
 // One temporally ordered trial. Row t of every matrix is time step t.
 struct Trial {
@@ -52,6 +66,10 @@ bool read_trial_csv_text(const std::string& text, const std::string& name, Trial
 // Checks the invariants the reader guarantees: n_x, n_u >= 1, n_f >= 0, matrix shapes match the
 // dimensions, each trial has >= 2 steps, ids are unique, every value is finite.
 bool validate_trial_set(const TrialSet& set, std::string* error);
+
+// False with a one-line *error naming the trial, step and column of the first value whose
+// magnitude is over kMaxTrainableValue (the file format itself takes any finite double).
+bool check_trainable_values(const TrialSet& set, std::string* error);
 
 // Writes `set` to `path` in the contract format (f columns only when n_f > 0), values with
 // %.17g. Validates first; returns false with a one-line `*error` on invalid input or I/O failure.

@@ -19,6 +19,8 @@
 #include "crc32.hpp"
 #include "hgp/clock.hpp"
 #include "hgp/hgp.h"
+#include "input_file.hpp"
+#include "output_file.hpp"
 
 extern char** environ;
 
@@ -174,19 +176,26 @@ std::string format_prediction_table(const PredictionReport& report) {
   return out;
 }
 
-bool write_json_file(const std::string& path, const nlohmann::json& doc, std::string* error) {
-  std::ofstream out(path);
-  if (!out) {
-    *error = path + ": cannot open for writing";
-    return false;
-  }
-  out << doc.dump(1) << "\n";
-  out.close();
-  if (!out) {
-    *error = path + ": write failed";
-    return false;
-  }
+bool check_report_finite(const PredictionReport& report, std::string* error) {
+  const PredictionScores all = report.pooled();
+  const std::pair<const char*, double> scores[] = {{"nll_mean", all.nll_mean()}, {"nll_std", all.nll_std()},
+                                                   {"nll_diag_mean", all.nll_diag_mean()},
+                                                   {"nll_diag_std", all.nll_diag_std()}, {"rmse", all.rmse()}};
+  for (const auto& [name, value] : scores)
+    if (!std::isfinite(value)) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "%s is not finite (nll_mean %.3g, rmse %.3g): the prediction is far outside the "
+                    "test data; check the scenario's x0_mean and x0_cov",
+                    name, all.nll_mean(), all.rmse());
+      *error = line;
+      return false;
+    }
   return true;
+}
+
+bool write_json_file(const std::string& path, const nlohmann::json& doc, std::string* error) {
+  return write_output_file(path, doc.dump(1) + "\n", error);
 }
 
 bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
@@ -227,8 +236,12 @@ bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
   const std::string data_path = png_path + ".json";
   if (!write_json_file(data_path, data, error)) return false;
 
+  // The script writes the temporary (its name ends in png_path's, so matplotlib still sees
+  // the format); it replaces png_path only when the script succeeded.
+  OutputFile png;
+  if (!png.open(png_path, error)) return false;
   const std::string script = scripts_dir + "/plot_rollout.py";
-  std::vector<std::string> args = {python, script, data_path, png_path};
+  std::vector<std::string> args = {python, script, data_path, png.temporary_path()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(&a[0]);
   argv.push_back(nullptr);
@@ -268,7 +281,7 @@ bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
     *error = "plot failed: " + (reason.empty() ? script + " exited abnormally" : reason);
     return false;
   }
-  return true;
+  return png.commit(error);
 }
 
 std::vector<GaussianMixture> mixtures_from_rollout(const hgp_rollout_result& result) {
@@ -290,12 +303,8 @@ std::vector<GaussianMixture> mixtures_from_rollout(const hgp_rollout_result& res
 }
 
 bool file_checksum(const std::string& path, std::string* checksum, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    *error = path + ": cannot open";
-    return false;
-  }
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string bytes;
+  if (!read_input_file(path, kMaxTrialCsvBytes, &bytes, error)) return false;
   char text[16];
   std::snprintf(text, sizeof text, "0x%08x", crc32(bytes.data(), bytes.size()));
   *checksum = text;

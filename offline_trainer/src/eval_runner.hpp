@@ -70,7 +70,11 @@ nlohmann::json prediction_report_json(const PredictionReport& report);
 // A short table for the terminal.
 std::string format_prediction_table(const PredictionReport& report);
 
-// Writes JSON text to path; false with a one-line *error.
+// False with a one-line *error naming the score when a pooled score is not finite (a p(x0)
+// far outside the data gives NLLs whose spread overflows): such a report says nothing.
+bool check_report_finite(const PredictionReport& report, std::string* error);
+
+// Writes JSON text to path (output_file.hpp); false with a one-line *error.
 bool write_json_file(const std::string& path, const nlohmann::json& doc, std::string* error);
 
 // Plot of Fig. 4a: writes the plot data next to png_path (png_path with ".json" appended) and runs
@@ -103,7 +107,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
 // kept (the density skips them).
 std::vector<GaussianMixture> mixtures_from_rollout(const struct hgp_rollout_result& result);
 
-// "0x%08x" of the CRC32 of a file's bytes; false if unreadable.
+// "0x%08x" of the CRC32 of a trial CSV's bytes; false if unreadable.
 bool file_checksum(const std::string& path, std::string* checksum, std::string* error);
 
 }  // namespace hgp

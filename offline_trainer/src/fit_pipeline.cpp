@@ -140,7 +140,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     std::lock_guard<std::mutex> lock(progress_mutex);
     progress(line);
   };
-  if (!validate_trial_set(data, error)) return false;
+  if (!validate_trial_set(data, error) || !check_trainable_values(data, error)) return false;
   const int n_x = data.n_x, n_u = data.n_u, n_in = n_x + n_u;
   report->n_trials = int32_t(data.trials.size());
 

@@ -2,15 +2,15 @@
 #include "model_inspect.hpp"
 
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <sstream>
-#include <vector>
 
 #include "byte_order.hpp"
 #include "hgp/hgp.h"
+#include "hgp/model_limits.h"
+#include "input_file.hpp"
 #include "model_internal.hpp"
 #include "model_layout.hpp"
+#include "printable_text.hpp"
 #include "transition_table.hpp"
 
 namespace hgp {
@@ -42,28 +42,36 @@ std::string gp_size(const GpView& g, int32_t points) {
   return text;
 }
 
+// Names joined by '\n' as a comma-separated list, safe to print.
+std::string name_list(const char* joined) {
+  std::string names = joined;
+  for (char& c : names)
+    if (c == '\n') c = ',';
+  return printable_text(names, 400);
+}
+
 }  // namespace
 
 bool inspect_model_file(const std::string& path, std::string* text, std::string* error) {
+  // Read once: the section table below comes from the very bytes that were validated.
+  std::string bytes;
+  if (!read_input_file(path, HGP_MAX_MODEL_BYTES, &bytes, error)) return false;
   hgp_model* model = nullptr;
   char message[512] = {0};
-  if (hgp_model_load_file(path.c_str(), &model, message, sizeof(message)) != HGP_OK) {
-    *error = message;
+  if (hgp_model_load_memory(bytes.data(), bytes.size(), &model, message, sizeof(message)) != HGP_OK) {
+    *error = path + ": " + message;
     return false;
   }
   const ModelView& v = model->view;
   std::ostringstream out;
   char line[512];
-  std::snprintf(line, sizeof(line), "model %s: %s, %llu bytes, CRC32 %08x, format v%u\n", path.c_str(), v.name,
+  std::snprintf(line, sizeof(line), "model %s: %s, %llu bytes, CRC32 %08x, format v%u\n",
+                printable_text(path, 200).c_str(), printable_text(v.name).c_str(),
                 static_cast<unsigned long long>(v.file_bytes), v.checksum, HGP_FORMAT_VERSION);
   out << line;
-  std::snprintf(line, sizeof(line), "state n_x %d (%s), action n_u %d (%s)\n", v.n_x, v.state_names, v.n_u, v.action_names);
-  std::string dims = line;
-  for (char& c : dims)
-    if (c == '\n') c = ',';
-  dims.back() = '\n';
-  out << dims;
-  out << "provenance: " << v.provenance << "\n";
+  out << "state n_x " << v.n_x << " (" << name_list(v.state_names) << "), action n_u " << v.n_u << " ("
+      << name_list(v.action_names) << ")\n";
+  out << "provenance: " << printable_text(v.provenance, 2000) << "\n";
   out << v.n_modes << " modes:\n";
   for (int i = 0; i < v.n_modes; ++i) {
     std::snprintf(line, sizeof(line), "  mode %d: %d points, p(z0) %.3f, GP %s\n", i, v.mode_points[i],
@@ -86,12 +94,11 @@ bool inspect_model_file(const std::string& path, std::string* text, std::string*
   hgp_model_free(model);
 
   // Section checksums straight from the table (the loader has verified them).
-  std::ifstream file(path, std::ios::binary);
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  const uint32_t sections = load_le<uint32_t>(bytes.data() + 20);
+  const auto* file = reinterpret_cast<const uint8_t*>(bytes.data());
+  const uint32_t sections = load_le<uint32_t>(file + 20);
   out << "sections:\n";
   for (uint32_t s = 0; s < sections; ++s) {
-    const uint8_t* e = bytes.data() + layout::kHeaderBytes + s * layout::kSectionEntryBytes;
+    const uint8_t* e = file + layout::kHeaderBytes + s * layout::kSectionEntryBytes;
     std::snprintf(line, sizeof(line), "  %-11s %3u  offset %10llu  %10llu bytes  CRC32 %08x\n", kind_name(load_le<uint32_t>(e)),
                   load_le<uint32_t>(e + 4), static_cast<unsigned long long>(load_le<uint64_t>(e + 8)),
                   static_cast<unsigned long long>(load_le<uint64_t>(e + 16)), load_le<uint32_t>(e + 24));

@@ -10,6 +10,7 @@
 #include "baseline_mgp.hpp"
 #include "baseline_uann.hpp"
 #include "flag_parser.hpp"
+#include "output_file.hpp"
 
 // HGP_PYTHON3 (Debian's interpreter, with matplotlib) and HGP_SCRIPTS_DIR come from CMake.
 
@@ -119,11 +120,18 @@ bool parse_common_flags(FlagParser* flags, CommonBaselineFlags* common, std::str
   return true;
 }
 
+// A bad --json or --plot is refused before any training.
+bool check_outputs(const std::string& json_path, const std::string& plot_path, std::string* error) {
+  for (const std::string* path : {&json_path, &plot_path})
+    if (!path->empty() && !check_output_path(*path, error)) return false;
+  return true;
+}
+
 bool check_required(const CommonBaselineFlags& common, std::string* error) {
   if (common.train_path.empty()) *error = "--data TRAIN.csv is required";
   else if (common.test_path.empty()) *error = "--test TEST.csv is required";
   else if (common.scenario_path.empty()) *error = "--scenario S.json is required";
-  else return true;
+  else return check_outputs(common.json_path, common.plot_path, error);
   return false;
 }
 
@@ -131,6 +139,7 @@ bool check_required(const CommonBaselineFlags& common, std::string* error) {
 int write_outputs(const char* what, const BaselineResult& result, const TrialSet& test,
                   const std::string& json_path, const std::string& plot_path) {
   std::string error;
+  if (!check_report_finite(result.report, &error)) return fail(what, error);
   std::fputs(format_prediction_table(result.report).c_str(), stdout);
   if (!json_path.empty()) {
     if (!write_json_file(json_path, prediction_report_json(result.report), &error)) return fail(what, error);
@@ -250,6 +259,8 @@ int run_gp(int argc, char** argv) {
   if (options.train_path.empty()) return fail("gp", "--data TRAIN.csv is required");
   if (options.test_path.empty()) return fail("gp", "--test TEST.csv is required");
   if (options.scenario_path.empty()) return fail("gp", "--scenario S.json is required");
+  std::string output_error;
+  if (!check_outputs(json_path, plot_path, &output_error)) return fail("gp", output_error);
   options.particles = particles;
   options.inducing = inducing;
   options.gp_iterations = iterations;

@@ -5,6 +5,7 @@
 
 #include "eval_runner.hpp"
 #include "flag_parser.hpp"
+#include "output_file.hpp"
 
 // HGP_PYTHON3 (Debian's interpreter, with matplotlib) and HGP_SCRIPTS_DIR come from CMake.
 
@@ -79,7 +80,10 @@ int run_eval_command(int argc, char** argv) {
   PredictionReport report;
   TrialSet test;
   std::string error;
+  for (const std::string* path : {&json_path, &plot_path})
+    if (!path->empty() && !check_output_path(*path, &error)) return fail(error);
   if (!run_eval(options, &report, &test, &error)) return fail(error);
+  if (!check_report_finite(report, &error)) return fail(error);
   std::fputs(format_prediction_table(report).c_str(), stdout);
   if (!json_path.empty()) {
     if (!write_json_file(json_path, prediction_report_json(report), &error)) return fail(error);

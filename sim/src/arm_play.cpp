@@ -19,6 +19,7 @@
 #include "arm_sim.hpp"
 #include "hgp/hgp.h"
 #include "hgp/robot_state_t.hpp"
+#include "output_file.hpp"
 #include "request_builder.hpp"
 #include "response_encoder.hpp"
 #include "rollout_client.hpp"
@@ -220,9 +221,11 @@ bool run_arm_play(const ArmModel& model, const ArmParams& params_in, const ArmPl
   hgpd::RolloutClient client;
   if (!client.open(options.lcm_url, options.lcm_url, error)) return false;
 
-  std::unique_ptr<std::ofstream> log;
+  // The log is kept in memory and written at the end, through the one output-file path.
+  if (!options.log_path.empty() && !check_output_path(options.log_path, error)) return false;
+  std::unique_ptr<std::ostringstream> log;
   if (!options.log_path.empty()) {
-    log = std::make_unique<std::ofstream>(options.log_path);
+    log = std::make_unique<std::ostringstream>();
     *log << "request_step,step,mode,weight,nll";
     for (const char* kind : {"mean", "std", "actual"})
       for (int d = 0; d < kArmStateDim; ++d) *log << ',' << kind << d;
@@ -330,10 +333,7 @@ bool run_arm_play(const ArmModel& model, const ArmParams& params_in, const ArmPl
             [](const ArmPlayRequest& a, const ArmPlayRequest& b) { return a.step < b.step; });
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   out.malformed_replies = client.malformed_replies();
-  if (log && !*log) {
-    *error = "cannot write " + options.log_path;
-    return false;
-  }
+  if (log && !write_output_file(options.log_path, log->str(), error)) return false;
   *report = std::move(out);
   return true;
 }

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "clock.hpp"
+#include "output_file.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
@@ -568,7 +569,10 @@ int bench_daemon(int argc, char** argv) {
   std::printf("clients (this process, incl. LCM receive threads): CPU %.2f s (%.0f%% of one core)\n", clients_cpu,
               100 * clients_cpu / wall);
   if (!o.json.empty()) {
-    FILE* f = std::fopen(o.json.c_str(), "w");
+    // Formatted into memory, then written through the one output-file path.
+    char* text = nullptr;
+    size_t text_bytes = 0;
+    FILE* f = open_memstream(&text, &text_bytes);
     if (f) {
       std::fprintf(f,
                    "{\"clients\":%d,\"rate_hz\":%d,\"duration_s\":%d,\"deadline_ms\":%d,\"workers\":%d,\"pinned\":%s,"
@@ -588,6 +592,13 @@ int bench_daemon(int argc, char** argv) {
                    json_number(paced_p50).c_str(),
                    clients_cpu, rungs_json.c_str());
       std::fclose(f);
+      std::string error;
+      const bool written = hgp::write_output_file(o.json, text, text_bytes, &error);
+      std::free(text);
+      if (!written) {
+        std::fprintf(stderr, "hgp-bench: %s\n", error.c_str());
+        return 1;
+      }
     }
   }
   return 0;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "scenario.hpp"
@@ -262,14 +263,26 @@ TEST_CASE("covariances must be symmetric positive semi-definite", "[sim][scenari
 
 TEST_CASE("horizon, dt and bounds", "[sim][scenario]") {
   const std::string policy = R"("K": [[-2, -1]], "k": [4], "S": [[0.25]])";
-  CHECK_THAT(parse_error(scenario_json(policy, "0")), Catch::Contains("horizon must be >= 1"));
-  CHECK_THAT(parse_error(scenario_json(policy, "-3")), Catch::Contains("horizon must be >= 1"));
+  CHECK_THAT(parse_error(scenario_json(policy, "0")),
+             Catch::Contains("horizon 0 outside 1..10000 (kMaxScenarioHorizon)"));
+  CHECK_THAT(parse_error(scenario_json(policy, "-3")),
+             Catch::Contains("horizon -3 outside 1..10000 (kMaxScenarioHorizon)"));
   CHECK_THAT(parse_error(scenario_json(policy, "7.5")),
              Catch::Contains("horizon is not an integer"));
   CHECK_THAT(parse_error(scenario_json(policy, "\"75\"")),
              Catch::Contains("horizon is not an integer"));
   CHECK_THAT(parse_error(scenario_json(policy, "9999999999999")),
-             Catch::Contains("horizon is too large"));
+             Catch::Contains("horizon 9999999999999 outside 1..10000 (kMaxScenarioHorizon)"));
+  // Issue 16: a horizon of a million steps (about an hour of rollout) is refused with the cap,
+  // where it was accepted; 2e6 as a float names itself and the range.
+  CHECK_THAT(parse_error(scenario_json(policy, "1000000")),
+             Catch::Contains("horizon 1000000 outside 1..10000 (kMaxScenarioHorizon)"));
+  CHECK_THAT(parse_error(scenario_json(policy, "2e6")),
+             Catch::Contains("horizon is not an integer: 2000000.0 (must be in 1..10000"));
+  CHECK_THAT(parse_error(scenario_json(policy, "10001")), Catch::Contains("outside 1..10000"));
+  Scenario longest;
+  std::string longest_error;
+  CHECK(hgp::parse_scenario(scenario_json(policy, "10000"), "s.json", &longest, &longest_error));
   CHECK_THAT(parse_error(scenario_json(policy, "75", "0")), Catch::Contains("dt must be > 0"));
   CHECK_THAT(parse_error(scenario_json(policy, "75", "-0.05")), Catch::Contains("dt must be > 0"));
   CHECK_THAT(parse_error(scenario_json(policy + R"(, "u_min": [2], "u_max": [1])")),
@@ -305,4 +318,26 @@ TEST_CASE("file errors and invalid in-memory scenarios", "[sim][scenario]") {
   CHECK_THAT(error, Catch::Contains("dt must be > 0"));
   CHECK_FALSE(hgp::write_scenario("/nonexistent/dir/s.json", s, &error));
   CHECK_THAT(error, Catch::Contains("cannot open for writing"));
+}
+
+TEST_CASE("a key with a NUL or escape bytes is named whole and escaped", "[sim][scenario]") {
+  // 47f312b cut the message at the NUL: the whole error read "d".
+  const std::string text = scenario_json().substr(0, scenario_json().size() - 1) + ", \"d\\u0000x\\u001b[2J\": 1}";
+  const std::string error = parse_error(text);
+  CHECK_THAT(error, Catch::Contains("d\\x00x\\x1b[2J is not a known key"));
+  CHECK(error.find('\0') == std::string::npos);
+  CHECK(error.find('\x1b') == std::string::npos);
+}
+
+TEST_CASE("a scenario path that is a FIFO or a device is refused at once", "[sim][scenario]") {
+  const std::string fifo = temp_path("scenario.fifo");
+  std::remove(fifo.c_str());
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  Scenario s;
+  std::string error;
+  CHECK_FALSE(hgp::read_scenario(fifo, &s, &error));
+  CHECK_THAT(error, Catch::Contains("is a FIFO, not a regular file"));
+  std::remove(fifo.c_str());
+  CHECK_FALSE(hgp::read_scenario("/dev/zero", &s, &error));
+  CHECK_THAT(error, Catch::Contains("is a character device"));
 }

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 #include <system_error>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "trial_csv.hpp"
@@ -246,4 +247,54 @@ TEST_CASE("trial csv: a trial shorter than 2 steps", "[trainer][io]") {
 TEST_CASE("trial csv: blank line between rows", "[trainer][io]") {
   CHECK_THAT(read_error("blank.csv", std::string(kHeader) + "0,0,1,2,3\n\n0,1,1,2,3\n"),
              Catch::Contains(":3: blank line between data rows"));
+}
+
+// ---- Issue 16: dimensions over the model format's caps, huge values, raw bytes ----
+
+TEST_CASE("trial csv: more columns than the model format allows are refused on the header", "[trainer][io]") {
+  // 47f312b: 10^6 columns died of std::bad_alloc, 5,000 ran for minutes; 65 x columns were read.
+  std::string wide = "trial,t";
+  for (int i = 0; i < 1000000; ++i) wide += ",x" + std::to_string(i);
+  wide += ",u0\n";
+  std::string row = "0,0";
+  for (int i = 0; i < 1000001; ++i) row += ",0";
+  std::string text = wide;
+  for (int t = 0; t < 2; ++t) text += "0," + std::to_string(t) + row.substr(3) + "\n";
+  CHECK_THAT(read_error("million.csv", text),
+             Catch::Contains("header has 1000003 columns, more than the 194") &&
+                 Catch::Contains("at most 64 x, 32 u and 96 f columns"));
+  std::string x65 = "trial,t";
+  for (int i = 0; i < 65; ++i) x65 += ",x" + std::to_string(i);
+  x65 += ",u0\n0,0";
+  for (int i = 0; i < 66; ++i) x65 += ",0";
+  CHECK_THAT(read_error("x65.csv", x65 + "\n"),
+             Catch::Contains("header has 65 x columns, more than 64 (HGP_MAX_STATE_DIM"));
+}
+
+TEST_CASE("trial csv: a value beyond 1e12 is read but refused for training, naming where", "[trainer][io]") {
+  // 47f312b trained on 1e300 and failed later with "gp builder: lengthscale not positive".
+  hgp::TrialSet set;
+  std::string error;
+  REQUIRE(hgp::read_trial_csv(write_text("huge.csv", std::string(kHeader) + "3,0,0,0,0\n3,1,0,-1e300,0\n"), &set, &error));
+  CHECK_FALSE(hgp::check_trainable_values(set, &error));
+  CHECK(error == "trial 3, t = 1: x1 = -1e+300 outside [-1e12, 1e12] (kMaxTrainableValue)");
+  REQUIRE(hgp::read_trial_csv(write_text("edge.csv", std::string(kHeader) + "0,0,1e12,-1e12,0\n0,1,0,0,0\n"), &set, &error));
+  CHECK(hgp::check_trainable_values(set, &error));
+}
+
+TEST_CASE("trial csv: bytes outside printable ASCII are escaped in messages", "[trainer][io]") {
+  const std::string error = read_error("junk.csv", "trial,t,x0,\xff\xfe\x1b[2J\n0,0,0,0\n");
+  CHECK_THAT(error, Catch::Contains("\\xff\\xfe\\x1b[2J"));
+  for (char c : error) CHECK((static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f));
+}
+
+TEST_CASE("trial csv: a FIFO or device as the data file is refused at once", "[trainer][io]") {
+  const fs::path fifo = scratch_dir() / "data.fifo";
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  hgp::TrialSet set;
+  std::string error;
+  CHECK_FALSE(hgp::read_trial_csv(fifo.string(), &set, &error));
+  CHECK_THAT(error, Catch::Contains("is a FIFO, not a regular file"));
+  CHECK_FALSE(hgp::read_trial_csv("/dev/zero", &set, &error));
+  CHECK_THAT(error, Catch::Contains("is a character device"));
 }
