@@ -11,7 +11,7 @@ SECONDS_EACH=${1:-60}
 shift || true
 BUILD=${FUZZ_BUILD_DIR:-build-fuzz}
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(fuzz_model_load fuzz_request_validator fuzz_lcm_frames fuzz_trial_csv)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(fuzz_model_load fuzz_request_validator fuzz_lcm_frames fuzz_trial_csv fuzz_scenario_json)
 SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHGP_FUZZ=ON \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
