@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "hgp/clock.hpp"
+
 namespace hgpd {
 namespace {
 
@@ -56,11 +58,13 @@ struct CalibrationRequest {
 
 bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
                           hgp_rollout_result* result, int max_horizon, int mc_samples,
-                          CostModel* cost, std::string* error) {
+                          const std::atomic<bool>* cancel, double budget_s, CostModel* cost,
+                          std::string* error) {
   hgp_model_info info;
   hgp_model_get_info(model, &info);
   CalibrationRequest calibration(model, info.n_x, info.n_u, info.n_modes);
   const auto start = std::chrono::steady_clock::now();
+  calibration.request.deadline_ns = hgp::monotonic_ns() + int64_t(budget_s * 1e9);
   int runs = 0;
   // The fastest of 5: a stall or a preemption only ever adds time, and the load while
   // serving is learned on top (CostTracker). On a host stalling ~10 times a second, ten
@@ -69,6 +73,10 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   auto time_rollout = [&](int horizon, int samples, double* seconds, bool centre = false) {
     double times[5];
     for (double& t : times) {
+      if (cancel && cancel->load()) {
+        *error = "cost calibration interrupted";
+        return false;
+      }
       calibration.request.horizon = horizon;
       calibration.request.mc_samples = samples;
       calibration.request.variance_at_centre = centre ? 1 : 0;
@@ -76,6 +84,15 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
       const hgp_status status = hgp_rollout(model, workspace, &calibration.request, result, nullptr);
       t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++runs;
+      if (status == HGP_ERR_DEADLINE) {
+        char line[256];
+        std::snprintf(line, sizeof(line),
+                      "cost calibration gave up after %.0f s (%d timed rollouts done): the model "
+                      "is too slow to serve at --max-horizon %d, --mc-samples %d",
+                      budget_s, runs - 1, max_horizon, mc_samples);
+        *error = line;
+        return false;
+      }
       if (status != HGP_OK) {
         *error = std::string("cost calibration rollout failed: ") + hgp_status_message(status);
         return false;
@@ -87,8 +104,8 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   const int long_horizon = std::min(max_horizon, 25);
   const int few = std::max(1, mc_samples / 4), many = mc_samples;
   double t_long_many = 0, t_long_few = 0, t_short_many = 0, t_long_few_centre = 0;
-  time_rollout(1, many, &t_short_many);  // warm-up: caches, page faults
-  if (!time_rollout(long_horizon, many, &t_long_many) ||
+  if (!time_rollout(1, many, &t_short_many) ||  // warm-up: caches, page faults
+      !time_rollout(long_horizon, many, &t_long_many) ||
       !time_rollout(long_horizon, few, &t_long_few) || !time_rollout(1, many, &t_short_many) ||
       !time_rollout(long_horizon, few, &t_long_few_centre, true))
     return false;

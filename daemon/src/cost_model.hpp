@@ -7,6 +7,7 @@
 // component so the per-component cost is exact; cost_tracker.hpp corrects it while serving.
 #pragma once
 
+#include <atomic>
 #include <string>
 
 #include "hgp/hgp.h"
@@ -37,11 +38,18 @@ struct CostModel {
   double publish_s(size_t bytes) const { return publish_fixed_s + publish_per_byte_s * double(bytes); }
 };
 
-// Times rollouts (median of 3 at each point) with the workspace and result given, which
-// must be sized for max_horizon and mc_samples. False with *error if a rollout fails.
+// Longest a calibration may take: a model too slow for this is too slow to serve at the
+// limits, and start-up or a reload must not hang on it.
+constexpr double kCalibrationBudgetS = 10.0;
+
+// Times rollouts (the fastest of 5 at each point) with the workspace and result given, which
+// must be sized for max_horizon and mc_samples. False with *error if a rollout fails, the
+// whole takes longer than budget_s, or *cancel (may be null) becomes true; a rollout in
+// progress stops at the budget's end, cancel is seen between rollouts.
 bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
                           hgp_rollout_result* result, int max_horizon, int mc_samples,
-                          CostModel* cost, std::string* error);
+                          const std::atomic<bool>* cancel, double budget_s, CostModel* cost,
+                          std::string* error);
 
 // One line for the log, e.g. "cost model: 12.0 us + 35.1 us/step + 0.21 us/sample/step ...".
 std::string describe_cost_model(const CostModel& cost);

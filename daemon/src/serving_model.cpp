@@ -4,16 +4,26 @@ namespace hgpd {
 
 std::shared_ptr<ServingModel> ServingModel::load(const std::string& path,
                                                  const ServingLimits& limits,
+                                                 const LoadControl& control,
                                                  std::string* error) {
   std::shared_ptr<ServingModel> m(new ServingModel());
   m->path_ = path;
-  char reason[256] = {0};
+  char reason[512] = {0};
   hgp_status status = hgp_model_load_file(path.c_str(), &m->model_, reason, sizeof(reason));
   if (status != HGP_OK) {
-    *error = path + ": " + (reason[0] ? reason : hgp_status_message(status));
+    // The loader's messages start with the path already.
+    const std::string text = reason[0] ? reason : hgp_status_message(status);
+    *error = text.compare(0, path.size(), path) == 0 ? text : path + ": " + text;
     return nullptr;
   }
   hgp_model_get_info(m->model_, &m->info_);
+  if ((control.required_n_x && m->info_.n_x != control.required_n_x) ||
+      (control.required_n_u && m->info_.n_u != control.required_n_u)) {
+    *error = path + ": dimensions changed (n_x " + std::to_string(control.required_n_x) + " -> " +
+             std::to_string(m->info_.n_x) + ", n_u " + std::to_string(control.required_n_u) +
+             " -> " + std::to_string(m->info_.n_u) + "); restart hgpd to serve it";
+    return nullptr;
+  }
   RequestLimits& r = m->request_limits_;
   r.n_x = m->info_.n_x;
   r.n_u = m->info_.n_u;
@@ -43,7 +53,8 @@ std::shared_ptr<ServingModel> ServingModel::load(const std::string& path,
     }
   }
   if (!calibrate_cost_model(m->model_, m->workers_[0].workspace, &m->workers_[0].result,
-                            limits.max_horizon, limits.mc_samples, &m->cost_, error)) {
+                            limits.max_horizon, limits.mc_samples, control.cancel,
+                            control.calibration_budget_s, &m->cost_, error)) {
     *error = path + ": " + *error;
     return nullptr;
   }

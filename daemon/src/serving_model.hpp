@@ -5,6 +5,7 @@
 // workers update lock-free.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,11 +24,23 @@ struct ServingLimits {
   int workers = 1;
 };
 
+// How a load may end early: a SIGTERM during start-up or a reload sets `cancel`; a reload
+// needs the dimensions of the model it replaces, checked before anything is sized.
+struct LoadControl {
+  const std::atomic<bool>* cancel = nullptr;
+  int32_t required_n_x = 0, required_n_u = 0;  // 0 = any
+  double calibration_budget_s = kCalibrationBudgetS;
+};
+
 class ServingModel {
  public:
   // Loads, validates, sizes and calibrates. nullptr with a one-line *error on failure.
   static std::shared_ptr<ServingModel> load(const std::string& path, const ServingLimits& limits,
-                                            std::string* error);
+                                            const LoadControl& control, std::string* error);
+  static std::shared_ptr<ServingModel> load(const std::string& path, const ServingLimits& limits,
+                                            std::string* error) {
+    return load(path, limits, LoadControl(), error);
+  }
   ~ServingModel();
   ServingModel(const ServingModel&) = delete;
   ServingModel& operator=(const ServingModel&) = delete;
