@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   hgpd::Daemon daemon(options);
   if (!daemon.start(&error)) {
     std::fprintf(stderr, "hgpd: %s\n", error.c_str());
-    return 1;
+    return daemon.stopped_by_signal() ? 0 : 1;
   }
   return daemon.run_until_signal();
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "clock.hpp"
+#include "printable_text.hpp"
 #include "status_report.hpp"
 #include "thread_placement.hpp"
 
@@ -38,20 +39,17 @@ ServingLimits serving_limits(const DaemonOptions& o) {
 // Complete request messages from the UDP receive path into the intake.
 class IntakeHandler : public UdpmReceiver::Handler {
  public:
-  IntakeHandler(RequestIntake* intake, DaemonStats* stats) : intake_(intake), stats_(stats) {}
+  explicit IntakeHandler(RequestIntake* intake) : intake_(intake) {}
   void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) override {
     intake_->on_message(data, size, arrival_ns);
   }
-  // A fragmented message larger than any valid request: unreadable, so unanswerable.
-  void on_oversized() override {
-    stats_->received.fetch_add(1);
-    stats_->count_reject(RejectReason::kTrailingBytes);
-    stats_->dropped_unanswerable.fetch_add(1);
+  void on_oversized(const uint8_t* start, size_t start_size, size_t message_bytes,
+                    int64_t arrival_ns) override {
+    intake_->on_oversized(start, start_size, message_bytes, arrival_ns);
   }
 
  private:
   RequestIntake* intake_;
-  DaemonStats* stats_;
 };
 
 }  // namespace
@@ -78,9 +76,28 @@ bool Daemon::start(std::string* error) {
   if (url.ttl != 0 || reply_url.ttl != 0)
     log("warning: LCM URL without ttl=0: traffic may leave this host");
 
-  std::shared_ptr<ServingModel> model = ServingModel::load(options_.model_path,
-                                                           serving_limits(options_), error);
-  if (!model) return false;
+  // Loaded on its own thread while this one keeps taking signals: a SIGTERM during a long
+  // load or calibration stops it (the calibration gives up between rollouts).
+  LoadControl control;
+  control.cancel = &cancel_load_;
+  start_load(control);
+  while (!load_done_.load()) {
+    const int signal = wait_for_signal(50 * 1000000);
+    if (signal == SIGINT || signal == SIGTERM) {
+      log(std::string(signal_name(signal)) + " during start-up: stopping");
+      cancel_load_ = true;
+      finish_load();
+      stopped_by_signal_ = true;
+      *error = std::string("stopped by ") + signal_name(signal) + " before serving";
+      return false;
+    }
+    if (signal == SIGHUP) log("SIGHUP during start-up: ignored (the model is being loaded)");
+  }
+  std::shared_ptr<ServingModel> model = finish_load();
+  if (!model) {
+    *error = load_error_;
+    return false;
+  }
   models_.set(model);
   const RequestLimits& limits = model->request_limits();
   const hgp_model_info& info = model->info();
@@ -93,9 +110,9 @@ bool Daemon::start(std::string* error) {
                   "model %s (%s): n_x %d, n_u %d, %d modes, %d transitions, crc32 %08x; "
                   "limits: horizon %d, components %d, mc_samples %d; %d workers x %zu B "
                   "workspace; queue %d x %zu B; largest reply %zu B",
-                  info.name, options_.model_path.c_str(), info.n_x, info.n_u, info.n_modes,
-                  info.n_transitions, info.checksum, limits.max_horizon, limits.max_components,
-                  limits.max_mc_samples, options_.workers, model->workspace_bytes(),
+                  hgp::printable_text(info.name).c_str(), options_.model_path.c_str(), info.n_x,
+                  info.n_u, info.n_modes, info.n_transitions, info.checksum, limits.max_horizon,
+                  limits.max_components, limits.max_mc_samples, options_.workers, model->workspace_bytes(),
                   options_.queue_capacity, request_bytes, reply_bytes);
     log(line);
     log(describe_cost_model(model->cost()));
@@ -156,7 +173,7 @@ bool Daemon::start(std::string* error) {
     *error = options_.lcm_url + ": " + *error;
     return false;
   }
-  receive_handler_.reset(new IntakeHandler(intake_.get(), &stats_));
+  receive_handler_.reset(new IntakeHandler(intake_.get()));
   receiving_ = true;
   receive_thread_ = std::thread([this] { receiver_->run(receiving_, receive_handler_.get()); });
   // One above the workers: a request is queued (and a worker woken) at once, not after
@@ -203,30 +220,57 @@ void Daemon::on_request(const lcm_recv_buf_t* rbuf, const char*, void* user) {
                             monotonic_ns());
 }
 
-bool Daemon::reload(std::string* error) {
+void Daemon::start_load(const LoadControl& control) {
+  cancel_load_ = false;
+  load_done_ = false;
+  load_result_.reset();
+  load_error_.clear();
+  load_thread_ = std::thread([this, control] {
+    load_result_ = ServingModel::load(options_.model_path, serving_limits(options_), control,
+                                      &load_error_);
+    load_done_ = true;
+  });
+}
+
+std::shared_ptr<ServingModel> Daemon::finish_load() {
+  if (load_thread_.joinable()) load_thread_.join();
+  std::shared_ptr<ServingModel> result = std::move(load_result_);
+  load_result_.reset();
+  return result;
+}
+
+bool Daemon::apply_reload(std::shared_ptr<ServingModel> next, const std::string& error) {
   const std::shared_ptr<ServingModel> current = models_.get();
-  std::shared_ptr<ServingModel> next =
-      ServingModel::load(options_.model_path, serving_limits(options_), error);
-  if (next && (next->info().n_x != current->info().n_x || next->info().n_u != current->info().n_u)) {
-    *error = options_.model_path + ": dimensions changed (n_x " +
-             std::to_string(current->info().n_x) + " -> " + std::to_string(next->info().n_x) +
-             ", n_u " + std::to_string(current->info().n_u) + " -> " +
-             std::to_string(next->info().n_u) + "); restart hgpd to serve it";
-    next.reset();
-  }
   if (!next) {
     stats_.model_reload_failures.fetch_add(1);
-    log("reload refused, still serving " + std::string(current->info().name) + ": " + *error);
+    log("reload refused, still serving " + hgp::printable_text(current->info().name) + ": " +
+        error);
     return false;
   }
   models_.set(next);
   stats_.model_reloads.fetch_add(1);
   char line[256];
   std::snprintf(line, sizeof(line), "reloaded %s: model %s, crc32 %08x",
-                options_.model_path.c_str(), next->info().name, next->info().checksum);
+                options_.model_path.c_str(), hgp::printable_text(next->info().name).c_str(),
+                next->info().checksum);
   log(line);
   if (!options_.quiet) log(describe_cost_model(next->cost()));
   return true;
+}
+
+LoadControl Daemon::reload_control() {
+  const std::shared_ptr<ServingModel> current = models_.get();
+  LoadControl control;
+  control.cancel = &cancel_load_;
+  control.required_n_x = current->info().n_x;
+  control.required_n_u = current->info().n_u;
+  return control;
+}
+
+bool Daemon::reload(std::string* error) {
+  std::shared_ptr<ServingModel> next = ServingModel::load(
+      options_.model_path, serving_limits(options_), reload_control(), error);
+  return apply_reload(next, *error);
 }
 
 void Daemon::publish_status() {
@@ -248,11 +292,29 @@ void Daemon::publish_status() {
   lcm_publish(lcm_, kStatusChannel, bytes.data(), static_cast<unsigned int>(bytes.size()));
 }
 
-int Daemon::run_until_signal() {
+int Daemon::wait_for_signal(int64_t timeout_ns) {
   const sigset_t set = daemon_signals();
+  const timespec timeout = {time_t(timeout_ns / 1000000000), long(timeout_ns % 1000000000)};
+  return sigtimedwait(&set, nullptr, &timeout);
+}
+
+const char* Daemon::signal_name(int signal) {
+  return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "SIGHUP";
+}
+
+// The one signal path: this thread only waits, publishes status and swaps models; a reload
+// runs on its own thread, so neither a slow file nor a long calibration holds up status,
+// SIGTERM or SIGINT, and the old model serves until the new one is ready.
+int Daemon::run_until_signal() {
   const int64_t period_ns = int64_t(options_.status_period_s * 1e9);
   int64_t next_status = monotonic_ns();
+  bool reloading = false;
   for (;;) {
+    if (reloading && load_done_.load()) {
+      reloading = false;
+      std::shared_ptr<ServingModel> next = finish_load();
+      apply_reload(next, load_error_);
+    }
     const int64_t now = monotonic_ns();
     if (now >= next_status) {
       publish_status();
@@ -260,15 +322,24 @@ int Daemon::run_until_signal() {
       if (next_status < now) next_status = now + period_ns;
       continue;
     }
-    const int64_t wait_ns = next_status - now;
-    const timespec timeout = {time_t(wait_ns / 1000000000), long(wait_ns % 1000000000)};
-    const int signal = sigtimedwait(&set, nullptr, &timeout);
+    int64_t wait_ns = next_status - now;
+    if (reloading && wait_ns > 20 * 1000000) wait_ns = 20 * 1000000;  // to notice it finish
+    const int signal = wait_for_signal(wait_ns);
     if (signal == SIGHUP) {
+      if (reloading) {
+        log("SIGHUP: a reload of " + options_.model_path + " is still running; ignored");
+        continue;
+      }
       log("SIGHUP: reloading " + options_.model_path);
-      std::string error;
-      reload(&error);
+      start_load(reload_control());
+      reloading = true;
     } else if (signal == SIGINT || signal == SIGTERM) {
-      log(std::string(signal == SIGINT ? "SIGINT" : "SIGTERM") + ": draining");
+      log(std::string(signal_name(signal)) + ": draining");
+      if (reloading) {
+        cancel_load_ = true;
+        finish_load();
+        log("the reload in progress was abandoned");
+      }
       shutdown();
       char line[384];
       std::snprintf(line, sizeof(line), "stopped: %lld received, %lld served, %lld rejected, "
@@ -290,6 +361,8 @@ int Daemon::run_until_signal() {
 }
 
 void Daemon::shutdown() {
+  cancel_load_ = true;
+  finish_load();
   receiving_ = false;
   if (receive_thread_.joinable()) receive_thread_.join();
   if (subscription_) lcm_unsubscribe(lcm_, subscription_);

@@ -34,10 +34,13 @@ class Daemon {
 
   // Loads and calibrates the model, opens LCM, starts the threads. False with *error.
   bool start(std::string* error);
-  // Publishes status every period; SIGHUP reloads; returns 0 after SIGINT/SIGTERM and a drain.
+  // Publishes status every period; SIGHUP reloads (on a thread of its own); returns 0 after
+  // SIGINT/SIGTERM and a drain.
   int run_until_signal();
   // Loads options.model_path again and swaps it in; on failure the old model keeps serving.
   bool reload(std::string* error);
+  // True when start() failed because SIGINT or SIGTERM came during it.
+  bool stopped_by_signal() const { return stopped_by_signal_; }
   // Stops receiving, serves what is queued, joins every thread. Idempotent.
   void shutdown();
   void publish_status();
@@ -50,6 +53,14 @@ class Daemon {
  private:
   static void on_request(const lcm_recv_buf_t* rbuf, const char* channel, void* user);
   void log(const std::string& line) const;
+  static int wait_for_signal(int64_t timeout_ns);  // the signal, or -1 after the timeout
+  static const char* signal_name(int signal);
+  // A load of options.model_path on load_thread_; finish_load joins it and gives the model
+  // (nullptr with load_error_ when it failed).
+  void start_load(const LoadControl& control);
+  std::shared_ptr<ServingModel> finish_load();
+  LoadControl reload_control();
+  bool apply_reload(std::shared_ptr<ServingModel> next, const std::string& error);
 
   DaemonOptions options_;
   DaemonStats stats_;
@@ -66,6 +77,12 @@ class Daemon {
   std::vector<std::thread> worker_threads_;
   std::thread receive_thread_;
   std::atomic<bool> receiving_{false};
+  std::thread load_thread_;
+  std::atomic<bool> load_done_{false};
+  std::atomic<bool> cancel_load_{false};
+  std::shared_ptr<ServingModel> load_result_;  // written by load_thread_, read after the join
+  std::string load_error_;
+  bool stopped_by_signal_ = false;
   bool started_ = false;
   int64_t start_ns_ = 0;
   int64_t recv_buf_requested_ = 0;

@@ -18,6 +18,8 @@ enum class RejectReason : int {
   kNotPsd,             // a covariance not symmetric positive semi-definite
   kBadValue,           // another out-of-range value (u_min > u_max, negative deadline, ...)
   kRuntime,            // the runtime refused the request or failed
+  kReservedChannel,    // the reply channel is one of hgp's own (channels.hpp): not answered
+  kOversized,          // larger than the largest request for the model and limits
   kCount               // sentinel
 };
 

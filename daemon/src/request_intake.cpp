@@ -1,5 +1,6 @@
 #include "request_intake.hpp"
 
+#include <cstdio>
 #include <cstring>
 
 #include "worker.hpp"
@@ -37,6 +38,35 @@ void RequestIntake::on_message(const uint8_t* data, size_t size, int64_t receive
   slot->view = view;
   slot->received_ns = received_ns;
   queue_->push(slot);
+}
+
+void RequestIntake::on_oversized(const uint8_t* start, size_t start_size, size_t message_bytes,
+                                 int64_t received_ns) {
+  stats_->received.fetch_add(1);
+  const std::shared_ptr<ServingModel> model = models_->get();
+  RequestView view;
+  Validation validation;
+  // The start reads as a truncated request: when what it does hold is already refused (a
+  // dimension or a horizon the model cannot serve) that is the better answer, else the size.
+  validate_request(start, start_size, model->request_limits(), &view, &validation);
+  const bool says_why = !validation.ok() && validation.reason != RejectReason::kTruncated &&
+                        validation.reason != RejectReason::kTrailingBytes;
+  const RejectReason reason = says_why ? validation.reason : RejectReason::kOversized;
+  stats_->count_reject(reason);
+  if (!validation.answerable) {
+    stats_->dropped_unanswerable.fetch_add(1);
+    return;
+  }
+  char message[256];
+  std::snprintf(message, sizeof(message),
+                "request of %zu bytes exceeds %zu, the largest this daemon reads for its model "
+                "and --max-horizon%s%s",
+                message_bytes, max_request_bytes(model->request_limits()), says_why ? ": " : "",
+                says_why ? validation.message : "");
+  const char* channel = reinterpret_cast<const char*>(start) + view.reply_channel_offset;
+  send_refusal(sink_, stats_, channel, view.request_id,
+               is_model_mismatch(reason) ? ResponseStatus::kModelMismatch : ResponseStatus::kBadRequest,
+               message, model.get(), received_ns);
 }
 
 }  // namespace hgpd

@@ -22,6 +22,10 @@ class RequestIntake {
 
   // Handles one message received at received_ns (CLOCK_MONOTONIC).
   void on_message(const uint8_t* data, size_t size, int64_t received_ns);
+  // Answers a message of message_bytes, too large to be a request this daemon serves, from
+  // its start (start_size bytes, what its first fragment carried): its id and reply channel.
+  void on_oversized(const uint8_t* start, size_t start_size, size_t message_bytes,
+                    int64_t received_ns);
 
  private:
   const ModelHolder* models_;

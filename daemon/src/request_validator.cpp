@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "channels.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "wire.hpp"
 
@@ -34,6 +35,9 @@ bool read_header(WireReader* in, const uint8_t* data, RequestView* view, Validat
   if (!in->string(kMaxChannelLength, &channel, &length) || !valid_channel(channel, length))
     return reject(result, RejectReason::kBadHeader,
                   "request id or reply channel unreadable (channel must be 1..63 printable bytes)");
+  if (is_reserved_channel(channel, length))
+    return reject(result, RejectReason::kReservedChannel,
+                  "reply channel %.*s is one of hgp's own channels", int(length), channel);
   view->reply_channel_offset = size_t(reinterpret_cast<const uint8_t*>(channel) - data);
   view->reply_channel_length = length;
   result->answerable = true;

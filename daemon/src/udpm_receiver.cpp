@@ -152,6 +152,10 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed_long(uint64_t source, const ui
     if (msg_size > max_bytes_) {
       bump(oversized_);
       if (Slot* old = find(source, seqno)) release(old);
+      *message = payload;
+      *message_size = payload_size < msg_size ? payload_size : msg_size;
+      oversized_message_bytes_ = msg_size;
+      if (message_arrival_ns) *message_arrival_ns = arrival_ns;
       return Result::kOversized;
     }
     slot = find(source, seqno);
@@ -338,7 +342,8 @@ void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int p
       const LcmFrameAssembler::Result r = assembler_.feed(source, datagram_.data(), size_t(n), &message,
                                                           &size, arrival_ns, &message_arrival_ns);
       if (r == LcmFrameAssembler::Result::kMessage) handler->on_message(message, size, message_arrival_ns);
-      if (r == LcmFrameAssembler::Result::kOversized) handler->on_oversized();
+      if (r == LcmFrameAssembler::Result::kOversized)
+        handler->on_oversized(message, size, assembler_.oversized_message_bytes(), message_arrival_ns);
       if (!running.load()) break;
     }
   }

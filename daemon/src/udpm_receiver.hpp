@@ -25,6 +25,7 @@
 
 #include <netinet/in.h>
 
+#include "channels.hpp"
 #include "lcm_url.hpp"
 
 struct msghdr;
@@ -60,12 +61,15 @@ class LcmFrameAssembler {
   // One datagram from `source` (sender address and port) that arrived at arrival_ns.
   // kMessage: *message and *size are a complete message on the channel, valid until the
   // next feed(), and *message_arrival_ns the arrival of its earliest datagram. kOversized:
-  // a fragmented message on the channel too large to reassemble was dropped.
+  // a fragmented message on the channel too large to reassemble was dropped; *message and
+  // *size are then the start of it that came in its fragment 0 (enough to read who sent it
+  // and where to answer) and oversized_message_bytes() the size its header declares.
   Result feed(uint64_t source, const uint8_t* datagram, size_t size, const uint8_t** message,
               size_t* message_size, int64_t arrival_ns = 0, int64_t* message_arrival_ns = nullptr);
 
   UdpmCounts counts() const;
   size_t max_message_bytes() const { return max_bytes_; }
+  size_t oversized_message_bytes() const { return oversized_message_bytes_; }
 
  private:
   struct Slot {
@@ -93,6 +97,7 @@ class LcmFrameAssembler {
   size_t max_bytes_;
   std::vector<Slot> slots_;
   uint64_t clock_ = 0;
+  size_t oversized_message_bytes_ = 0;
   std::atomic<int64_t> datagrams_{0}, messages_{0}, other_channel_{0}, malformed_{0},
       oversized_{0}, stray_{0}, evicted_{0};
 };
@@ -111,7 +116,10 @@ class UdpmReceiver {
     // arrival_ns: CLOCK_MONOTONIC when the kernel received the message's first datagram
     // (its socket timestamp), so time the receive thread spent waiting for a CPU counts.
     virtual void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) = 0;
-    virtual void on_oversized() {}
+    // A message of message_bytes, more than the receiver reassembles; `start` (start_size
+    // bytes) is what its first fragment carried.
+    virtual void on_oversized(const uint8_t* /*start*/, size_t /*start_size*/,
+                              size_t /*message_bytes*/, int64_t /*arrival_ns*/) {}
   };
 
   UdpmReceiver(const char* channel, size_t max_message_bytes);
@@ -132,7 +140,7 @@ class UdpmReceiver {
   UdpmCounts counts() const { return assembler_.counts(); }
   int fd() const { return fd_; }
 
-  static constexpr const char* kProbeChannel = "HGPD_RECEIVER_PROBE";
+  static constexpr const char* kProbeChannel = kReceiverProbeChannel;
 
  private:
   void send_probe(int fd, const sockaddr_in& group);

@@ -28,7 +28,7 @@ set_tests_properties(daemon_lcm_netns
 # private network namespace.
 add_executable(hgpd_fault_tool hgpd_fault_tool.cpp)
 target_link_libraries(hgpd_fault_tool PRIVATE hgpd_client_io)
-foreach(fault lcm_fragment restart bad_reload burst nonfinite)
+foreach(fault lcm_fragment restart bad_reload burst nonfinite oversized)
   add_test(NAME daemon_fault_${fault}_netns
            COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_${fault}.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_fault_tool>")
   set_tests_properties(daemon_fault_${fault}_netns PROPERTIES TIMEOUT 120)

@@ -101,4 +101,26 @@ fifo=$(for f in /proc/"$PID"/task/*/stat; do sed 's/^.*) //' "$f"; done | awk '$
 client --scenario "$T/scenario.json" >/dev/null 2>"$T/c4" || fail "realtime hgpd: $(cat "$T/c4")"
 stop_hgpd
 pass "--realtime-priority 5: workers FIFO 5, receive thread 6, served, SIGTERM exit 0"
+
+# Issue 16: SIGTERM during a long start-up calibration (a million guard samples, horizon
+# 1000: about a minute of timed rollouts without a bound) stops it. 47f312b took the signal
+# only once the calibration had finished. The calibration gives up after 10 s at the latest,
+# and a cancel is seen between its timed rollouts, so 15 s is a bound, not a speed figure.
+: >"$T/hgpd.log"
+"$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --mc-samples 1000000 \
+  --max-horizon 1000 2>>"$T/hgpd.log" &
+PID=$!
+sleep 1
+kill -TERM "$PID"
+i=0
+while kill -0 "$PID" 2>/dev/null; do
+  i=$((i + 1)); [ $i -gt 300 ] && fail "hgpd still running 15 s after SIGTERM during start-up"; sleep 0.05
+done
+set +e
+wait "$PID"; rc=$?
+set -e
+PID=
+[ $rc -eq 0 ] || fail "hgpd exit $rc after SIGTERM during start-up"
+grep -q "SIGTERM during start-up: stopping" "$T/hgpd.log" || fail "no start-up stop message"
+pass "SIGTERM during start-up calibration: exit 0"
 echo "hgpd_signals_test: all passed"

@@ -167,3 +167,15 @@ TEST_CASE("random bytes and random damage never validate by accident or crash", 
   }
   CHECK(answerable > 0);
 }
+
+TEST_CASE("a reserved reply channel is refused and not answerable", "[daemon][validator]") {
+  for (const char* channel : {"HGP_STATUS", "HGP_ROLLOUT_REQUEST", "HGP_ROBOT_STATE"}) {
+    INFO(channel);
+    hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 20);
+    r.reply_channel = channel;
+    const hgpd::Validation v = check(hgpd_test::encode(r));
+    CHECK(v.reason == RejectReason::kReservedChannel);
+    CHECK_FALSE(v.answerable);
+    CHECK_THAT(std::string(v.message), Catch::Contains(std::string("reply channel ") + channel + " is one of hgp's own"));
+  }
+}

@@ -92,6 +92,22 @@ TEST_CASE("a fragmented message carries its first fragment's arrival time", "[ud
   CHECK(arrival == 9000);
 }
 
+TEST_CASE("an oversized fragmented message hands on the start its first fragment carried", "[udpm]") {
+  // Issue 16: the start holds the request id and reply channel, so hgpd can answer it.
+  hgpd::LcmFrameAssembler assembler(kChannel, 1000);
+  const std::string start = "the first bytes of a message of 5000";
+  const std::vector<uint8_t> f0 = fragment(9, 5000, 0, 0, 5, start);
+  const uint8_t* message = nullptr;
+  size_t size = 0;
+  int64_t arrival = 0;
+  REQUIRE(assembler.feed(1, f0.data(), f0.size(), &message, &size, 777, &arrival) ==
+          hgpd::LcmFrameAssembler::Result::kOversized);
+  CHECK(std::string(reinterpret_cast<const char*>(message), size) == start);
+  CHECK(assembler.oversized_message_bytes() == 5000);
+  CHECK(arrival == 777);
+  CHECK(assembler.counts().oversized == 1);
+}
+
 namespace {
 
 struct Recorder : hgpd::UdpmReceiver::Handler {

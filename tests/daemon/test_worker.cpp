@@ -310,3 +310,112 @@ TEST_CASE("served rollouts teach the cost tracker the load and the occupancy", "
   CHECK(tracker.occupancy(cap) >= 1.0);
   CHECK(tracker.occupancy(cap) <= occupancy_before);
 }
+
+// ---- Issue 16 ----
+
+TEST_CASE("a request too large to reassemble is answered from its first fragment", "[daemon][worker][oversized]") {
+  // 47f312b dropped it unanswered ("no reply ... is hgpd running?").
+  InProcessServer server(hgpd_test::small_model(), 30, 64);
+  const size_t limit = hgpd::max_request_bytes(server.holder.get()->request_limits());
+  // An arm-sized request (n_x 14, n_u 7) to the 2-D model; the receiver gets its start only.
+  hgp::rollout_request_t arm = hgpd_test::good_request(14, 7, 150);
+  arm.request_id = 41;
+  const std::vector<uint8_t> whole = hgpd_test::encode(arm);
+  REQUIRE(whole.size() > limit);
+  server.intake->on_oversized(whole.data(), 1400, whole.size(), hgpd::monotonic_ns());
+  std::vector<hgpd::RolloutResponse> replies = server.replies();
+  REQUIRE(replies.size() == 1);
+  CHECK(replies[0].request_id == 41);
+  CHECK(replies[0].status == ResponseStatus::kModelMismatch);
+  CHECK_THAT(replies[0].message, Catch::Contains("request of " + std::to_string(whole.size()) + " bytes exceeds " +
+                                                 std::to_string(limit)) &&
+                                     Catch::Contains("n_x = 14"));
+  // The model's own dimensions but a horizon past --max-horizon (30 here).
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 30);
+  r.horizon = 5000;
+  r.policy_steps = 5000;
+  r.K.assign(5000, r.K[0]);
+  r.k.assign(5000, r.k[0]);
+  r.S.assign(5000, r.S[0]);
+  r.request_id = 42;
+  const std::vector<uint8_t> long_one = hgpd_test::encode(r);
+  REQUIRE(long_one.size() > limit);
+  server.intake->on_oversized(long_one.data(), 1400, long_one.size(), hgpd::monotonic_ns());
+  replies = server.replies();
+  REQUIRE(replies.size() == 1);
+  CHECK(replies[0].request_id == 42);
+  CHECK(replies[0].status == ResponseStatus::kBadRequest);
+  CHECK_THAT(replies[0].message, Catch::Contains("exceeds") && Catch::Contains("horizon 5000 outside 1..30"));
+  // A start too short to hold the reply channel cannot be answered: counted, not sent.
+  const int64_t dropped = server.stats.dropped_unanswerable.load();
+  server.intake->on_oversized(long_one.data(), 20, long_one.size(), hgpd::monotonic_ns());
+  CHECK(server.replies().empty());
+  CHECK(server.stats.dropped_unanswerable.load() == dropped + 1);
+}
+
+TEST_CASE("a reply channel that is one of hgp's own gets no reply", "[daemon][worker][channels]") {
+  // 47f312b published the response on HGP_STATUS (a status listener then read garbage).
+  InProcessServer server(hgpd_test::small_model());
+  for (const char* channel : {"HGP_STATUS", "HGP_ROLLOUT_REQUEST", "HGP_ROBOT_STATE", "HGPD_RECEIVER_PROBE"}) {
+    INFO(channel);
+    hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+    r.reply_channel = channel;
+    server.submit(hgpd_test::encode(r));
+    CHECK(server.capture.take().empty());
+  }
+  CHECK(server.stats.dropped_unanswerable.load() == 4);
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+  r.reply_channel = "HGP_STATUS_MINE";  // only the exact names are reserved
+  CHECK(server.one(r).status == ResponseStatus::kOk);
+}
+
+TEST_CASE("UT parameters out of range are refused naming the parameter and its range", "[daemon][worker][ut]") {
+  InProcessServer server(hgpd_test::small_model());
+  struct Case {
+    double alpha, beta, kappa;
+    const char* message;
+  };
+  // 47f312b: ut_beta -1e100 gave INTERNAL_ERROR, the others a generic BAD_REQUEST.
+  for (const Case& c : {Case{1, -1e100, 0, "ut_beta -1e+100 outside [0, 10]"},
+                        Case{1e-300, 0, 0, "ut_alpha 1e-300 outside [0.0001, 1] (0 selects the defaults)"},
+                        Case{1, 0, -3, "ut_kappa -3 outside [-2.999, 100] (n + kappa > 0, n = n_x + n_u = 3)"}}) {
+    hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+    r.ut_alpha = c.alpha;
+    r.ut_beta = c.beta;
+    r.ut_kappa = c.kappa;
+    const hgpd::RolloutResponse reply = server.one(r);
+    CHECK(reply.status == ResponseStatus::kBadRequest);
+    CHECK_THAT(reply.message, Catch::Contains(c.message));
+  }
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+  r.ut_alpha = 1e-3, r.ut_beta = 2, r.ut_kappa = 0;  // van der Merwe's values are in range
+  CHECK(server.one(r).status == ResponseStatus::kOk);
+}
+
+TEST_CASE("a load checks dimensions before calibrating, and calibration is bounded and cancellable",
+          "[daemon][worker][load]") {
+  hgpd_test::TempFile file("worker_load_control.hgp");
+  REQUIRE(hgpd_test::save(hgpd_test::small_model(), file.path));
+  hgpd::ServingLimits limits;
+  limits.max_horizon = 30;
+  limits.mc_samples = 64;
+  std::string error;
+  // A zero calibration budget fails any calibration, so reaching the dimension message
+  // shows the check ran first (47f312b calibrated, then refused).
+  hgpd::LoadControl control;
+  control.calibration_budget_s = 0;
+  control.required_n_x = 3;
+  control.required_n_u = 1;
+  CHECK_FALSE(hgpd::ServingModel::load(file.path, limits, control, &error));
+  CHECK_THAT(error, Catch::Contains("dimensions changed (n_x 3 -> 2, n_u 1 -> 1)"));
+  control.required_n_x = 2;
+  CHECK_FALSE(hgpd::ServingModel::load(file.path, limits, control, &error));
+  CHECK_THAT(error, Catch::Contains("cost calibration gave up after 0 s"));
+  std::atomic<bool> cancel{true};
+  control = hgpd::LoadControl();
+  control.cancel = &cancel;
+  CHECK_FALSE(hgpd::ServingModel::load(file.path, limits, control, &error));
+  CHECK_THAT(error, Catch::Contains("cost calibration interrupted"));
+  cancel = false;
+  CHECK(hgpd::ServingModel::load(file.path, limits, control, &error));
+}
