@@ -1,7 +1,10 @@
 // Loading and checking the arm's MJCF.
 #include "arm_model.hpp"
 
+#include <cstdint>
 #include <cstring>
+
+#include "input_file.hpp"
 
 #ifndef HGP_SIM_MODELS_DIR
 #error "HGP_SIM_MODELS_DIR must name sim/models (set by sim/CMakeLists.txt)"
@@ -12,6 +15,8 @@ namespace hgp {
 std::string default_arm_model_path() { return std::string(HGP_SIM_MODELS_DIR) + "/arm_peg.xml"; }
 
 namespace {
+
+constexpr uint64_t kMaxArmModelBytes = uint64_t(16) << 20;  // the MJCF is a few KB
 
 bool find_id(const mjModel* m, int type, const char* name, int* id, std::string* error) {
   *id = mj_name2id(m, type, name);
@@ -24,6 +29,10 @@ bool find_id(const mjModel* m, int type, const char* name, int* id, std::string*
 
 bool load_arm_model(const std::string& path, ArmModel* out, std::string* error) {
   *out = ArmModel();
+  // MuJoCo opens the path itself: it must be a regular file of a sane size first (a FIFO
+  // there would block it).
+  InputFile file;
+  if (!file.open(path, kMaxArmModelBytes, error)) return false;
   char buffer[1024] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, buffer, sizeof(buffer));
   std::string message = buffer;
