@@ -63,6 +63,13 @@ class Parser {
  public:
   Parser(const uint8_t* bytes, size_t size, std::string* error) : bytes_(bytes), size_(size), error_(error) {}
 
+  // For binding a copy of bytes that already passed: the section CRCs and the file's CRC are
+  // not computed again (on a large model they are most of the load time).
+  void trust_checksums(uint32_t file_crc) {
+    checksums_known_ = true;
+    file_crc_ = file_crc;
+  }
+
   // The header alone (its first 64 bytes at bytes_), against the size of the file it opens:
   // a file reader checks this before it reads or allocates the rest.
   hgp_status check_header(uint64_t file_size) {
@@ -79,7 +86,7 @@ class Parser {
     if ((s = parse_transitions(out)) != HGP_OK) return s;
     if ((s = parse_guard(out)) != HGP_OK) return s;
     if ((s = parse_gps(out)) != HGP_OK) return s;
-    out->file_crc = crc32(bytes_, size_);
+    out->file_crc = checksums_known_ ? file_crc_ : crc32(bytes_, size_);
     out->view.checksum = out->file_crc;
     out->view.file_bytes = size_;
     return HGP_OK;
@@ -164,7 +171,7 @@ class Parser {
     for (uint64_t b = cursor; b < size_; ++b)
       if (bytes_[b] != 0) return fail(HGP_ERR_BAD_LAYOUT, "padding after the last section is not zero");
     for (const SectionEntry& s : entries_)
-      if (crc32(bytes_ + s.offset, size_t(s.bytes)) != s.crc)
+      if (!checksums_known_ && crc32(bytes_ + s.offset, size_t(s.bytes)) != s.crc)
         return fail(HGP_ERR_CHECKSUM, section_name(s.kind, s.index) + ": checksum mismatch");
     index_sections();
     return HGP_OK;
@@ -438,6 +445,8 @@ class Parser {
   std::string* error_;
   uint32_t section_count_ = 0;
   uint64_t file_size_ = 0;  // 0: the file is the size_ bytes at bytes_
+  bool checksums_known_ = false;
+  uint32_t file_crc_ = 0;
   std::vector<SectionEntry> entries_;
   struct Found {
     const SectionEntry* entry = nullptr;
@@ -498,7 +507,9 @@ extern "C" hgp_status hgp_model_load_memory(const void* bytes, size_t size, hgp_
   std::memset(base, 0, total);
   std::memcpy(base, bytes, size);
   Parsed parsed;  // bind again, now into the owned copy
-  status = Parser(base, size, &message).parse(&parsed);
+  Parser bind(base, size, &message);
+  bind.trust_checksums(probe.file_crc);
+  status = bind.parse(&parsed);
   if (status != HGP_OK) {  // cannot happen: same bytes
     std::free(storage);
     delete handle;
