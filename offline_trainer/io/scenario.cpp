@@ -89,7 +89,7 @@ bool check_number(double v, std::string* what) {
     return false;
   }
   if (std::fabs(v) > kScenarioMaxMagnitude) {
-    *what = "= " + format_double(v) + " is out of range (|value| > 1e100)";
+    *what = "= " + format_double(v) + " is out of range (|value| > 1e12, kScenarioMaxMagnitude)";
     return false;
   }
   return true;

@@ -35,8 +35,11 @@
 
 namespace hgp {
 
-// Largest magnitude accepted for any number, so that products of two stay finite.
-constexpr double kScenarioMaxMagnitude = 1e100;
+// Largest magnitude accepted for any number. Scores square the distance of a prediction
+// from the data and square the scores again (their spread): with x0_mean = 1e100 the NLL
+// reached 7e201 and its spread overflowed. No robot's states, gains or covariances come
+// near 1e12, and its fourth power still fits a double.
+constexpr double kScenarioMaxMagnitude = 1e12;
 // Longest horizon accepted: a rollout of the arm takes ~4 ms a step, so this is about 40 s
 // of prediction; a longer one is a typo more often than a plan.
 constexpr int kMaxScenarioHorizon = 10000;

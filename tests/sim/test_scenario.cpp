@@ -88,7 +88,7 @@ TEST_CASE("a scenario parses into flat row-major storage", "[sim][scenario]") {
 }
 
 TEST_CASE("write then read reproduces every double bit for bit", "[sim][scenario]") {
-  const double awkward[] = {0.1, 1.0 / 3.0, 1e-300, -0.0, 1e100, 5e-324, 2.0 / 7.0};
+  const double awkward[] = {0.1, 1.0 / 3.0, 1e-300, -0.0, 1e12, 5e-324, 2.0 / 7.0};  // 1e12: the cap
   Eigen::VectorXd mean(3);
   mean << awkward[0], awkward[1], awkward[3];
   Eigen::MatrixXd cov(3, 3);
@@ -235,6 +235,10 @@ TEST_CASE("values: non-numbers, non-finite and huge numbers", "[sim][scenario]")
   CHECK_THAT(parse_error(with_mean("[-1e400, 0]")), Catch::Contains("not finite"));
   CHECK_THAT(parse_error(with_mean("[0, 1e200]")),
              Catch::Contains("x0_mean[1] = 1e+200 is out of range"));
+  // Issue 16: 1e100 passed in 47f312b and eval reported an NLL of 7e201 with a null spread.
+  CHECK_THAT(parse_error(with_mean("[1e100, 0]")),
+             Catch::Contains("x0_mean[0] = 1e+100 is out of range (|value| > 1e12, kScenarioMaxMagnitude)"));
+  CHECK_THAT(parse_error(with_mean("[0, -1.0000001e12]")), Catch::Contains("x0_mean[1] = "));
   CHECK_THAT(parse_error(with_mean("[NaN, 0]")), Catch::Contains("invalid JSON"));
   CHECK_THAT(parse_error(scenario_json(R"("K": [["a", -1]], "k": [4], "S": [[0.25]])")),
              Catch::Contains("policy.K[0][0] is not a number"));
