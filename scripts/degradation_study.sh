@@ -16,6 +16,8 @@
 #   WORK_DIR   arm_table.sh's work directory with seedS/{D15,D40}.hgp (default build/arm_table)
 #   SETS       datasets (default "D15 D40")
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
+#   PACED      0 leaves out the paced levels (their deadlines need a machine whose speed holds
+#              still for a few seconds; the other levels are deterministic)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 case "${1:-}" in -h|--help) sed -n '2,14p' "$0"; exit 0 ;; esac
@@ -40,6 +42,11 @@ levels=(
   "hgpd full, paced to 1/2 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.5"
   "hgpd full, paced to 1/3 its time|--mc-samples 256 --pace-min-mc-samples 32 @0.333"
 )
+if [[ "${PACED:-1}" == 0 ]]; then
+  kept=()
+  for level in "${levels[@]}"; do [[ "$level" == *@* ]] || kept+=("$level"); done
+  levels=("${kept[@]}")
+fi
 out="$work/degradation"
 mkdir -p "$out"
 for seed in $(seq 1 "$seeds"); do
