@@ -1,4 +1,4 @@
-// hgp-sim: simulators that write the experiments' datasets (DESIGN.md section 2).
+// hgp-sim: simulators that write the experiments' datasets (docs/DESIGN.md section 2).
 //
 //   hgp-sim sliding-mass --out DIR [--seed S]
 //   hgp-sim arm --out DIR [--seed S] [--model PATH]

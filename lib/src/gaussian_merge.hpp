@@ -36,7 +36,7 @@ struct PsdRepairCounts {
 };
 
 // Factors cov; when it is not PSD, adds jitter * I to cov itself (so the stored
-// covariance and its factor stay consistent, DESIGN §4 lesson 3), starting at 1e-12
+// covariance and its factor stay consistent, docs/DESIGN.md §4 lesson 3), starting at 1e-12
 // of the largest diagonal (or 1e-300 absolute) and multiplying by 10 up to 1e-4
 // relative. Symmetrises cov (lower triangle mirrored) first. Returns false when even
 // the largest jitter fails (NaN input): the caller reports HGP_ERR_NUMERICAL.

@@ -32,7 +32,7 @@ size_t gp_predict_scratch_bytes(int n_in, int m, int max_points, int n_out = 1);
 // queries (n_in x n_points) column-major; mean (n_out x n_points); variance
 // (n_out x n_points) or nullptr to skip the (dominant) variance cost. Variances are
 // clamped at 0 before the noise is added; include_noise adds noise_var (the
-// predictive variance of an observation, DESIGN §4 lesson 1). Returns false only
+// predictive variance of an observation, docs/DESIGN.md §4 lesson 1). Returns false only
 // when scratch is too small (a sizing bug). Allocates nothing.
 // n_variance_points >= 0 computes the variance of the first n_variance_points queries
 // only (the rest of variance is left untouched); -1 = all.

@@ -34,7 +34,7 @@
 //       j == i: x' = x + f_i(x, u) (mode GP mean);
 //       j != i: x' = r_ij(x, u) (reset-map GP mean, the absolute next state);
 //     covariance = UT covariance of the means + diag(E_sigma[var(x, u)]), where var is
-//     the GP's predictive variance INCLUDING the learned noise (DESIGN §4 lesson 1) and
+//     the GP's predictive variance INCLUDING the learned noise (docs/DESIGN.md §4 lesson 1) and
 //     E_sigma its expectation over the sigma points with the mean weights: the law of
 //     total variance, Var x' = E[Var(x'|x,u)] + Var E[x'|x,u], with both terms by the
 //     same quadrature. (The authors added the variance at the centre point only; the

@@ -8,7 +8,7 @@
 // Their code also added the GP's predictive variance at the centre point only; hgp
 // uses the sigma-point expectation of the variance instead (see rollout.cpp).
 // A tiny alpha (Merwe's 1e-3) gives weights of order +-1e6 whose cancellation makes
-// long horizons diverge (DESIGN §4: velocities of -250 m/s on the sliding mass).
+// long horizons diverge (docs/DESIGN.md §4: velocities of -250 m/s on the sliding mass).
 #pragma once
 
 namespace hgp {

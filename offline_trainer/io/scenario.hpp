@@ -1,4 +1,4 @@
-// Scenario files: the JSON contract of DESIGN.md section 2. A scenario is everything a
+// Scenario files: the JSON contract of docs/DESIGN.md section 2. A scenario is everything a
 // long-term prediction needs besides the model: p(x_0), the policy and the horizon.
 //
 //   {

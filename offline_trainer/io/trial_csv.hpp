@@ -1,4 +1,4 @@
-// Trial data files: the CSV contract of DESIGN.md section 2.
+// Trial data files: the CSV contract of docs/DESIGN.md section 2.
 //
 //   trial,t,x0,...,x{n_x-1},u0,...,u{n_u-1}[,f0,...,f{n_f-1}]
 //

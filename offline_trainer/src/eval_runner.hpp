@@ -89,7 +89,7 @@ struct EvalOptions {
   std::string model_path;
   std::string test_path;
   std::string scenario_path;
-  int mc_samples = 2000;       // guard samples per segment and step (DESIGN §4: 30 was far too few)
+  int mc_samples = 2000;       // guard samples per segment and step (docs/DESIGN.md §4: 30 was far too few)
   int max_components = 0;      // segments kept per step; 0 = one per mode (the runtime's cap)
   bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
   std::uint64_t seed = 1;      // first rollout seed

@@ -21,7 +21,7 @@
 //     for joint_iterations.
 //   * Starts: "default" (l = sqrt(D), s_f^2 = 1, s_n^2 = 0.1), "noise-heavy"
 //     (l = 2 sqrt(D), s_f^2 = 0.3, s_n^2 = 0.7: most of the variance called noise, so the
-//     optimiser reaches the smooth, mean-reverting explanation first; DESIGN §4 saw the
+//     optimiser reaches the smooth, mean-reverting explanation first; docs/DESIGN.md §4 saw the
 //     other starts stall in a "fit the noise" local optimum), "low-noise"
 //     (l = sqrt(D) / 2, s_n^2 = 1e-3), then random_starts seeded random ones.
 //     l = sqrt(D) because standardised points are ~sqrt(2D) apart: l = 1 in 21-D would

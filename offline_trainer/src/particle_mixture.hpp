@@ -22,7 +22,7 @@ namespace hgp {
 
 struct ParticleMixtureOptions {
   int kmax = 5;                   // DPGMM truncation
-  double alpha = 0.1;             // stick-breaking concentration (DESIGN §1)
+  double alpha = 0.1;             // stick-breaking concentration (docs/DESIGN.md §1)
   int n_init = 1;                 // DPGMM initialisations
   double reg_covar = 1e-6;        // added to every component covariance, natural units
   double min_cluster_mass = 1e-6; // clusters with N_k below this (in particles) are dropped

@@ -8,7 +8,7 @@
 // it cannot "explain" data with a small noise and input-dependent FITC variance, and
 // more inducing points never make it worse. FITC's objective is not a bound; it is
 // known to underestimate the noise and overfit the inducing inputs (Bauer, van der Wilk
-// and Rasmussen, NeurIPS 2016), the wrong direction for DESIGN §4's lesson that the
+// and Rasmussen, NeurIPS 2016), the wrong direction for docs/DESIGN.md §4's lesson that the
 // predictive variance must carry the learned noise. The price: VFE tends to overestimate
 // the noise a little when M is too small, which errs on the calibrated side. Export uses
 // the VFE predictive equations (hgp::SparseMethod::kVfe), so the runtime predicts with

@@ -5,7 +5,7 @@
 //   ArmData data;    generate_arm_data(model, ArmParams(), seed, &data, &error);
 //   write_arm_data(data, "out/", &error);   // D15_*, D40_* CSVs and scenario.json
 //
-// CSV columns (DESIGN.md section 2): x = [q (7, rad), qdot (7, rad/s)], u = the PD torque
+// CSV columns (docs/DESIGN.md section 2): x = [q (7, rad), qdot (7, rad/s)], u = the PD torque
 // (7, N m) held over the step, f = for each of the sites peg_tip, flange_x, flange_y (three
 // non-collinear points on the end effector): position (3, m) then linear velocity (3, m/s), in
 // world coordinates, so f0..f2 = tip position, f3..f5 = tip velocity, f6..f11 = flange_x,

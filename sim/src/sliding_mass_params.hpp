@@ -31,7 +31,7 @@
 //     ~0.75 s, near 2.78 m); at rest, rest_friction_force holds it against any |u| below it
 //     (the pull there is about -1.5 N), so a block that slipped comes to rest again and stays.
 //   * Measurement noise N(0, measurement_noise_std^2) on each recorded state component (the
-//     2e-3 of DESIGN.md section 4); the dynamics evolve the true state.
+//     2e-3 of docs/DESIGN.md section 4); the dynamics evolve the true state.
 //
 // Modes Algorithm 1 should find: free motion (accelerating towards the sticky point), stuck
 // (position = sticky_position, velocity ~ 0), slipping (position > sticky_position, velocity

@@ -1,4 +1,4 @@
-// Trial CSV reader and writer: the contract of DESIGN.md section 2, one test per error class.
+// Trial CSV reader and writer: the contract of docs/DESIGN.md section 2, one test per error class.
 #include <catch2/catch.hpp>
 
 #include <cmath>
