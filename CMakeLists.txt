@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(hgp VERSION 0.1.0 LANGUAGES C CXX)
+project(hgp VERSION 0.2.0 LANGUAGES C CXX)
 
 # Release with -O3 unless the user asks otherwise.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -49,6 +49,9 @@ set_target_properties(libsvm::svm PROPERTIES IMPORTED_LOCATION ${LIBSVM_LIBRARY}
   INTERFACE_INCLUDE_DIRECTORIES ${LIBSVM_INCLUDE_DIR})
 find_program(HGP_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
+include(GNUInstallDirs)
+
+add_subdirectory(support)
 add_subdirectory(lib)
 add_subdirectory(lcm_types)
 add_subdirectory(offline_trainer)

@@ -1,22 +1,33 @@
-# hgpd (the LCM rollout daemon) and hgp-client. The pieces live in hgpd_core so tests
-# can drive the validator, queue, workers and intake in-process without LCM.
-set(HGPD_CORE_SOURCES
-  src/admission.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
-  src/daemon_stats.cpp src/lcm_url.cpp src/reject_reason.cpp
-  src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
-  src/request_values.cpp src/response_encoder.cpp src/response_reader.cpp
-  src/rollout_client.cpp src/serving_model.cpp src/status_report.cpp src/thread_placement.cpp src/udpm_receiver.cpp src/worker.cpp)
-add_library(hgpd_core STATIC ${HGPD_CORE_SOURCES})
-target_include_directories(hgpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(hgpd_core PUBLIC hgp_runtime hgp_io hgp_lcm_types PkgConfig::LCM Threads::Threads)  # hgp_io: the shared flag parser
-add_dependencies(hgpd_core hgp_lcm_types_gen)  # generated headers before compiling
+# hgp::protocol: what hgpd and its clients agree on: the LCM types, the URL checks, the
+# reply's wire layout (status codes, header, sizes) and the channels.
+add_library(hgp_protocol STATIC src/lcm_url.cpp src/response_encoder.cpp)
+add_library(hgp::protocol ALIAS hgp_protocol)
+target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::LCM)
 
-# Scenario JSON and output formats: the client side only.
-add_library(hgpd_client_io STATIC src/request_builder.cpp src/mixture_output.cpp)
-target_link_libraries(hgpd_client_io PUBLIC hgpd_core hgp_io nlohmann_json::nlohmann_json)
+# hgp::daemon_server: hgpd's pieces (validator, admission, queue, workers, intake, status) in
+# a library so tests can drive them in-process without LCM. No client code, no JSON.
+set(HGPD_SERVER_SOURCES
+  src/admission.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
+  src/daemon_stats.cpp src/reject_reason.cpp
+  src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
+  src/request_values.cpp src/serving_model.cpp src/status_report.cpp
+  src/thread_placement.cpp src/udpm_receiver.cpp src/worker.cpp)
+add_library(hgpd_server STATIC ${HGPD_SERVER_SOURCES})
+add_library(hgp::daemon_server ALIAS hgpd_server)
+target_include_directories(hgpd_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(hgpd_server PUBLIC hgp_runtime hgp_protocol hgp_support Threads::Threads)
+
+# hgp::client: building requests from scenario JSON, sending them, reading replies, writing
+# mixtures out (hgp-client, hgp-sim arm --play, hgp-bench daemon). hgpd does not link it.
+add_library(hgp_client STATIC client/request_builder.cpp client/mixture_output.cpp
+                              client/response_reader.cpp client/rollout_client.cpp)
+add_library(hgp::client ALIAS hgp_client)
+target_include_directories(hgp_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
+target_link_libraries(hgp_client PUBLIC hgp_protocol hgp_io hgp_support nlohmann_json::nlohmann_json)
 
 add_executable(hgpd hgpd_main.cpp)
-target_link_libraries(hgpd PRIVATE hgpd_core)
+target_link_libraries(hgpd PRIVATE hgpd_server)
 
 add_executable(hgp-client hgp_client_main.cpp)
-target_link_libraries(hgp-client PRIVATE hgpd_client_io)
+target_link_libraries(hgp-client PRIVATE hgp_client)

@@ -1,5 +1,6 @@
-# LCM message types of package hgp. lcm-gen (Debian's 1.3.1 defaults to C++98) writes
-# C++11 headers into the build tree; targets link hgp_lcm_types to see <hgp/*.hpp>.
+# hgp::lcm_types: the LCM message types of package hgp. lcm-gen (Debian's 1.3.1 defaults to
+# C++98) writes C++11 headers and Python classes into the build tree; targets link
+# hgp_lcm_types to see <hgp/*.hpp>.
 file(GLOB HGP_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
 set(HGP_LCM_CPP_DIR ${CMAKE_CURRENT_BINARY_DIR}/cpp)
 set(HGP_LCM_PY_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
@@ -14,7 +15,7 @@ foreach(lcm_file ${HGP_LCM_FILES})
 endforeach()
 
 add_custom_command(
-  OUTPUT ${HGP_LCM_OUTPUTS}
+  OUTPUT ${HGP_LCM_OUTPUTS} ${HGP_LCM_PY_DIR}/hgp/__init__.py
   COMMAND ${CMAKE_COMMAND} -E make_directory ${HGP_LCM_CPP_DIR} ${HGP_LCM_PY_DIR}
   COMMAND ${LCM_GEN} --cpp --cpp-std=c++11 --cpp-hpath ${HGP_LCM_CPP_DIR} ${HGP_LCM_FILES}
   COMMAND ${LCM_GEN} --python --ppath ${HGP_LCM_PY_DIR} ${HGP_LCM_FILES}
@@ -24,8 +25,13 @@ add_custom_command(
 add_custom_target(hgp_lcm_types_gen DEPENDS ${HGP_LCM_OUTPUTS})
 
 add_library(hgp_lcm_types INTERFACE)
+add_library(hgp::lcm_types ALIAS hgp_lcm_types)
 add_dependencies(hgp_lcm_types hgp_lcm_types_gen)
-target_include_directories(hgp_lcm_types INTERFACE ${HGP_LCM_CPP_DIR})
+target_include_directories(hgp_lcm_types INTERFACE $<BUILD_INTERFACE:${HGP_LCM_CPP_DIR}>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(hgp_lcm_types INTERFACE PkgConfig::LCM)
 # For scripts: PYTHONPATH=${HGP_LCM_PYTHON_DIR} (needs the lcm Python module to publish).
 set(HGP_LCM_PYTHON_DIR ${HGP_LCM_PY_DIR} CACHE INTERNAL "Generated Python LCM types")
+set(HGP_LCM_FILES ${HGP_LCM_FILES} PARENT_SCOPE)
+set(HGP_LCM_CPP_DIR ${HGP_LCM_CPP_DIR} PARENT_SCOPE)
+set(HGP_LCM_PY_DIR ${HGP_LCM_PY_DIR} PARENT_SCOPE)

@@ -1,24 +1,27 @@
-# Shared file I/O for every program: trial CSV, scenario JSON (no Ceres, no libsvm).
-file(GLOB HGP_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
-list(REMOVE_DUPLICATES HGP_IO_SOURCES)
-add_library(hgp_io STATIC ${HGP_IO_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/io/io_version.cpp)
+# hgp::model_writer: ModelSpec -> the flat model file, and the exact GP's runtime arrays
+# (allocating Eigen code: the trainer's side of the file, never linked into the runtime).
+add_library(hgp_model_writer STATIC model_writer/model_writer.cpp model_writer/gp_builder.cpp)
+add_library(hgp::model_writer ALIAS hgp_model_writer)
+target_include_directories(hgp_model_writer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/model_writer)
+target_link_libraries(hgp_model_writer PUBLIC hgp_runtime Eigen3::Eigen PRIVATE hgp_runtime_internal hgp_support)
+
+# hgp::io: trial CSV and scenario JSON, the files the trainer, the simulator and the client read.
+add_library(hgp_io STATIC io/trial_csv.cpp io/scenario.cpp)
+add_library(hgp::io ALIAS hgp_io)
 # scenario.hpp fills the plain-C hgp_policy of hgp.h (header only; no link to the runtime).
 target_include_directories(hgp_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/io ${PROJECT_SOURCE_DIR}/lib/include)
 target_link_libraries(hgp_io PUBLIC hgp_support nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 # The trainer: Algorithm 1 with Ceres and libsvm.
 file(GLOB HGP_TRAINER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(hgp_trainer STATIC ${HGP_TRAINER_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/src/trainer_version.cpp)
+add_library(hgp_trainer STATIC ${HGP_TRAINER_SOURCES})
 target_include_directories(hgp_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# eval/baseline --plot (train_*_command.cpp) run scripts/plot_rollout.py with Debian's python3.
-target_compile_definitions(hgp_trainer PRIVATE HGP_PYTHON3="${HGP_PYTHON3}" HGP_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-target_link_libraries(hgp_trainer PUBLIC hgp_io hgp_runtime hgp_runtime_internal Eigen3::Eigen Ceres::ceres
-                      libsvm::svm Threads::Threads)
+# eval/baseline --plot (train_*_command.cpp) run plot_rollout.py with Debian's python3.
+target_compile_definitions(hgp_trainer PRIVATE HGP_PYTHON3="${HGP_PYTHON3}" HGP_VERSION="${PROJECT_VERSION}")
+# model_inspect reads the file's layout table; eval checks a model's CRC.
+target_link_libraries(hgp_trainer PUBLIC hgp_io hgp_model_writer hgp_runtime hgp_support Eigen3::Eigen
+                      Ceres::ceres libsvm::svm PRIVATE hgp_runtime_internal)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hgp_train_main.cpp)
-  add_executable(hgp-train hgp_train_main.cpp)
-  target_link_libraries(hgp-train PRIVATE hgp_trainer)
-  target_include_directories(hgp-train PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_compile_definitions(hgp-train PRIVATE HGP_PYTHON3="${HGP_PYTHON3}"
-                             HGP_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-endif()
+add_executable(hgp-train hgp_train_main.cpp)
+target_link_libraries(hgp-train PRIVATE hgp_trainer)
+target_compile_definitions(hgp-train PRIVATE HGP_PYTHON3="${HGP_PYTHON3}")

@@ -10,6 +10,7 @@
 
 #include "fit_pipeline.hpp"
 #include "flag_parser.hpp"
+#include "parallel_for.hpp"
 #include "hgp/hgp.h"
 #include "model_inspect.hpp"
 #include "output_file.hpp"
@@ -87,7 +88,7 @@ int run_fit(int argc, char** argv) {
   }
   hgp::FitOptions options;
   std::string data_path, out_path, name;
-  int32_t threads = int32_t(std::max(1u, std::thread::hardware_concurrency()));
+  int32_t threads = int32_t(hgp::available_cores());
   uint64_t seed = 1;
   bool quiet = false;
   int32_t min_reset = options.transitions.min_learned_samples;

@@ -14,19 +14,15 @@ set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "$
 file(GLOB HGP_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 # arm --play talks LCM to hgpd: it lives in its own library so the simulator stays LCM-free.
 list(FILTER HGP_SIM_SOURCES EXCLUDE REGEX "/arm_play\\.cpp$")
-if(HGP_SIM_SOURCES)
-  add_library(hgp_sim STATIC ${HGP_SIM_SOURCES})
-  target_include_directories(hgp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(hgp_sim PUBLIC hgp_io Eigen3::Eigen mujoco::mujoco)
-  # The arm's MJCF is read from the source tree: no install step.
-  target_compile_definitions(hgp_sim PRIVATE HGP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hgp_sim_main.cpp)
-  add_library(hgp_sim_play STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/arm_play.cpp)
-  target_link_libraries(hgp_sim_play PUBLIC hgp_sim hgpd_client_io hgp_runtime hgp_lcm_types)
-  add_executable(hgp-sim hgp_sim_main.cpp)
-  target_link_libraries(hgp-sim PRIVATE hgp_sim hgp_sim_play)
-  # arm-plot runs scripts/plot_arm.py with Debian's python3.
-  target_compile_definitions(hgp-sim PRIVATE HGP_PYTHON3="${HGP_PYTHON3}"
-                                             HGP_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-endif()
+add_library(hgp_sim STATIC ${HGP_SIM_SOURCES})
+target_include_directories(hgp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(hgp_sim PUBLIC hgp_io hgp_support Eigen3::Eigen mujoco::mujoco)
+
+# --play infers the initial mode with the runtime and asks hgpd through the client library.
+add_library(hgp_sim_play STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/arm_play.cpp)
+target_link_libraries(hgp_sim_play PUBLIC hgp_sim hgp_client hgp_runtime)
+
+add_executable(hgp-sim hgp_sim_main.cpp)
+target_link_libraries(hgp-sim PRIVATE hgp_sim hgp_sim_play)
+# arm-plot runs plot_arm.py with Debian's python3.
+target_compile_definitions(hgp-sim PRIVATE HGP_PYTHON3="${HGP_PYTHON3}")

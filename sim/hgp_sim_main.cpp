@@ -23,6 +23,7 @@
 #include "arm_fk_plot.hpp"
 #include "arm_play.hpp"
 #include "arm_sim.hpp"
+#include "data_files.hpp"
 #include "input_file.hpp"
 #include "output_file.hpp"
 #include "sliding_mass.hpp"
@@ -334,7 +335,7 @@ int run_arm_plot(const std::vector<std::string>& args) {
   // plot_arm.py writes a temporary next to the PNG, renamed over it only when it succeeded.
   hgp::OutputFile png_file;
   if (!png_file.open(png, &error)) return std::fprintf(stderr, "hgp-sim: %s\n", error.c_str()), 1;
-  const std::string command = "'" + python + "' '" + std::string(HGP_SCRIPTS_DIR) + "/plot_arm.py' '" +
+  const std::string command = "'" + python + "' '" + hgp::data_file("scripts/plot_arm.py") + "' '" +
                               data_path + "' '" + png_file.temporary_path() + "'";
   if (std::system(command.c_str()) != 0) {
     std::fprintf(stderr, "hgp-sim: plot_arm.py failed (data in %s)\n", data_path.c_str());

@@ -7,10 +7,9 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace hgp {
+#include "seed_mix.hpp"
 
-// SplitMix64 step (Steele, Lea, Flood 2014): advances *state and returns a mixed word.
-uint64_t splitmix64(uint64_t* state);
+namespace hgp {
 
 // xoshiro256** (Blackman & Vigna 2018), seeded from (seed, stream) through SplitMix64.
 class Rng {

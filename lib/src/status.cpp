@@ -46,3 +46,5 @@ extern "C" const char* hgp_build_info(void) {
   }();
   return text;
 }
+
+extern "C" uint32_t hgp_api_version(void) { return HGP_API_VERSION; }

@@ -1,5 +1,6 @@
 // baseline_gp.cpp - one GP on all pairs, 50 sampled particles, a DPGMM per step.
 #include "baseline_gp.hpp"
+#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,14 +9,6 @@
 #include "gp_export.hpp"
 
 namespace hgp {
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
-
 void predict_gp_spec(const GpSpec& gp, const Eigen::VectorXd& xu, Eigen::VectorXd* mean,
                      Eigen::VectorXd* variance) {
   const int n_in = gp.n_in, m = gp.n_inducing;

@@ -21,7 +21,7 @@
 #include "baseline_particles.hpp"
 #include "eval_runner.hpp"
 #include "gp_trainer.hpp"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "particle_mixture.hpp"
 #include "scenario.hpp"
 #include "trial_csv.hpp"

@@ -1,6 +1,8 @@
 // baseline_mgp.cpp - manifold GP: MLP features under an SE-ARD kernel, trained jointly on the
 // exact marginal likelihood with Ceres LBFGS.
 #include "baseline_mgp.hpp"
+#include "parallel_for.hpp"
+#include "elapsed_time.hpp"
 
 #include <ceres/ceres.h>
 
@@ -24,10 +26,6 @@ namespace {
 
 constexpr double kLog2Pi = 1.8378770664093454836;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Flushes subnormal results and operands to zero on this thread while alive (x86 MXCSR FTZ and
 // DAZ). Learnt features spread far apart relative to a short lengthscale put kernel entries
@@ -237,20 +235,13 @@ TrainedMgp train_mgp(const PairData& pairs, int n_x, const MgpOptions& options) 
       ((x.colwise() - model.input_mean).array().colwise() / model.input_std.array()).matrix();
 
   model.outputs.assign(pairs.n_out, MgpOutput{});
-  std::atomic<int> next{0};
-  auto worker = [&]() {
-    const FlushSubnormals flush;
-    for (int d; (d = next.fetch_add(1)) < pairs.n_out;) {
+  parallel_for(size_t(pairs.n_out), options.threads, [&](size_t output, int) {
+      const FlushSubnormals flush;
+      const int d = int(output);
       const Eigen::VectorXd yd = (y.col(d).array() - model.output_mean[d]) / model.output_scale[d];
       model.outputs[d] = train_output(model.mlp, xs, yd, model.output_scale[d], options,
                                       mix_seed(options.seed, 1000 + std::uint64_t(d)));
-    }
-  };
-  const int threads = std::max(1, std::min(options.threads, pairs.n_out));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  });
   model.seconds = seconds_since(start);
   return model;
 }

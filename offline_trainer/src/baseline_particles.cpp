@@ -1,5 +1,7 @@
 // baseline_particles.cpp - the baselines' shared pairs, particle loop, DPGMM per step, report.
 #include "baseline_particles.hpp"
+#include "elapsed_time.hpp"
+#include "seed_mix.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -9,21 +11,8 @@
 #include <random>
 
 namespace hgp {
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
-
-double process_cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t index) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + index + 1;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return mix64(seed * kGoldenGamma + index + 1);
 }
 
 GpDataset PairData::dataset(const std::string& name) const {

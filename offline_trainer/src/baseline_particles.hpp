@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "eval_runner.hpp"
+#include "elapsed_time.hpp"
 #include "gp_trainer.hpp"
 #include "particle_mixture.hpp"
 #include "scenario.hpp"
@@ -56,9 +57,6 @@ using OneStepModel = std::function<void(int t, const Eigen::MatrixXd& xu, Eigen:
 // A particle that becomes non-finite stays so (the caller's density fit reports it).
 std::vector<Eigen::MatrixXd> propagate_particles(const OneStepModel& model, const Scenario& scenario,
                                                  int n_particles, std::uint64_t seed);
-
-// Process CPU seconds (every thread), for timings next to wall time on a shared machine.
-double process_cpu_seconds();
 
 // A different, reproducible seed per (seed, index): splitmix64 of both.
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t index);

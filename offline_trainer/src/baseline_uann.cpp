@@ -1,6 +1,8 @@
 // baseline_uann.cpp - PETS: bootstrap ensemble of probabilistic MLPs, TS-infinity or averaged
 // particle propagation.
 #include "baseline_uann.hpp"
+#include "parallel_for.hpp"
+#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -12,10 +14,6 @@
 
 namespace hgp {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // log(1 + exp(z)) without overflow, and its derivative, the logistic function.
 Eigen::ArrayXXd softplus(const Eigen::ArrayXXd& z) { return z.max(0.0) + (-z.abs()).exp().log1p(); }
@@ -192,15 +190,7 @@ TrainedUann train_uann(const PairData& pairs, int n_x, const UannOptions& option
     model.members[b] = std::move(params);
     model.member_seconds[b] = seconds_since(t0);
   };
-  std::atomic<int> next{0};
-  auto worker = [&]() {
-    for (int b; (b = next.fetch_add(1)) < B;) train_member(b);
-  };
-  const int threads = std::max(1, std::min(options.threads, B));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  parallel_for(size_t(B), options.threads, [&](size_t member, int) { train_member(int(member)); });
   model.seconds = seconds_since(start);
   return model;
 }

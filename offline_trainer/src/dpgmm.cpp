@@ -2,6 +2,8 @@
 // 'dirichlet_process' weight prior and 'full' covariances (see dpgmm.hpp). Comments name the
 // sklearn function each piece reproduces.
 #include "dpgmm.hpp"
+#include "parallel_for.hpp"
+#include "seed_mix.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -42,31 +44,9 @@ double log_gamma(double x) {
 
 double log_beta(double a, double b) { return log_gamma(a) + log_gamma(b) - log_gamma(a + b); }
 
-std::uint64_t splitmix64(std::uint64_t* state) {
-  std::uint64_t z = (*state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 // Uniform in [0, 1) from the 53 high bits: identical on every platform, unlike
 // std::uniform_real_distribution.
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-// Runs body(thread, index) for every index in [0, count), thread t taking t, t + threads, ...
-// (interleaved, since early mixture components are the heavy ones); thread 0 is the caller.
-// Each index is handled by one thread with the same arithmetic whatever the thread count.
-template <typename Body>
-void parallel_for(int count, int threads, const Body& body) {
-  threads = std::max(1, std::min(threads, count));
-  auto run = [&body, count, threads](int thread) {
-    for (int index = thread; index < count; index += threads) body(thread, index);
-  };
-  std::vector<std::thread> workers;
-  for (int t = 1; t < threads; ++t) workers.emplace_back(run, t);
-  run(0);
-  for (std::thread& worker : workers) worker.join();
-}
 
 // ---------------------------------------------------------------------------------------------
 // k-means (sklearn.cluster.KMeans with n_init=1, algorithm='lloyd'): initial hard labels.
@@ -267,7 +247,8 @@ bool m_step(const Eigen::MatrixXd& points, const Eigen::MatrixXd& resp, const Pr
     Eigen::MatrixXd sample_cov, covariance, chol;
   };
   std::vector<Scratch> scratch(std::max(1, std::min(threads, n_components)));
-  parallel_for(n_components, threads, [&](int thread, int k) {
+  parallel_for(size_t(n_components), threads, [&](size_t component, int thread) {
+    const int k = int(component);
     Scratch& w = scratch[thread];
     w.active_points.resize(d, n);
     w.active_resp.resize(n);
@@ -345,7 +326,8 @@ void weighted_log_prob(const Eigen::MatrixXd& points, const Posterior& post, int
   constexpr Eigen::Index kBlock = 512;
   const int blocks = static_cast<int>((n + kBlock - 1) / kBlock);
   std::vector<Eigen::MatrixXd> whitened(std::max(1, std::min(threads, blocks)));
-  parallel_for(blocks, threads, [&](int thread, int block) {
+  parallel_for(size_t(blocks), threads, [&](size_t block_index, int thread) {
+    const Eigen::Index block = Eigen::Index(block_index);
     const Eigen::Index start = block * kBlock;
     const Eigen::Index count = std::min(kBlock, n - start);
     whitened[thread].noalias() = post.whitening * points.middleCols(start, count);  // (K*d x count)

@@ -1,6 +1,7 @@
 // eval_runner.cpp - hgp's long-term prediction of the test trials, the shared report (JSON,
 // table) and the Fig. 4a plot.
 #include "eval_runner.hpp"
+#include "elapsed_time.hpp"
 
 #include <spawn.h>
 #include <unistd.h>
@@ -17,6 +18,7 @@
 #include <sstream>
 
 #include "crc32.hpp"
+#include "data_files.hpp"
 #include "hgp/clock.hpp"
 #include "hgp/hgp.h"
 #include "input_file.hpp"
@@ -26,10 +28,6 @@ extern char** environ;
 
 namespace hgp {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 nlohmann::json vector_json(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();
@@ -200,8 +198,7 @@ bool write_json_file(const std::string& path, const nlohmann::json& doc, std::st
 
 bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
                           const std::vector<Eigen::MatrixXd>& particles,
-                          const std::string& png_path, const std::string& python,
-                          const std::string& scripts_dir, std::string* error) {
+                          const std::string& png_path, const std::string& python, std::string* error) {
   if (report.runs.empty()) {
     *error = "nothing to plot";
     return false;
@@ -240,7 +237,7 @@ bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
   // the format); it replaces png_path only when the script succeeded.
   OutputFile png;
   if (!png.open(png_path, error)) return false;
-  const std::string script = scripts_dir + "/plot_rollout.py";
+  const std::string script = data_file("scripts/plot_rollout.py");
   std::vector<std::string> args = {python, script, data_path, png.temporary_path()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(&a[0]);

@@ -78,12 +78,11 @@ bool check_report_finite(const PredictionReport& report, std::string* error);
 bool write_json_file(const std::string& path, const nlohmann::json& doc, std::string* error);
 
 // Plot of Fig. 4a: writes the plot data next to png_path (png_path with ".json" appended) and runs
-// `python3 scripts_dir/plot_rollout.py DATA.json OUT.png`. `particles` (optional, baselines):
+// `python3 plot_rollout.py DATA.json OUT.png` (data_file.hpp finds the script). `particles` (optional, baselines):
 // (P) trajectories of (H + 1 x n_x) drawn as thin lines. False with a one-line *error.
 bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
                           const std::vector<Eigen::MatrixXd>& particles,
-                          const std::string& png_path, const std::string& python,
-                          const std::string& scripts_dir, std::string* error);
+                          const std::string& png_path, const std::string& python, std::string* error);
 
 struct EvalOptions {
   std::string model_path;

@@ -1,5 +1,6 @@
 // fit_pipeline.cpp - Algorithm 1 (see fit_pipeline.hpp).
 #include "fit_pipeline.hpp"
+#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -13,15 +14,9 @@
 
 namespace hgp {
 
-const char* trainer_version();
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 // Targets dx = x_{t+1} - x_t (n x n_x, column-major) from gather_pairs' arrays.
 std::vector<double> state_differences(const std::vector<double>& inputs, const std::vector<double>& next,
                                       int n_in, int n_x) {
@@ -307,7 +302,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     model->transitions.push_back(std::move(spec));
   }
   std::ostringstream provenance;
-  provenance << trainer_version() << "; date " << now_utc() << "; data " << options.data_path << " (" << data.trials.size()
+  provenance << "hgp-train " HGP_VERSION << "; date " << now_utc() << "; data " << options.data_path << " (" << data.trials.size()
              << " trials, " << table.n_pairs << " pairs, clustering on " << (data.n_f > 0 ? "features" : "states")
              << "); dpgmm kmax " << options.dpgmm.kmax << " alpha " << options.dpgmm.alpha << " n_init "
              << options.dpgmm.n_init << " seed " << options.dpgmm.seed << "; min_cluster_size "

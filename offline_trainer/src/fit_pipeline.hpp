@@ -11,7 +11,7 @@
 #include "dpgmm.hpp"
 #include "gp_trainer.hpp"
 #include "guard_trainer.hpp"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "label_postprocess.hpp"
 #include "transition_table.hpp"
 #include "trial_csv.hpp"

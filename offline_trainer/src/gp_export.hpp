@@ -11,8 +11,8 @@
 #include <string>
 
 #include "gp_trainer.hpp"
-#include "hgp/gp_builder.hpp"
-#include "hgp/model_spec.hpp"
+#include "gp_builder.hpp"
+#include "model_spec.hpp"
 
 namespace hgp {
 

@@ -1,4 +1,6 @@
 #include "gp_trainer.hpp"
+#include "parallel_for.hpp"
+#include "seed_mix.hpp"
 
 #include <ceres/ceres.h>
 
@@ -23,12 +25,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 // The soft box of every output on its own parameters, summed: a shared lengthscale meets
 // one wall per output, as its likelihood gradient is a sum over the outputs.
@@ -369,7 +365,7 @@ std::vector<Eigen::VectorXd> hyper_starts(int n_in, int random_starts, uint64_t 
   starts.push_back(make(log_l, 1.0, 0.1));                   // default
   starts.push_back(make(log_l + std::log(2.0), 0.3, 0.7));   // noise-heavy
   starts.push_back(make(log_l - std::log(2.0), 1.0, 1e-3));  // low-noise
-  std::mt19937_64 rng(splitmix64(seed));
+  std::mt19937_64 rng(splitmix64_first(seed));
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(std::log(1e-3), std::log(0.5));
   for (int r = 0; r < random_starts; ++r) {
@@ -393,7 +389,7 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
   };
   std::vector<Item> items;
   for (size_t g = 0; g < sets.size(); ++g) {
-    prepared[g] = prepare(sets[g], options, splitmix64(options.seed ^ (g * 0x51ED27ull)), &results[g]);
+    prepared[g] = prepare(sets[g], options, splitmix64_first(options.seed ^ (g * 0x51ED27ull)), &results[g]);
     if (!prepared[g].valid) {
       for (TrainedGpOutput& o : results[g].outputs) o.message = prepared[g].error;
       continue;
@@ -419,14 +415,10 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
     progress(p);
   };
   std::vector<double> item_seconds(items.size(), 0.0);
-  std::atomic<size_t> next{0};
-  auto worker = [&]() {
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= items.size()) return;
+  parallel_for(items.size(), int(std::max<size_t>(options.threads, 1)), [&](size_t k, int) {
       const Item& item = items[k];
       const uint64_t seed =
-          splitmix64(options.seed + 0x9E3779B97F4A7C15ull * (1 + item.gp * 4099ull + item.outs.front()));
+          splitmix64_first(options.seed + kGoldenGamma * (1 + item.gp * 4099ull + item.outs.front()));
       std::vector<TrainedGpOutput> trained;
       try {
         trained = train_item(prepared[item.gp], results[item.gp], item.gp, item.outs, options, seed, report);
@@ -437,14 +429,7 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
       item_seconds[k] = trained.front().seconds;
       for (size_t j = 0; j < item.outs.size(); ++j)
         results[item.gp].outputs[size_t(item.outs[j])] = std::move(trained[j]);
-    }
-  };
-  const int n_threads =
-      static_cast<int>(std::clamp<size_t>(options.threads, 1, std::max<size_t>(items.size(), 1)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n_threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  });
 
   for (TrainedGp& gp : results) gp.seconds = 0;
   for (size_t k = 0; k < items.size(); ++k) results[size_t(items[k].gp)].seconds += item_seconds[k];

@@ -65,7 +65,7 @@
 #include <Eigen/Core>
 
 #include "gp_marginal_likelihood.hpp"
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 
 namespace hgp {
 

@@ -1,6 +1,9 @@
 // guard_trainer.cpp - libsvm guard: standardisation, dense problems, seeded stratified k-fold grid
 // search on std::threads, final training and the in-memory svm_model -> SvmSpec conversion.
 #include "guard_trainer.hpp"
+#include "parallel_for.hpp"
+#include "elapsed_time.hpp"
+#include "seed_mix.hpp"
 
 #include <libsvm/svm.h>
 
@@ -20,25 +23,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// CPU time of the calling thread: what a grid point costs, independent of machine load.
-double thread_cpu_seconds() { return 1e-9 * double(hgp::thread_cpu_ns()); }
-
 void libsvm_print_nothing(const char*) {}
 
 // A local, explicitly seeded stream (no rand(), no global state, same on every platform).
 class SplitMix64 {
  public:
   explicit SplitMix64(uint64_t seed) : state_(seed) {}
-  uint64_t next() {
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
+  uint64_t next() { return splitmix64(&state_); }
   // Uniform in [0, n); the modulo bias is below n / 2^64.
   uint64_t below(uint64_t n) { return next() % n; }
 
@@ -415,10 +406,9 @@ bool train_guard(const GuardData& data, const GuardTrainOptions& options, SvmSpe
     const size_t n_tasks = points.size() * size_t(folds);
     std::vector<std::vector<int32_t>> correct(n_tasks, std::vector<int32_t>(n_class, 0));
     std::vector<double> cpu(n_tasks, 0.0);
-    std::atomic<size_t> next{0};
-    auto worker = [&]() {
-      std::vector<int32_t> train_rows;
-      for (size_t task; (task = next.fetch_add(1)) < n_tasks;) {
+    std::vector<std::vector<int32_t>> train_rows_of_thread(static_cast<size_t>(threads));
+    parallel_for(n_tasks, threads, [&](size_t task, int thread) {
+        std::vector<int32_t>& train_rows = train_rows_of_thread[size_t(thread)];
         const auto [log2_c, log2_gamma] = points[task / folds];
         const int32_t f = int32_t(task % folds);
         const double cpu_start = thread_cpu_seconds();
@@ -433,13 +423,7 @@ bool train_guard(const GuardData& data, const GuardTrainOptions& options, SvmSpe
             ++correct[task][search_class[k]];
         }
         cpu[task] = thread_cpu_seconds() - cpu_start;
-      }
-    };
-    std::vector<std::thread> pool;
-    const size_t n_threads = std::min<size_t>(threads, n_tasks);
-    for (size_t w = 1; w < n_threads; ++w) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
+    });
 
     std::vector<GuardGridPoint> result;
     for (size_t g = 0; g < points.size(); ++g) {

@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 
 struct svm_model;  // libsvm's, from <libsvm/svm.h>
 

@@ -10,9 +10,10 @@
 #include "baseline_mgp.hpp"
 #include "baseline_uann.hpp"
 #include "flag_parser.hpp"
+#include "parallel_for.hpp"
 #include "output_file.hpp"
 
-// HGP_PYTHON3 (Debian's interpreter, with matplotlib) and HGP_SCRIPTS_DIR come from CMake.
+// HGP_PYTHON3 (Debian's interpreter, with matplotlib) comes from CMake.
 
 namespace hgp {
 namespace {
@@ -101,7 +102,7 @@ constexpr const char* kUannUsage =
 struct CommonBaselineFlags {
   std::string train_path, test_path, scenario_path, json_path, plot_path;
   BaselinePredictionOptions prediction;
-  int32_t threads = int32_t(std::max(1u, std::thread::hardware_concurrency()));
+  int32_t threads = int32_t(available_cores());
 };
 
 bool parse_common_flags(FlagParser* flags, CommonBaselineFlags* common, std::string* error) {
@@ -146,8 +147,7 @@ int write_outputs(const char* what, const BaselineResult& result, const TrialSet
     std::printf("wrote %s\n", json_path.c_str());
   }
   if (!plot_path.empty()) {
-    if (!draw_prediction_plot(result.report, test, result.particles, plot_path, HGP_PYTHON3,
-                              HGP_SCRIPTS_DIR, &error))
+    if (!draw_prediction_plot(result.report, test, result.particles, plot_path, HGP_PYTHON3, &error))
       return fail(what, error);
     std::printf("wrote %s\n", plot_path.c_str());
   }
@@ -247,7 +247,7 @@ int run_gp(int argc, char** argv) {
   std::string json_path, plot_path;
   int32_t particles = options.particles, inducing = options.inducing, iterations = options.gp_iterations,
           kmax = options.mixture.kmax, seeds = 1;
-  int32_t threads = int32_t(std::max(1u, std::thread::hardware_concurrency()));
+  int32_t threads = int32_t(available_cores());
   if (!flags.get_string("data", &options.train_path) || !flags.get_string("test", &options.test_path) ||
       !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
       !flags.get_string("plot", &plot_path) || !flags.get_int("particles", 2, 1 << 20, &particles) ||

@@ -7,7 +7,7 @@
 #include "flag_parser.hpp"
 #include "output_file.hpp"
 
-// HGP_PYTHON3 (Debian's interpreter, with matplotlib) and HGP_SCRIPTS_DIR come from CMake.
+// HGP_PYTHON3 (Debian's interpreter, with matplotlib) comes from CMake.
 
 namespace hgp {
 namespace {
@@ -98,7 +98,7 @@ int run_eval_command(int argc, char** argv) {
     std::printf("wrote %s\n", json_path.c_str());
   }
   if (!plot_path.empty()) {
-    if (!draw_prediction_plot(report, test, {}, plot_path, HGP_PYTHON3, HGP_SCRIPTS_DIR, &error))
+    if (!draw_prediction_plot(report, test, {}, plot_path, HGP_PYTHON3, &error))
       return fail(error);
     std::printf("wrote %s\n", plot_path.c_str());
   }

@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 #include "trial_csv.hpp"
 
 namespace hgp {

@@ -4,15 +4,12 @@
 #include <cstdint>
 #include <cstring>
 
+#include "data_files.hpp"
 #include "input_file.hpp"
-
-#ifndef HGP_SIM_MODELS_DIR
-#error "HGP_SIM_MODELS_DIR must name sim/models (set by sim/CMakeLists.txt)"
-#endif
 
 namespace hgp {
 
-std::string default_arm_model_path() { return std::string(HGP_SIM_MODELS_DIR) + "/arm_peg.xml"; }
+std::string default_arm_model_path() { return data_file("models/arm_peg.xml"); }
 
 namespace {
 

@@ -1,5 +1,6 @@
 // The arm experiment's trials, datasets, scenario and files.
 #include "arm_sim.hpp"
+#include "seed_mix.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -13,13 +14,8 @@ namespace {
 
 // ---- Randomness (the same scheme as the sliding mass, kept local to each simulator) ----
 
-// SplitMix64's finaliser: decorrelates nearby seeds.
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
+// Nearby seeds decorrelated by SplitMix64 (seed_mix.hpp).
+constexpr std::uint64_t mix(std::uint64_t z) { return splitmix64_first(z); }
 
 enum : std::uint64_t { kTrainStream = 1, kTestStream = 2 };
 

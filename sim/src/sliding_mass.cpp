@@ -1,5 +1,6 @@
 // The sliding-mass simulator: dynamics, trials, datasets and their files.
 #include "sliding_mass.hpp"
+#include "seed_mix.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -87,13 +88,8 @@ SlidingMassState sliding_mass_step(const SlidingMassParams& p, const SlidingMass
 
 namespace {
 
-// SplitMix64's finaliser: decorrelates nearby seeds.
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
+// Nearby seeds decorrelated by SplitMix64 (seed_mix.hpp).
+constexpr std::uint64_t mix(std::uint64_t z) { return splitmix64_first(z); }
 
 enum : std::uint64_t { kTrainStream = 1, kTestStream = 2 };
 

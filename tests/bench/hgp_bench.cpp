@@ -22,11 +22,12 @@
 #include <string>
 #include <vector>
 
+#include "elapsed_time.hpp"
 #include "gp_predict.hpp"
 #include "gp_reference.hpp"
 #include "guard_linear.hpp"
 #include "hgp/clock.hpp"
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 #include "hgp/hgp.h"
 #include "libsvm_convert.hpp"
 #include "model_internal.hpp"
@@ -44,14 +45,9 @@ int bench_samples(int argc, char** argv);  // bench_samples.cpp
 
 namespace {
 
+using hgp::seconds_since;
+using hgp::thread_cpu_seconds;
 using Clock = std::chrono::steady_clock;
-
-// CPU time of this thread: robust to other processes sharing the core.
-double thread_cpu_seconds() { return 1e-9 * double(hgp::thread_cpu_ns()); }
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 void usage(FILE* out) {
   std::fprintf(out,

@@ -1,6 +1,6 @@
 # The C API from plain C11, against a model file written by make_test_model.
 add_executable(make_test_model make_test_model.cpp)
-target_link_libraries(make_test_model PRIVATE hgp_runtime)
+target_link_libraries(make_test_model PRIVATE hgp_model_writer)
 add_executable(c_api_smoke c_api_smoke.c)
 set_target_properties(c_api_smoke PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                       LINKER_LANGUAGE CXX)

@@ -7,13 +7,13 @@ set(TEST_DAEMON_SOURCES
   test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp)
 add_executable(test_daemon ${TEST_DAEMON_SOURCES})
 target_include_directories(test_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
-target_link_libraries(test_daemon PRIVATE hgp_catch_main hgpd_core)
+target_link_libraries(test_daemon PRIVATE hgp_catch_main hgpd_server hgp_client hgp_model_writer)
 catch_discover_tests(test_daemon TEST_PREFIX "daemon: ")
 
 # Writes a synthetic model and a scenario for the script tests.
 add_executable(hgpd_test_fixture hgpd_test_fixture_main.cpp)
 target_include_directories(hgpd_test_fixture PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
-target_link_libraries(hgpd_test_fixture PRIVATE hgp_runtime hgp_io)
+target_link_libraries(hgpd_test_fixture PRIVATE hgp_model_writer hgp_io)
 
 set(HGP_NETNS_PREFIX "ip link set lo up && ip route add 224.0.0.0/4 dev lo &&")
 add_test(NAME daemon_lcm_netns
@@ -27,7 +27,7 @@ set_tests_properties(daemon_lcm_netns
 # Fault tests (issue 9): traffic generator, then one script per fault, each in its own
 # private network namespace.
 add_executable(hgpd_fault_tool hgpd_fault_tool.cpp)
-target_link_libraries(hgpd_fault_tool PRIVATE hgpd_client_io)
+target_link_libraries(hgpd_fault_tool PRIVATE hgp_client hgpd_server)  # raw datagrams through the receiver's sender
 foreach(fault lcm_fragment restart bad_reload burst nonfinite oversized)
   add_test(NAME daemon_fault_${fault}_netns
            COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_${fault}.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_fault_tool>")

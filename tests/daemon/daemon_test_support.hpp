@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "hgp/hgp.h"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "reply_sink.hpp"
 #include "response_reader.hpp"

@@ -1,12 +1,10 @@
 # Runtime tests: built with EIGEN_RUNTIME_NO_MALLOC like the runtime itself.
 file(GLOB TEST_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_LIB_SOURCES)
-  add_executable(test_lib ${TEST_LIB_SOURCES})
-  target_link_libraries(test_lib PRIVATE hgp_catch_main hgp_runtime_internal hgp_support libsvm::svm)
-  target_compile_definitions(test_lib PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(test_lib PRIVATE -ffp-contract=off)
-  catch_discover_tests(test_lib TEST_PREFIX "lib: ")
-endif()
+add_executable(test_lib ${TEST_LIB_SOURCES})
+target_link_libraries(test_lib PRIVATE hgp_catch_main hgp_runtime_internal hgp_model_writer hgp_support libsvm::svm)
+target_compile_definitions(test_lib PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(test_lib PRIVATE -ffp-contract=off)
+catch_discover_tests(test_lib TEST_PREFIX "lib: ")
 
 # The per-instruction-set kernel objects share no inline code with each other (kernel_table.hpp).
 set(HGP_KERNEL_OBJECTS "")

@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <random>
 
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "model_view.hpp"
 
 namespace hgp_test {

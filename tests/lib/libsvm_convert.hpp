@@ -10,7 +10,7 @@
 
 #include "model_view.hpp"
 
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 
 namespace hgp {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "hgp/gp_builder.hpp"
-#include "hgp/model_spec.hpp"
+#include "gp_builder.hpp"
+#include "model_spec.hpp"
 
 namespace hgp_test {
 

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "gp_predict.hpp"
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 #include "test_support.hpp"
 
 namespace {

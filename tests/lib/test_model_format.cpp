@@ -17,7 +17,7 @@
 #include "crc32.hpp"
 #include "hgp/hgp.h"
 #include "hgp/model_limits.h"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "model_internal.hpp"
 #include "model_layout.hpp"
 #include "synthetic_model.hpp"

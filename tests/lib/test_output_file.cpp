@@ -13,7 +13,7 @@
 #include <set>
 #include <string>
 
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "output_file.hpp"
 #include "synthetic_model.hpp"
 

@@ -12,7 +12,7 @@
 #include <random>
 
 #include "gp_predict.hpp"
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
 #include "shared_kernel.hpp"

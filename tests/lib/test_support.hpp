@@ -14,7 +14,7 @@
 #include "arena.hpp"
 #include "hgp/clock.hpp"
 #include "hgp/hgp.h"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "kernel_table.hpp"
 #include "model_view.hpp"
 

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "hgp/hgp.h"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "model_inspect.hpp"
 #include "synthetic_model.hpp"
 

@@ -24,6 +24,13 @@ extern "C" {
 
 #define HGP_FORMAT_VERSION 1u
 
+/* The C API's version. MAJOR changes when a program built against an older header could
+ * break (the shared library's SONAME is libhgp.so.MAJOR); MINOR when functions or fields
+ * are added. hgp_api_version() is the library's own, (MAJOR << 16) | MINOR. */
+#define HGP_API_VERSION_MAJOR 1
+#define HGP_API_VERSION_MINOR 0
+#define HGP_API_VERSION ((HGP_API_VERSION_MAJOR << 16) | HGP_API_VERSION_MINOR)
+
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
 typedef enum hgp_status {
   HGP_OK = 0,
@@ -54,6 +61,9 @@ const char* hgp_status_message(hgp_status status);
 
 /* Build description (compiler, flags) of the library, for benchmarks. */
 const char* hgp_build_info(void);
+/* HGP_API_VERSION of the library that is running (a shared library may be newer than the
+ * header a program was built with: same MAJOR, MINOR at least the header's). */
+uint32_t hgp_api_version(void);
 
 typedef struct hgp_model hgp_model;         /* opaque, immutable after load */
 typedef struct hgp_workspace hgp_workspace; /* opaque, per thread */

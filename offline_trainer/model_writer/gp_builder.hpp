@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 
 namespace hgp {
 

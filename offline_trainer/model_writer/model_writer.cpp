@@ -9,7 +9,7 @@
 #include "byte_order.hpp"
 #include "crc32.hpp"
 #include "hgp/hgp.h"
-#include "hgp/model_spec.hpp"
+#include "model_spec.hpp"
 #include "model_layout.hpp"
 #include "output_file.hpp"
 

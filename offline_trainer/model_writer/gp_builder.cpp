@@ -13,7 +13,7 @@
 // Lambda = (noise - jitter) I (FITC's diagonal correction is then exactly 0) the
 // prediction is that of the exact GP up to rounding, jitter included. The weights
 // are computed from the well-conditioned K + noise I directly.
-#include "hgp/gp_builder.hpp"
+#include "gp_builder.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
