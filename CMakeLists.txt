@@ -62,3 +62,4 @@ if(HGP_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
   add_subdirectory(tests)
 endif()
+add_subdirectory(packaging)  # last: it installs targets of every folder above

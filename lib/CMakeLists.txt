@@ -57,12 +57,14 @@ foreach(target hgp_runtime hgp_runtime_shared)
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   set_target_properties(${target} PROPERTIES OUTPUT_NAME hgp EXPORT_NAME ${target})
 endforeach()
-set_target_properties(hgp_runtime PROPERTIES EXPORT_NAME runtime_static)
+set_target_properties(hgp_runtime PROPERTIES EXPORT_NAME runtime_static LINKER_LANGUAGE CXX)
 set_target_properties(hgp_runtime_shared PROPERTIES EXPORT_NAME runtime
   VERSION ${HGP_API_MAJOR}.${HGP_API_MINOR}.0 SOVERSION ${HGP_API_MAJOR}
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hgp.map)
 target_link_options(hgp_runtime_shared PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/hgp.map
                     -Wl,--no-undefined)
+# The archive is C++ inside: a C program's link needs the C++ library.
+target_link_libraries(hgp_runtime INTERFACE stdc++ m)
 add_library(hgp::runtime ALIAS hgp_runtime)
 
 # Internal headers for the model writer, tests and benchmarks that check the pieces one by one.

@@ -3,7 +3,7 @@ include(Catch)
 add_library(hgp_catch_main OBJECT catch_main.cpp)
 target_link_libraries(hgp_catch_main PUBLIC Catch2::Catch2)
 
-foreach(area lib c_api trainer sim daemon)
+foreach(area lib c_api trainer sim daemon packaging)
   add_subdirectory(${area})
 endforeach()
 option(HGP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; see scripts/fuzz.sh)" OFF)
