@@ -21,8 +21,12 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hgpConfigVersion.cm
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hgpConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/hgpConfigVersion.cmake
         DESTINATION ${HGP_INSTALL_CMAKEDIR})
-file(RELATIVE_PATH HGP_PC_UP /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
-configure_file(hgp.pc.in ${CMAKE_CURRENT_BINARY_DIR}/hgp.pc @ONLY)
+# hgp.pc names the prefix it is installed under (--prefix, or /usr in the .deb).
+install(CODE "
+  set(CMAKE_INSTALL_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+  set(CMAKE_INSTALL_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+  set(PROJECT_VERSION \"${PROJECT_VERSION}\")
+  configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/hgp.pc.in\" \"${CMAKE_CURRENT_BINARY_DIR}/hgp.pc\" @ONLY)")
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hgp.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 install(TARGETS hgp-train hgpd hgp-client hgp-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
