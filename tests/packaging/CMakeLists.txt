@@ -6,3 +6,5 @@ set(HGP_PYTHON_VENV "${PROJECT_SOURCE_DIR}/.venv" CACHE PATH "Virtual environmen
 add_test(NAME packaging_install_examples_netns
          COMMAND unshare --net sh -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo && ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} $<TARGET_FILE:hgpd_test_fixture> ${HGP_PYTHON_VENV}/bin/python")
 set_tests_properties(packaging_install_examples_netns PROPERTIES TIMEOUT 300)
+add_test(NAME packaging_debian_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_debian_package.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(packaging_debian_package PROPERTIES TIMEOUT 300)
