@@ -8,7 +8,7 @@
 // daemon that is already running there (and reports no daemon CPU/RSS unless --pid); it
 // refuses --lcm-url outside a private network namespace.
 //
-// Each client is a thread with its own RolloutClient (daemon/src/rollout_client.*): it
+// Each client is a thread with its own RolloutClient (daemon/client/rollout_client.*): it
 // sends request k at start + k / R (open loop: a late reply does not delay the next
 // request, so queueing shows up in the latency instead of being hidden), and records
 // each reply's arrival time against its request id. Latency = reply arrival - send.

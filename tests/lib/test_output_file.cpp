@@ -1,4 +1,4 @@
-// The one output-file path (lib/support/output_file.hpp): what is at the path is replaced
+// The one output-file path (support/output_file.hpp): what is at the path is replaced
 // only when it is a regular file, the temporary cannot be planted, and a failure leaves the
 // old file and no temporary behind (issue 16, items 1 and 2).
 #include <catch2/catch.hpp>

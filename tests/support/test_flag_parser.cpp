@@ -1,4 +1,4 @@
-// The shared flag parser (offline_trainer/io/flag_parser.cpp).
+// The shared flag parser (support/flag_parser.cpp).
 #include <catch2/catch.hpp>
 
 #include <string>

@@ -1,4 +1,4 @@
-// The one input-file path (lib/support/input_file.hpp): a FIFO or device is refused at
+// The one input-file path (support/input_file.hpp): a FIFO or device is refused at
 // once, never read or waited on, and the size is capped before anything is read (issue 16,
 // item 3).
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// Untrusted text in messages (lib/support/printable_text.hpp): terminal escapes, NUL and
+// Untrusted text in messages (support/printable_text.hpp): terminal escapes, NUL and
 // bytes >= 0x80 are shown as \xNN, never written raw (issue 16, item 8).
 #include <catch2/catch.hpp>
 
