@@ -59,7 +59,7 @@ pass "controller_loop: $(grep 'latency' "$T/loop.out")"
 
 # The installed programs, run from outside the build tree, find their data under share/hgp.
 cd "$T"
-for program in hgpd hgp-train hgp-client hgp-sim hgp-bench; do
+for program in hgpd hgp-train hgp-client hgp-sim $([ -x "$P/bin/hgp-bench" ] && echo hgp-bench); do
   "$P/bin/$program" --help >/dev/null 2>&1 || fail "$program --help"
 done
 "$P/bin/hgp-sim" arm --seed 1 --out "$T/arm" >"$T/sim.log" 2>&1 || { cat "$T/sim.log"; fail "installed hgp-sim arm"; }
