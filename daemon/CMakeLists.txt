@@ -1,8 +1,8 @@
 # hgp::protocol: what hgpd and its clients agree on: the LCM types, the URL checks, the
 # reply's wire layout (status codes, header, sizes) and the channels.
-add_library(hgp_protocol STATIC src/lcm_url.cpp src/response_encoder.cpp)
+add_library(hgp_protocol STATIC protocol/lcm_url.cpp protocol/response_encoder.cpp)
 add_library(hgp::protocol ALIAS hgp_protocol)
-target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol)
 target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::LCM)
 
 # hgp::daemon_server: hgpd's pieces (validator, admission, queue, workers, intake, status) in

@@ -6,7 +6,6 @@
 #include <sstream>
 #include <string>
 
-#include "daemon_options.hpp"
 #include "flag_parser.hpp"
 #include "lcm_url.hpp"
 #include "mixture_output.hpp"

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "clock.hpp"
-#include "daemon_options.hpp"
+#include "channels.hpp"
 #include "lcm_url.hpp"
 
 namespace hgpd {

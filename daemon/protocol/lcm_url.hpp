@@ -9,6 +9,10 @@
 
 namespace hgpd {
 
+// ttl=0: nothing leaves the host. 4 MB asked for so a 1 MB reply fits in the kernel
+// buffer (LCM 1.3.1 loses most large replies with the ~200 KB default).
+constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+
 struct UdpmUrl {
   uint32_t group = 0;          // multicast group, host byte order
   uint16_t port = 0;
