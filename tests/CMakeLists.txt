@@ -3,7 +3,7 @@ include(Catch)
 add_library(hgp_catch_main OBJECT catch_main.cpp)
 target_link_libraries(hgp_catch_main PUBLIC Catch2::Catch2)
 
-foreach(area support lib c_api trainer sim daemon docs)
+foreach(area common support lib c_api trainer sim daemon docs)
   add_subdirectory(${area})
 endforeach()
 # Installing and building against the install is the release build's test: an instrumented

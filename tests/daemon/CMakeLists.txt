@@ -2,12 +2,12 @@
 # LCM traffic are tagged [.][lcm] (hidden) and run only inside a private network
 # namespace with loopback multicast and ttl=0, so nothing leaves it.
 set(TEST_DAEMON_SOURCES
-  allocation_counter.cpp test_admission.cpp test_request_queue.cpp
+  test_admission.cpp test_request_queue.cpp
   test_request_validator.cpp test_request_values.cpp test_response_encoder.cpp
   test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp)
 add_executable(test_daemon ${TEST_DAEMON_SOURCES})
 target_include_directories(test_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
-target_link_libraries(test_daemon PRIVATE hgp_catch_main hgpd_server hgp_client hgp_model_writer)
+target_link_libraries(test_daemon PRIVATE hgp_catch_main hgp_test_allocation_counter hgpd_server hgp_client hgp_model_writer)
 catch_discover_tests(test_daemon TEST_PREFIX "daemon: ")
 
 # Writes a synthetic model and a scenario for the script tests.

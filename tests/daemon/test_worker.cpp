@@ -174,10 +174,6 @@ TEST_CASE("sequence numbers count every reply, 1, 2, 3, ...", "[daemon][worker]"
 }
 
 TEST_CASE("the worker loop allocates nothing after start", "[daemon][worker][alloc]") {
-  if (!hgpd_test::allocation_counting_supported()) {
-    WARN("allocation counting unavailable in a sanitizer build");
-    return;
-  }
   InProcessServer server(hgpd_test::small_model());
   hgpd_test::CountingSink counting;
   // A worker publishing into fixed memory, so the sink does not count as the worker's.
@@ -204,7 +200,7 @@ TEST_CASE("the worker loop allocates nothing after start", "[daemon][worker][all
   serve_all();  // warm-up: first-touch of lazily initialised statics
   long allocations = 0;
   {
-    hgpd_test::CountAllocations counter;
+    hgp_test::CountAllocations counter;
     serve_all();
     allocations = counter.count();
   }
@@ -212,7 +208,7 @@ TEST_CASE("the worker loop allocates nothing after start", "[daemon][worker][all
   CHECK(allocations == 0);
   // Sanity: the counter does see allocations.
   {
-    hgpd_test::CountAllocations counter;
+    hgp_test::CountAllocations counter;
     std::vector<int> v(10);
     CHECK(counter.count() >= 1);
   }

@@ -1,74 +1,19 @@
-// Proof that a rollout allocates nothing once its workspace exists: a counting global
-// operator new/delete (and, outside sanitizer builds, malloc/calloc/realloc wrappers)
+// Proof that a rollout allocates nothing once its workspace exists: the tests' allocation
+// counter (operator new always; the malloc family outside sanitizer builds), on every thread,
 // plus EIGEN_RUNTIME_NO_MALLOC with Eigen::internal::set_is_malloc_allowed(false)
 // around 100 rollouts, guard and GP evaluations.
 #include <catch2/catch.hpp>
 
-// The replaced operator delete frees what the replaced operator new got from malloc.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-#include <atomic>
+#include <algorithm>
 #include <cstdlib>
-#include <new>
+#include <memory>
 
 #include <Eigen/Core>
 
+#include "allocation_counter.hpp"
 #include "hgp/hgp.h"
 #include "synthetic_model.hpp"
 #include "test_support.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-inline void count_allocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-void* operator new(size_t size) {
-  count_allocation();
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](size_t size) {
-  count_allocation();
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(size_t size, const std::nothrow_t&) noexcept {
-  count_allocation();
-  return std::malloc(size ? size : 1);
-}
-void* operator new[](size_t size, const std::nothrow_t&) noexcept {
-  count_allocation();
-  return std::malloc(size ? size : 1);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
-void operator delete[](void* p, size_t) noexcept { std::free(p); }
-
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-// glibc's internal entry points: wrappers that count every C allocation too.
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* malloc(size_t size) {
-  count_allocation();
-  return __libc_malloc(size);
-}
-void* calloc(size_t n, size_t size) {
-  count_allocation();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t size) {
-  count_allocation();
-  return __libc_realloc(p, size);
-}
-}
-#define HGP_TEST_COUNTS_MALLOC 1
-#endif
 
 TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollout][alloc]") {
   hgp_test::SyntheticSizes sizes;
@@ -89,14 +34,20 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     r.S[i * 4] = 1e-3;
   }
   const double lo[3] = {-0.2, -0.2, -0.2}, hi[3] = {0.2, 0.2, 0.2};
-  REQUIRE(r.run() == HGP_OK);  // warm-up (first-call statics in libm / Eigen)
-  // Half a full rollout's time: the paced ones below must change rungs (any build's speed).
-  const int64_t tight_ns = int64_t(0.5 * r.stats.elapsed_seconds * 1e9);
+  // Warm-up (first-call statics in libm / Eigen), and the fastest of five full rollouts: a
+  // slow one preempted on a loaded machine would make the deadline below generous.
+  double fastest = 1e9;
+  for (int i = 0; i < 5; ++i) {
+    REQUIRE(r.run() == HGP_OK);
+    fastest = std::min(fastest, r.stats.elapsed_seconds);
+  }
+  // A third of a full rollout's time: the paced ones below must change rungs (any build's speed).
+  const int64_t tight_ns = int64_t(fastest / 3 * 1e9);
   std::vector<double> xu(9, 0.1), mean(6), var(6), decisions(6);
   int32_t mode = 0;
 
-  g_allocations = 0;
-  g_counting = true;
+  long allocations = 0;
+  auto counter = std::make_unique<hgp_test::CountAllocations>(hgp_test::CountAllocations::Scope::kAllThreads);
   Eigen::internal::set_is_malloc_allowed(false);
   int ok = 0, multi_segment = 0, paced_runs = 0;
   for (int i = 0; i < 100; ++i) {
@@ -116,19 +67,27 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     hgp_gp_predict(loaded.model, r.workspace, 0, -1, xu.data(), mean.data(), var.data());
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  g_counting = false;
+  allocations = counter->count();
+  counter.reset();
   CHECK(ok == 100);
   CHECK(multi_segment > 0);  // the guard really split segments
   CHECK(paced_runs > 0);     // pacing really changed rungs inside the window
-  CHECK(g_allocations.load() == 0);
-#ifdef HGP_TEST_COUNTS_MALLOC
-  // The counter works: an allocation inside the window is seen.
-  g_counting = true;
-  void* p = std::malloc(16);
-  g_counting = false;
-  std::free(p);
-  CHECK(g_allocations.load() == 1);
-#endif
+  CHECK(allocations == 0);
+  // The counter works: an allocation inside the window is seen (the pointers escape into a
+  // volatile, so the compiler cannot elide the pair).
+  static void* volatile escaped = nullptr;
+  {
+    hgp_test::CountAllocations seen(hgp_test::CountAllocations::Scope::kAllThreads);
+    escaped = new double(1);
+    CHECK(seen.count() == 1);
+  }
+  delete static_cast<double*>(escaped);
+  if (hgp_test::counts_c_allocations()) {
+    hgp_test::CountAllocations seen(hgp_test::CountAllocations::Scope::kAllThreads);
+    escaped = std::malloc(16);
+    CHECK(seen.count() == 1);
+  }
+  std::free(escaped);
 }
 
 TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]") {
@@ -140,16 +99,18 @@ TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]
   for (int i = 0; i < 14; ++i) r.x0_cov[i * 15] = 0.05;
   for (int i = 0; i < 7; ++i) r.S[i * 8] = 1e-4;
   REQUIRE(r.run() == HGP_OK);
-  g_allocations = 0;
-  g_counting = true;
-  Eigen::internal::set_is_malloc_allowed(false);
-  int ok = 0;
-  for (int i = 0; i < 3; ++i) {
-    r.request.seed = uint64_t(i + 1);
-    ok += r.run() == HGP_OK;
+  long allocations = 0;
+  {
+    hgp_test::CountAllocations counter(hgp_test::CountAllocations::Scope::kAllThreads);
+    Eigen::internal::set_is_malloc_allowed(false);
+    int ok = 0;
+    for (int i = 0; i < 3; ++i) {
+      r.request.seed = uint64_t(i + 1);
+      ok += r.run() == HGP_OK;
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    allocations = counter.count();
+    CHECK(ok == 3);
   }
-  Eigen::internal::set_is_malloc_allowed(true);
-  g_counting = false;
-  CHECK(ok == 3);
-  CHECK(g_allocations.load() == 0);
+  CHECK(allocations == 0);
 }
