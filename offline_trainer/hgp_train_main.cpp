@@ -19,6 +19,7 @@
 namespace hgp {
 int run_eval_command(int argc, char** argv);      // train_eval_command.cpp
 int run_baseline_command(int argc, char** argv);  // train_baseline_command.cpp
+int run_compare_command(int argc, char** argv);   // train_compare_command.cpp
 }  // namespace hgp
 
 namespace {
@@ -33,7 +34,9 @@ constexpr const char* kUsage =
     "  inspect   MODEL                            modes, transitions, sizes, checksums\n"
     "  eval      --model MODEL --test TEST.csv --scenario S.json [--json OUT] [--plot OUT.png]\n"
     "                                             long-term prediction of every test trial: NLL, RMSE\n"
-    "  baseline  gp|mgp|uann ...                  the paper's baselines on the same files and metrics\n";
+    "  baseline  gp|mgp|uann ...                  the paper's baselines on the same files and metrics\n"
+    "  compare   --test TEST.csv --json A.json --json B.json ... --plot OUT.png\n"
+    "                                             every method's prediction against the test trials\n";
 
 constexpr const char* kFitUsage =
     "usage: hgp-train fit --data TRAIN.csv --out MODEL [options]\n"
@@ -170,6 +173,7 @@ const Command kCommands[] = {
     {"inspect", run_inspect},
     {"eval", hgp::run_eval_command},
     {"baseline", hgp::run_baseline_command},
+    {"compare", hgp::run_compare_command},
 };
 
 }  // namespace

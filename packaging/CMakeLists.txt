@@ -33,8 +33,8 @@ install(TARGETS hgp-train hgpd hgp-client hgp-sim RUNTIME DESTINATION ${CMAKE_IN
 if(TARGET hgp-bench)
   install(TARGETS hgp-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
-install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_rollout.py ${PROJECT_SOURCE_DIR}/scripts/plot_arm.py
-        DESTINATION ${HGP_INSTALL_DATADIR}/scripts)
+file(GLOB HGP_PLOT_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/plot_*.py)
+install(FILES ${HGP_PLOT_SCRIPTS} DESTINATION ${HGP_INSTALL_DATADIR}/scripts)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/sim/models/ DESTINATION ${HGP_INSTALL_DATADIR}/models)
 
 install(FILES ${HGP_LCM_FILES} DESTINATION ${HGP_INSTALL_DATADIR}/lcm)

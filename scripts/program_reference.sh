@@ -29,7 +29,7 @@ one-line error and a non-zero exit. This page is their `--help` output, generate
 | `hgp-bench` | latency and throughput figures of the runtime and the daemon |
 HEAD
 section "hgp-train" hgp-train --help
-for command in fit inspect eval; do section "hgp-train $command" hgp-train "$command" --help; done
+for command in fit inspect eval compare; do section "hgp-train $command" hgp-train "$command" --help; done
 section "hgp-train baseline" hgp-train baseline --help
 for baseline in gp mgp uann; do section "hgp-train baseline $baseline" hgp-train baseline "$baseline" --help; done
 section "hgpd" hgpd --help

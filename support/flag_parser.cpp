@@ -65,6 +65,20 @@ bool FlagParser::get_string(const char* name, std::string* value) {
   return true;
 }
 
+bool FlagParser::get_strings(const char* name, std::vector<std::string>* values) {
+  values->clear();
+  for (Flag& f : flags_) {
+    if (f.name != name) continue;
+    f.used = true;
+    if (!f.has_value || f.value.empty()) {
+      error_ = std::string("--") + name + " needs a value";
+      return false;
+    }
+    values->push_back(f.value);
+  }
+  return true;
+}
+
 bool FlagParser::get_switch(const char* name, bool* value) {
   Flag* f = find(name);
   if (!f) return true;

@@ -18,6 +18,8 @@ class FlagParser {
   bool help_requested() const { return help_; }
   // The value of --name if given; each getter returns false with *error set on a bad value.
   bool get_string(const char* name, std::string* value);
+  // Every value of a flag that may be given several times (--json A --json B), in order.
+  bool get_strings(const char* name, std::vector<std::string>* values);
   bool get_switch(const char* name, bool* value);  // a flag from `switches`
   bool get_int(const char* name, int64_t low, int64_t high, int64_t* value);
   bool get_int(const char* name, int32_t low, int32_t high, int32_t* value);

@@ -1,11 +1,11 @@
 // baseline_gp.cpp - one GP on all pairs, 50 sampled particles, a DPGMM per step.
 #include "baseline_gp.hpp"
-#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
+#include "elapsed_time.hpp"
 #include "gp_export.hpp"
 
 namespace hgp {

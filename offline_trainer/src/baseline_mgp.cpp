@@ -1,8 +1,6 @@
 // baseline_mgp.cpp - manifold GP: MLP features under an SE-ARD kernel, trained jointly on the
 // exact marginal likelihood with Ceres LBFGS.
 #include "baseline_mgp.hpp"
-#include "parallel_for.hpp"
-#include "elapsed_time.hpp"
 
 #include <ceres/ceres.h>
 
@@ -15,7 +13,9 @@
 #include <random>
 #include <thread>
 
+#include "elapsed_time.hpp"
 #include "gp_marginal_likelihood.hpp"
+#include "parallel_for.hpp"
 
 #if defined(__SSE2__)
 #include <xmmintrin.h>

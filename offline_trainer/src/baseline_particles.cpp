@@ -1,7 +1,5 @@
 // baseline_particles.cpp - the baselines' shared pairs, particle loop, DPGMM per step, report.
 #include "baseline_particles.hpp"
-#include "elapsed_time.hpp"
-#include "seed_mix.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -9,6 +7,9 @@
 #include <cmath>
 #include <ctime>
 #include <random>
+
+#include "elapsed_time.hpp"
+#include "seed_mix.hpp"
 
 namespace hgp {
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t index) {

@@ -1,8 +1,6 @@
 // baseline_uann.cpp - PETS: bootstrap ensemble of probabilistic MLPs, TS-infinity or averaged
 // particle propagation.
 #include "baseline_uann.hpp"
-#include "parallel_for.hpp"
-#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -11,6 +9,9 @@
 #include <numeric>
 #include <random>
 #include <thread>
+
+#include "parallel_for.hpp"
+#include "elapsed_time.hpp"
 
 namespace hgp {
 namespace {

@@ -2,8 +2,6 @@
 // 'dirichlet_process' weight prior and 'full' covariances (see dpgmm.hpp). Comments name the
 // sklearn function each piece reproduces.
 #include "dpgmm.hpp"
-#include "parallel_for.hpp"
-#include "seed_mix.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -14,6 +12,9 @@
 #include <thread>
 
 #include <math.h>  // lgamma_r: std::lgamma writes the global signgam, a data race across threads
+
+#include "parallel_for.hpp"
+#include "seed_mix.hpp"
 
 namespace hgp {
 

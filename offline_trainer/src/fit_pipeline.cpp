@@ -1,6 +1,5 @@
 // fit_pipeline.cpp - Algorithm 1 (see fit_pipeline.hpp).
 #include "fit_pipeline.hpp"
-#include "elapsed_time.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -10,6 +9,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "elapsed_time.hpp"
 #include "gp_export.hpp"
 
 namespace hgp {

@@ -1,6 +1,4 @@
 #include "gp_trainer.hpp"
-#include "parallel_for.hpp"
-#include "seed_mix.hpp"
 
 #include <ceres/ceres.h>
 
@@ -16,6 +14,8 @@
 #include <thread>
 #include <utility>
 
+#include "parallel_for.hpp"
+#include "seed_mix.hpp"
 #include "shared_kernel_objective.hpp"
 #include "shared_vfe_bound.hpp"
 #include "sparse_gp_trainer.hpp"
@@ -24,7 +24,6 @@ namespace hgp {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 
 // The soft box of every output on its own parameters, summed: a shared lengthscale meets
 // one wall per output, as its likelihood gradient is a sum over the outputs.

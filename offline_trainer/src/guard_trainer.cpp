@@ -1,9 +1,6 @@
 // guard_trainer.cpp - libsvm guard: standardisation, dense problems, seeded stratified k-fold grid
 // search on std::threads, final training and the in-memory svm_model -> SvmSpec conversion.
 #include "guard_trainer.hpp"
-#include "parallel_for.hpp"
-#include "elapsed_time.hpp"
-#include "seed_mix.hpp"
 
 #include <libsvm/svm.h>
 
@@ -16,7 +13,10 @@
 #include <mutex>
 #include <thread>
 
+#include "elapsed_time.hpp"
 #include "hgp/clock.hpp"
+#include "parallel_for.hpp"
+#include "seed_mix.hpp"
 
 namespace hgp {
 namespace {

@@ -1,12 +1,13 @@
 // The arm experiment's trials, datasets, scenario and files.
 #include "arm_sim.hpp"
-#include "seed_mix.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <system_error>
+
+#include "seed_mix.hpp"
 
 namespace hgp {
 

@@ -1,10 +1,11 @@
 // The sliding-mass simulator: dynamics, trials, datasets and their files.
 #include "sliding_mass.hpp"
-#include "seed_mix.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <system_error>
+
+#include "seed_mix.hpp"
 
 namespace hgp {
 
