@@ -27,6 +27,7 @@ const char* kUsage =
     "  --scenario PATH       scenario JSON (x0_mean, x0_cov, horizon, dt, policy) (required)\n"
     "  --lcm-url URL         default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n"
     "  --reply-lcm-url URL   where hgpd publishes replies (default: --lcm-url)\n"
+    "  --request-channel C   hgpd --request-channel (default HGP_ROLLOUT_REQUEST)\n"
     "  --timeout-ms MS       give up after this long without a reply (default 5000)\n"
     "  --out PATH            write the mixture to PATH: .json for JSON, else CSV\n"
     "  --seed N              random stream of the rollout (default 0)\n"
@@ -51,12 +52,14 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::string scenario_path, out_path, url = hgpd::kDefaultLcmUrl, reply_url;
+  std::string request_channel = hgpd::kRequestChannel;
   int32_t timeout_ms = 5000, deadline_ms = 0;
   bool quiet = false;
   hgpd::RequestOptions options;
   int64_t seed = 0;
   const bool ok = flags.get_string("scenario", &scenario_path) && flags.get_string("lcm-url", &url) &&
                   flags.get_string("reply-lcm-url", &reply_url) &&
+                  flags.get_string("request-channel", &request_channel) &&
                   flags.get_int("timeout-ms", 1, 3600000, &timeout_ms) &&
                   flags.get_string("out", &out_path) &&
                   flags.get_int("seed", INT64_MIN, INT64_MAX, &seed) &&
@@ -72,6 +75,11 @@ int main(int argc, char** argv) {
   }
   if (scenario_path.empty()) {
     std::fprintf(stderr, "hgp-client: --scenario is required (see --help)\n");
+    return 2;
+  }
+  if (!hgpd::is_valid_channel_name(request_channel.data(), request_channel.size())) {
+    std::fprintf(stderr, "hgp-client: --request-channel '%s' must be 1..63 printable bytes "
+                 "without spaces\n", hgp::printable_text(request_channel).c_str());
     return 2;
   }
   options.seed = seed;
@@ -91,6 +99,7 @@ int main(int argc, char** argv) {
   hgp::rollout_request_t request = hgpd::build_request(scenario, options);
 
   hgpd::RolloutClient client;
+  client.set_request_channel(request_channel);
   if (!client.open(url, reply_url, &error)) {
     std::fprintf(stderr, "hgp-client: %s\n", error.c_str());
     return 2;

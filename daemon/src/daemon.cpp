@@ -134,6 +134,7 @@ bool Daemon::start(std::string* error) {
   }
   sink_.reset(new LcmReplySink(reply_lcm_));
   intake_.reset(new RequestIntake(&models_, queue_.get(), sink_.get(), &stats_));
+  intake_->set_own_channels(options_.request_channel, options_.status_channel);
 
   WorkerOptions worker_options;
   worker_options.default_deadline_us = int64_t(options_.deadline_ms) * 1000;
@@ -168,7 +169,7 @@ bool Daemon::start(std::string* error) {
   // Requests come through our own checked UDP receive path, never through LCM's receive
   // thread (LCM 1.3.1 can be crashed by a crafted LC03 pair; daemon/README.md). lcm_ only
   // publishes, so LCM never opens a receive socket in hgpd.
-  receiver_.reset(new UdpmReceiver(kRequestChannel, request_bytes));
+  receiver_.reset(new UdpmReceiver(options_.request_channel.c_str(), request_bytes));
   if (!receiver_->open(url, error)) {
     *error = options_.lcm_url + ": " + *error;
     return false;
@@ -210,14 +211,8 @@ bool Daemon::start(std::string* error) {
   if (recv_buf_granted_ >= 0 && recv_buf_granted_ < needed)
     log("warning: receive buffer too small, large messages will be lost: add "
         "recv_buf_size=4194304 to the URL and raise net.core.rmem_max to at least that");
-  if (!options_.quiet) log(std::string("serving on ") + kRequestChannel);
+  if (!options_.quiet) log("serving on " + options_.request_channel);
   return true;
-}
-
-void Daemon::on_request(const lcm_recv_buf_t* rbuf, const char*, void* user) {
-  Daemon* self = static_cast<Daemon*>(user);
-  self->intake_->on_message(static_cast<const uint8_t*>(rbuf->data), rbuf->data_size,
-                            monotonic_ns());
 }
 
 void Daemon::start_load(const LoadControl& control) {
@@ -289,7 +284,7 @@ void Daemon::publish_status() {
                     {"udp_stray_fragment", udp.stray_fragments},
                     {"udp_evicted", udp.evicted}};
   const std::vector<uint8_t> bytes = encode_status(c, &stats_);
-  lcm_publish(lcm_, kStatusChannel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+  lcm_publish(lcm_, options_.status_channel.c_str(), bytes.data(), static_cast<unsigned int>(bytes.size()));
 }
 
 int Daemon::wait_for_signal(int64_t timeout_ns) {
@@ -365,8 +360,6 @@ void Daemon::shutdown() {
   finish_load();
   receiving_ = false;
   if (receive_thread_.joinable()) receive_thread_.join();
-  if (subscription_) lcm_unsubscribe(lcm_, subscription_);
-  subscription_ = nullptr;
   if (started_) {
     queue_->close();  // workers serve what is queued, then return
     for (std::thread& t : worker_threads_) t.join();

@@ -51,7 +51,6 @@ class Daemon {
   UdpmCounts receive_counts() const { return receiver_ ? receiver_->counts() : UdpmCounts(); }
 
  private:
-  static void on_request(const lcm_recv_buf_t* rbuf, const char* channel, void* user);
   void log(const std::string& line) const;
   static int wait_for_signal(int64_t timeout_ns);  // the signal, or -1 after the timeout
   static const char* signal_name(int signal);
@@ -68,7 +67,6 @@ class Daemon {
   std::unique_ptr<RequestQueue> queue_;
   lcm_t* lcm_ = nullptr;        // requests and status
   lcm_t* reply_lcm_ = nullptr;  // replies (== lcm_ unless --reply-lcm-url)
-  lcm_subscription_t* subscription_ = nullptr;  // unused: requests come through receiver_
   std::unique_ptr<UdpmReceiver> receiver_;  // our own checked receive path (issue 9)
   std::unique_ptr<UdpmReceiver::Handler> receive_handler_;
   std::unique_ptr<LcmReplySink> sink_;

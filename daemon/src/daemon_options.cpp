@@ -13,10 +13,15 @@ const char* daemon_usage() {
          "requests on HGP_ROLLOUT_REQUEST, replies on each request's reply channel,\n"
          "status on HGP_STATUS every second. SIGINT/SIGTERM drain and exit 0;\n"
          "SIGHUP reloads MODEL (a bad file keeps the old model serving).\n"
+         "Several hgpd on one request channel share the work: each request is served by\n"
+         "one of them (daemon/README.md, \"Running several daemons\").\n"
          "\n"
          "  --model PATH           model file (required)\n"
          "  --lcm-url URL          default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n"
          "  --reply-lcm-url URL    publish replies on another URL (default: --lcm-url)\n"
+         "  --request-channel C    channel requests come on (default HGP_ROLLOUT_REQUEST)\n"
+         "  --status-channel C     channel of the status and the group's announcements\n"
+         "                         (default HGP_STATUS)\n"
          "  --max-horizon N        largest horizon a request may ask (default 100)\n"
          "  --max-components N     mixture components per step, hard cap (default 4)\n"
          "  --mc-samples N         guard samples per segment and step (default and limit 256)\n"
@@ -44,6 +49,8 @@ int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* e
   int32_t workers = 0, queue = 0;
   bool ok = flags.get_string("model", &o->model_path) && flags.get_string("lcm-url", &o->lcm_url) &&
             flags.get_string("reply-lcm-url", &o->reply_lcm_url) &&
+            flags.get_string("request-channel", &o->request_channel) &&
+            flags.get_string("status-channel", &o->status_channel) &&
             flags.get_int("max-horizon", 1, 100000, &o->max_horizon) &&
             flags.get_int("max-components", 1, 1024, &o->max_components) &&
             flags.get_int("mc-samples", 1, 1000000, &o->mc_samples) &&
@@ -64,6 +71,7 @@ int parse_daemon_options(int argc, char** argv, DaemonOptions* o, std::string* e
     *error = "--model is required (see --help)";
     return -1;
   }
+  if (!check_channel_pair(o->request_channel, o->status_channel, error)) return -1;
   if (o->min_mc_samples > o->mc_samples) o->min_mc_samples = o->mc_samples;
   o->workers = workers > 0 ? workers : int(std::max(1u, std::thread::hardware_concurrency()));
   o->queue_capacity = queue > 0 ? queue : 4 * o->workers;

@@ -15,6 +15,8 @@ struct DaemonOptions {
   std::string model_path;
   std::string lcm_url = kDefaultLcmUrl;
   std::string reply_lcm_url;    // empty = lcm_url
+  std::string request_channel = kRequestChannel;  // one group of daemons per channel
+  std::string status_channel = kStatusChannel;    // announcements, heard by the group
   int max_horizon = 100;        // steps a request may ask for
   int max_components = 4;       // mixture components per step (hard cap)
   int mc_samples = 256;         // guard samples per segment and step (default and limit)

@@ -7,6 +7,12 @@
 
 namespace hgpd {
 
+bool RequestIntake::is_own_channel(const char* name, size_t length) const {
+  for (const std::string& c : own_channels_)
+    if (c.size() == length && std::memcmp(c.data(), name, length) == 0) return true;
+  return false;
+}
+
 void RequestIntake::on_message(const uint8_t* data, size_t size, int64_t received_ns) {
   stats_->received.fetch_add(1);
   const std::shared_ptr<ServingModel> model = models_->get();
@@ -14,6 +20,11 @@ void RequestIntake::on_message(const uint8_t* data, size_t size, int64_t receive
   Validation validation;
   validate_request(data, size, model->request_limits(), &view, &validation);
   const char* channel = reinterpret_cast<const char*>(data) + view.reply_channel_offset;
+  if (validation.answerable && is_own_channel(channel, view.reply_channel_length)) {
+    stats_->count_reject(RejectReason::kReservedChannel);
+    stats_->dropped_unanswerable.fetch_add(1);
+    return;
+  }
   if (!validation.ok()) {
     stats_->count_reject(validation.reason);
     if (!validation.answerable) {
@@ -64,6 +75,10 @@ void RequestIntake::on_oversized(const uint8_t* start, size_t start_size, size_t
                 message_bytes, max_request_bytes(model->request_limits()), says_why ? ": " : "",
                 says_why ? validation.message : "");
   const char* channel = reinterpret_cast<const char*>(start) + view.reply_channel_offset;
+  if (is_own_channel(channel, view.reply_channel_length)) {
+    stats_->dropped_unanswerable.fetch_add(1);
+    return;
+  }
   send_refusal(sink_, stats_, channel, view.request_id,
                is_model_mismatch(reason) ? ResponseStatus::kModelMismatch : ResponseStatus::kBadRequest,
                message, model.get(), received_ns);

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "channels.hpp"
 #include "reject_reason.hpp"
 
 namespace hgpd {
@@ -21,8 +22,6 @@ struct RequestLimits {
   int32_t max_components = 0;  // --max-components
   int32_t max_mc_samples = 0;  // --mc-samples
 };
-
-constexpr size_t kMaxChannelLength = 63;  // LCM_MAX_CHANNEL_NAME_LENGTH
 
 // Largest well-formed request for these limits, bytes (the size of a queue slot).
 size_t max_request_bytes(const RequestLimits& limits);

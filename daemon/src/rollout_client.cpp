@@ -83,7 +83,7 @@ bool RolloutClient::send(hgp::rollout_request_t* request, int64_t* request_id,
 }
 
 bool RolloutClient::send_raw(const uint8_t* data, size_t size, std::string* error) {
-  if (lcm_publish(lcm_, kRequestChannel, data, static_cast<unsigned int>(size)) != 0) {
+  if (lcm_publish(lcm_, request_channel_.c_str(), data, static_cast<unsigned int>(size)) != 0) {
     *error = "lcm_publish failed";
     return false;
   }

@@ -1,4 +1,4 @@
-// rollout_client.hpp - one LCM client of hgpd: publishes requests on HGP_ROLLOUT_REQUEST
+// rollout_client.hpp - one LCM client of hgpd: publishes requests on its request channel
 // and collects the replies on its own reply channel, matched by request id. Used by
 // hgp-client and by the end-to-end tests. Not thread-safe; one per thread.
 #pragma once
@@ -9,6 +9,7 @@
 
 #include <lcm/lcm.h>
 
+#include "channels.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "response_reader.hpp"
 
@@ -24,6 +25,8 @@ class RolloutClient {
   // Opens LCM (reply_url may equal url) and subscribes to a fresh reply channel.
   bool open(const std::string& url, const std::string& reply_url, std::string* error);
   const std::string& reply_channel() const { return reply_channel_; }
+  // Where requests go (default HGP_ROLLOUT_REQUEST: hgpd --request-channel).
+  void set_request_channel(const std::string& channel) { request_channel_ = channel; }
   // SO_RCVBUF the kernel granted the reply socket (-1 unknown).
   int64_t recv_buffer_granted() const { return recv_buf_granted_; }
 
@@ -52,6 +55,7 @@ class RolloutClient {
   lcm_t* reply_lcm_ = nullptr;
   lcm_subscription_t* subscription_ = nullptr;
   std::string reply_channel_;
+  std::string request_channel_ = kRequestChannel;
   int64_t next_id_ = 0;
   int64_t recv_buf_granted_ = -1;
   int64_t malformed_ = 0;

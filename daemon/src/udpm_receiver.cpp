@@ -21,7 +21,7 @@ uint16_t load_be16(const uint8_t* p) { return uint16_t((uint16_t(p[0]) << 8) | p
 // Length of the NUL-terminated channel at p (at most `available` bytes), or -1 when there
 // is no NUL within LCM's 63-character limit or the name is empty.
 long channel_length(const uint8_t* p, size_t available) {
-  const size_t limit = available < kLcmMaxChannelLength + 1 ? available : kLcmMaxChannelLength + 1;
+  const size_t limit = available < kMaxChannelLength + 1 ? available : kMaxChannelLength + 1;
   const void* nul = std::memchr(p, 0, limit);
   if (!nul) return -1;
   const long length = long(static_cast<const uint8_t*>(nul) - p);

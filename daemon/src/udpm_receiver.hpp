@@ -36,7 +36,6 @@ constexpr uint32_t kLcmMagicShort = 0x4c433032;  // "LC02"
 constexpr uint32_t kLcmMagicLong = 0x4c433033;   // "LC03"
 constexpr size_t kLcmShortHeaderBytes = 8;
 constexpr size_t kLcmLongHeaderBytes = 20;
-constexpr size_t kLcmMaxChannelLength = 63;      // LCM_MAX_CHANNEL_NAME_LENGTH
 constexpr int kLcmMaxFragments = 4096;           // per message, far above what LCM sends
 
 // A snapshot of what the receive path saw (datagrams, not requests).

@@ -369,6 +369,23 @@ TEST_CASE("a reply channel that is one of hgp's own gets no reply", "[daemon][wo
   CHECK(server.one(r).status == ResponseStatus::kOk);
 }
 
+TEST_CASE("a reply channel that is the daemon's configured request or status channel gets no reply",
+          "[daemon][worker][channels]") {
+  InProcessServer server(hgpd_test::small_model());
+  server.intake->set_own_channels("ROBOT1_REQ", "ROBOT1_STATUS");
+  for (const char* channel : {"ROBOT1_REQ", "ROBOT1_STATUS"}) {
+    INFO(channel);
+    hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+    r.reply_channel = channel;
+    server.submit(hgpd_test::encode(r));
+    CHECK(server.capture.take().empty());
+  }
+  CHECK(server.stats.reject_count(hgpd::RejectReason::kReservedChannel) == 2);
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 10);
+  r.reply_channel = "ROBOT2_REPLY";
+  CHECK(server.one(r).status == ResponseStatus::kOk);
+}
+
 TEST_CASE("UT parameters out of range are refused naming the parameter and its range", "[daemon][worker][ut]") {
   InProcessServer server(hgpd_test::small_model());
   struct Case {
