@@ -2,10 +2,10 @@
 # can drive the validator, queue, workers and intake in-process without LCM.
 set(HGPD_CORE_SOURCES
   src/admission.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
-  src/daemon_stats.cpp src/lcm_url.cpp src/reject_reason.cpp
+  src/daemon_stats.cpp src/group_membership.cpp src/lcm_url.cpp src/reject_reason.cpp
   src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
   src/request_values.cpp src/response_encoder.cpp src/response_reader.cpp
-  src/rollout_client.cpp src/serving_model.cpp src/status_report.cpp src/thread_placement.cpp src/udpm_receiver.cpp src/worker.cpp)
+  src/rollout_client.cpp src/serving_model.cpp src/status_report.cpp src/status_reader.cpp src/thread_placement.cpp src/udpm_receiver.cpp src/worker.cpp)
 add_library(hgpd_core STATIC ${HGPD_CORE_SOURCES})
 target_include_directories(hgpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(hgpd_core PUBLIC hgp_runtime hgp_io hgp_lcm_types PkgConfig::LCM Threads::Threads)  # hgp_io: the shared flag parser

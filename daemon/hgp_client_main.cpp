@@ -8,6 +8,7 @@
 
 #include "daemon_options.hpp"
 #include "flag_parser.hpp"
+#include "group_membership.hpp"
 #include "lcm_url.hpp"
 #include "mixture_output.hpp"
 #include "output_file.hpp"
@@ -143,12 +144,14 @@ int main(int argc, char** argv) {
   }
   if (!quiet || response.status != ResponseStatus::kOk)
     std::fprintf(stderr,
-                 "hgp-client: %s%s%s: %d steps, model %s crc32 %08llx, compute %lld us, queue %lld us\n",
+                 "hgp-client: %s%s%s: %d steps, model %s crc32 %08llx, compute %lld us, queue %lld us, "
+                 "daemon %s\n",
                  hgpd::response_status_name(response.status), response.message.empty() ? "" : ": ",
                  hgp::printable_text(response.message, 400).c_str(), response.n_steps() - 1,
                  hgp::printable_text(response.model_name).c_str(),
                  static_cast<unsigned long long>(response.model_checksum),
                  static_cast<long long>(response.compute_us),
-                 static_cast<long long>(response.queue_us));
+                 static_cast<long long>(response.queue_us),
+                 hgpd::format_daemon_id(response.daemon_id).c_str());
   return response.status == ResponseStatus::kDeadlineTruncated ? 4 : 0;
 }

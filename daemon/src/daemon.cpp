@@ -36,20 +36,69 @@ ServingLimits serving_limits(const DaemonOptions& o) {
   return l;
 }
 
-// Complete request messages from the UDP receive path into the intake.
+void log_line(const std::string& line) { std::fprintf(stderr, "hgpd: %s\n", line.c_str()); }
+
+// Complete request messages from the UDP receive path into the intake, the ones this
+// daemon owns in its group; the group's statuses into the membership.
 class IntakeHandler : public UdpmReceiver::Handler {
  public:
-  explicit IntakeHandler(RequestIntake* intake) : intake_(intake) {}
+  IntakeHandler(RequestIntake* intake, GroupMembership* group, DaemonStats* stats,
+                std::atomic<bool>* announce_now, bool quiet)
+      : intake_(intake), group_(group), stats_(stats), announce_now_(announce_now), quiet_(quiet) {}
   void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) override {
+    if (!group_->owns_message(data, size, monotonic_ns())) return drop();
     intake_->on_message(data, size, arrival_ns);
   }
   void on_oversized(const uint8_t* start, size_t start_size, size_t message_bytes,
                     int64_t arrival_ns) override {
+    if (!group_->owns_message(start, start_size, monotonic_ns())) return drop();
     intake_->on_oversized(start, start_size, message_bytes, arrival_ns);
+  }
+  void on_side_message(const uint8_t* data, size_t size, int64_t) override {
+    PeerStatus status;
+    const char* why = "";
+    if (!read_status(data, size, &status, &why)) {
+      if (stats_->statuses_ignored.fetch_add(1) == 0)
+        log_line(std::string("group: a status message that is not this version's was ignored "
+                             "(") + why + "); such messages are counted in statuses_ignored");
+      return;
+    }
+    const int64_t now = monotonic_ns();
+    const GroupMembership::Event e = group_->on_status(status, now);
+    using Event = GroupMembership::Event;
+    if (e.kind == Event::kJoiningPeer) *announce_now_ = true;
+    if (e.kind == Event::kJoined && !e.same_model) {
+      char line[320];
+      std::snprintf(line, sizeof(line),
+                    "warning: group: daemon %s on this request channel serves another model "
+                    "(crc32 %08llx): both models answer each request; give each model its own "
+                    "--request-channel",
+                    format_daemon_id(e.id).c_str(), static_cast<unsigned long long>(e.checksum));
+      log_line(line);
+    } else if (e.kind == Event::kJoined && !quiet_) {
+      log_line("group: daemon " + format_daemon_id(e.id) + " joined; " +
+               std::to_string(group_->group_size(now)) + " members serve this model");
+    } else if (e.kind == Event::kLeft && !quiet_) {
+      log_line("group: daemon " + format_daemon_id(e.id) + " left; " +
+               std::to_string(group_->group_size(now)) + " members serve this model");
+    } else if (e.kind == Event::kFull && !full_reported_) {
+      full_reported_ = true;
+      log_line("warning: group: more than " + std::to_string(GroupMembership::kMaxPeers) +
+               " daemons on this request channel; the others are ignored");
+    }
   }
 
  private:
+  void drop() {
+    stats_->received.fetch_add(1);
+    stats_->not_owner.fetch_add(1);
+  }
   RequestIntake* intake_;
+  GroupMembership* group_;
+  DaemonStats* stats_;
+  std::atomic<bool>* announce_now_;
+  bool quiet_;
+  bool full_reported_ = false;
 };
 
 }  // namespace
@@ -59,7 +108,10 @@ void block_daemon_signals() {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 }
 
-Daemon::Daemon(const DaemonOptions& options) : options_(options) {}
+Daemon::Daemon(const DaemonOptions& options) : options_(options) {
+  stats_.daemon_id = new_daemon_id();
+  group_.reset(new GroupMembership(stats_.daemon_id, options_.request_channel));
+}
 
 Daemon::~Daemon() { shutdown(); }
 
@@ -99,6 +151,7 @@ bool Daemon::start(std::string* error) {
     return false;
   }
   models_.set(model);
+  group_->set_model(int64_t(model->info().checksum));
   const RequestLimits& limits = model->request_limits();
   const hgp_model_info& info = model->info();
   const size_t request_bytes = max_request_bytes(limits);
@@ -117,6 +170,7 @@ bool Daemon::start(std::string* error) {
     log(line);
     log(describe_cost_model(model->cost()));
   }
+  log("daemon id " + format_daemon_id(stats_.daemon_id));
 
   queue_.reset(new RequestQueue(options_.queue_capacity, request_bytes));
   lcm_ = lcm_create(options_.lcm_url.c_str());
@@ -169,12 +223,14 @@ bool Daemon::start(std::string* error) {
   // Requests come through our own checked UDP receive path, never through LCM's receive
   // thread (LCM 1.3.1 can be crashed by a crafted LC03 pair; daemon/README.md). lcm_ only
   // publishes, so LCM never opens a receive socket in hgpd.
-  receiver_.reset(new UdpmReceiver(options_.request_channel.c_str(), request_bytes));
+  receiver_.reset(new UdpmReceiver(options_.request_channel.c_str(), request_bytes,
+                                   options_.status_channel.c_str()));
   if (!receiver_->open(url, error)) {
     *error = options_.lcm_url + ": " + *error;
     return false;
   }
-  receive_handler_.reset(new IntakeHandler(intake_.get()));
+  receive_handler_.reset(new IntakeHandler(intake_.get(), group_.get(), &stats_, &announce_now_,
+                                           options_.quiet));
   receiving_ = true;
   receive_thread_ = std::thread([this] { receiver_->run(receiving_, receive_handler_.get()); });
   // One above the workers: a request is queued (and a worker woken) at once, not after
@@ -211,7 +267,17 @@ bool Daemon::start(std::string* error) {
   if (recv_buf_granted_ >= 0 && recv_buf_granted_ < needed)
     log("warning: receive buffer too small, large messages will be lost: add "
         "recv_buf_size=4194304 to the URL and raise net.core.rmem_max to at least that");
-  if (!options_.quiet) log("serving on " + options_.request_channel);
+  // Learn the group before owning a share: announce as joining (members answer at once
+  // with their statuses), listen, then serve and announce that (daemon/README.md).
+  announce(Membership::kJoining);
+  const double window_s = options_.status_period_s < 0.2 ? options_.status_period_s : 0.2;
+  std::this_thread::sleep_for(std::chrono::microseconds(int64_t(window_s * 1e6)));
+  group_->set_serving(true);
+  announce(Membership::kServing);
+  if (!options_.quiet)
+    log("serving on " + options_.request_channel + " as daemon " +
+        format_daemon_id(stats_.daemon_id) + "; " +
+        std::to_string(group_->group_size(monotonic_ns())) + " members serve this model");
   return true;
 }
 
@@ -243,6 +309,7 @@ bool Daemon::apply_reload(std::shared_ptr<ServingModel> next, const std::string&
     return false;
   }
   models_.set(next);
+  group_->set_model(int64_t(next->info().checksum));
   stats_.model_reloads.fetch_add(1);
   char line[256];
   std::snprintf(line, sizeof(line), "reloaded %s: model %s, crc32 %08x",
@@ -278,6 +345,10 @@ void Daemon::publish_status() {
   c.queue_depth = queue_ ? queue_->depth() : 0;
   c.recv_buf_requested = recv_buf_requested_;
   c.recv_buf_granted = recv_buf_granted_;
+  c.request_channel = options_.request_channel;
+  c.membership = Membership(membership_.load());
+  c.status_period_us = int64_t(options_.status_period_s * 1e6);
+  c.group_size = group_->group_size(monotonic_ns());
   const UdpmCounts udp = receive_counts();
   c.extra_counts = {{"udp_malformed", udp.malformed},
                     {"udp_oversized", udp.oversized},
@@ -285,6 +356,20 @@ void Daemon::publish_status() {
                     {"udp_evicted", udp.evicted}};
   const std::vector<uint8_t> bytes = encode_status(c, &stats_);
   lcm_publish(lcm_, options_.status_channel.c_str(), bytes.data(), static_cast<unsigned int>(bytes.size()));
+}
+
+void Daemon::announce(Membership membership) {
+  membership_ = int(membership);
+  publish_status();
+}
+
+void Daemon::expire_members() {
+  int64_t gone[8];
+  const int n = group_->expire(monotonic_ns(), gone, 8);
+  for (int i = 0; i < n && i < 8 && !options_.quiet; ++i)
+    log("group: daemon " + format_daemon_id(gone[i]) + " timed out (no status for " +
+        std::to_string(GroupMembership::kTimeoutPeriods) + " of its periods); " +
+        std::to_string(group_->group_size(monotonic_ns())) + " members serve this model");
 }
 
 int Daemon::wait_for_signal(int64_t timeout_ns) {
@@ -310,7 +395,9 @@ int Daemon::run_until_signal() {
       std::shared_ptr<ServingModel> next = finish_load();
       apply_reload(next, load_error_);
     }
+    expire_members();
     const int64_t now = monotonic_ns();
+    if (announce_now_.exchange(false) && now < next_status) publish_status();
     if (now >= next_status) {
       publish_status();
       next_status += period_ns;
@@ -318,7 +405,9 @@ int Daemon::run_until_signal() {
       continue;
     }
     int64_t wait_ns = next_status - now;
-    if (reloading && wait_ns > 20 * 1000000) wait_ns = 20 * 1000000;  // to notice it finish
+    // Short waits: to notice a reload finish, a joining peer's request for our status
+    // and members timing out.
+    if (wait_ns > 20 * 1000000) wait_ns = 20 * 1000000;
     const int signal = wait_for_signal(wait_ns);
     if (signal == SIGHUP) {
       if (reloading) {
@@ -330,6 +419,11 @@ int Daemon::run_until_signal() {
       reloading = true;
     } else if (signal == SIGINT || signal == SIGTERM) {
       log(std::string(signal_name(signal)) + ": draining");
+      // Out of the group at once: the members take this daemon's share from now on. Its
+      // receive path keeps serving that share for a moment, until they have heard it.
+      const bool has_peers = group_->group_size(monotonic_ns()) > 1;
+      announce(Membership::kLeaving);
+      if (has_peers) std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (reloading) {
         cancel_load_ = true;
         finish_load();
@@ -338,13 +432,14 @@ int Daemon::run_until_signal() {
       shutdown();
       char line[384];
       std::snprintf(line, sizeof(line), "stopped: %lld received, %lld served, %lld rejected, "
-                    "%lld overloaded, %lld dropped; udp: %lld datagrams, %lld messages, %lld other "
+                    "%lld overloaded, %lld dropped, %lld left to other members; udp: %lld datagrams, %lld messages, %lld other "
                     "channels, %lld malformed",
                     static_cast<long long>(stats_.received.load()),
                     static_cast<long long>(stats_.served.load()),
                     static_cast<long long>(stats_.rejected.load()),
                     static_cast<long long>(stats_.overloaded.load()),
                     static_cast<long long>(stats_.dropped_unanswerable.load()),
+                    static_cast<long long>(stats_.not_owner.load()),
                     static_cast<long long>(receive_counts().datagrams),
                     static_cast<long long>(receive_counts().messages),
                     static_cast<long long>(receive_counts().other_channel),

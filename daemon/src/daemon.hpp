@@ -1,6 +1,7 @@
 // daemon.hpp - hgpd assembled: the serving model, an LCM receive thread feeding the
-// bounded queue through RequestIntake, worker threads, the status publisher, reload and
-// drain. The signal loop runs on the caller's thread.
+// bounded queue through RequestIntake (the requests this daemon owns in its group),
+// worker threads, the status publisher and group announcements, reload and drain. The
+// signal loop runs on the caller's thread.
 #pragma once
 
 #include <atomic>
@@ -13,6 +14,7 @@
 
 #include "daemon_options.hpp"
 #include "daemon_stats.hpp"
+#include "group_membership.hpp"
 #include "lcm_reply_sink.hpp"
 #include "lcm_url.hpp"
 #include "model_holder.hpp"
@@ -46,12 +48,18 @@ class Daemon {
   void publish_status();
 
   const DaemonStats& stats() const { return stats_; }
+  int64_t daemon_id() const { return stats_.daemon_id; }
+  const GroupMembership& group() const { return *group_; }
   int64_t recv_buffer_granted() const { return recv_buf_granted_; }
   // What the request receive path saw (datagrams, drops by kind).
   UdpmCounts receive_counts() const { return receiver_ ? receiver_->counts() : UdpmCounts(); }
 
  private:
   void log(const std::string& line) const;
+  // The status as a member in state `membership` would send it.
+  void announce(Membership membership);
+  // Logs members that timed out.
+  void expire_members();
   static int wait_for_signal(int64_t timeout_ns);  // the signal, or -1 after the timeout
   static const char* signal_name(int signal);
   // A load of options.model_path on load_thread_; finish_load joins it and gives the model
@@ -63,6 +71,9 @@ class Daemon {
 
   DaemonOptions options_;
   DaemonStats stats_;
+  std::unique_ptr<GroupMembership> group_;
+  std::atomic<int> membership_{int(Membership::kJoining)};
+  std::atomic<bool> announce_now_{false};  // a joining peer asked for our status
   ModelHolder models_;
   std::unique_ptr<RequestQueue> queue_;
   lcm_t* lcm_ = nullptr;        // requests and status

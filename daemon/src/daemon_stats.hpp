@@ -26,6 +26,8 @@ class DaemonStats {
   std::atomic<int64_t> rejected{0};  // answered bad request / model mismatch / internal error
   std::atomic<int64_t> dropped_unanswerable{0};
   std::atomic<int64_t> publish_failures{0};
+  std::atomic<int64_t> not_owner{0};         // requests another group member owned, dropped
+  std::atomic<int64_t> statuses_ignored{0};  // malformed status messages of other daemons
   std::atomic<int32_t> model_reloads{0};
   std::atomic<int32_t> model_reload_failures{0};
 
@@ -37,6 +39,9 @@ class DaemonStats {
 
   // Percentiles of the latencies recorded since the last call (then starts a new period).
   LatencyPercentiles take_latency_period();
+
+  // Every reply names its daemon (set once, before any thread serves).
+  int64_t daemon_id = 0;
 
   // Response sequence numbers: 1, 2, 3, ... across all threads.
   int64_t next_sequence() { return sequence_.fetch_add(1) + 1; }

@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "group_membership.hpp"
+
 namespace hgpd {
 namespace {
 
@@ -61,6 +63,7 @@ void write_mixture_json(const RolloutResponse& r, std::ostream& out) {
   }
   json doc = {{"request_id", r.request_id},
               {"sequence", r.sequence},
+              {"daemon_id", format_daemon_id(r.daemon_id)},
               {"status", response_status_name(r.status)},
               {"message", r.message},
               {"model_name", r.model_name},

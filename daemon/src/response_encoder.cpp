@@ -41,7 +41,7 @@ size_t max_response_bytes(int32_t n_x, int32_t max_horizon, int32_t max_componen
   const size_t n = size_t(n_x), steps = size_t(max_horizon) + 1;
   const size_t total = steps * size_t(max_components);
   const size_t fixed = 8 + 3 * 8 + 2 + wire_string_bytes(kMaxMessageLength) + 8 +
-                       wire_string_bytes(kMaxModelNameLength) + 2 * 8 + 2 * 4 + 2 * 8 + 3 * 4 + 4;
+                       wire_string_bytes(kMaxModelNameLength) + 2 * 8 + 2 * 4 + 2 * 8 + 3 * 4 + 4 + 8;
   return fixed + 4 * steps + total * (4 + 8 + 8 * n + 8 * (n * (n + 1) / 2));
 }
 
@@ -90,6 +90,7 @@ size_t encode_response(const ResponseHeader& h, const hgp_rollout_result* result
       for (int32_t i = 0; i < n; ++i)
         for (int32_t j = i; j < n; ++j) out.f64(cov[i * n + j]);
     }
+  out.i64(h.daemon_id);
   return out.failed() ? 0 : out.size();
 }
 

@@ -35,6 +35,7 @@ struct ResponseHeader {
   int32_t max_components = 0;
   double mass_pruned = 0;        // hgp_rollout_stats' two masses
   double mass_not_in_table = 0;
+  int64_t daemon_id = 0;         // the answering hgpd (group_membership.hpp)
 };
 
 constexpr size_t kMaxMessageLength = 255;     // longer messages are cut

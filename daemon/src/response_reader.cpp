@@ -57,6 +57,8 @@ bool read_response(const uint8_t* data, size_t size, RolloutResponse* out, std::
   const int32_t n_cov = in.i32();
   if (in.failed() || int64_t(n_cov) != int64_t(n) * (n + 1) / 2) return fail(error, "n_cov");
   if (!in.array(total * uint64_t(n_cov), 8, &off_cov)) return fail(error, "cov");
+  out->daemon_id = in.i64();
+  if (in.failed()) return fail(error, "daemon id");
   if (in.remaining() != 0) return fail(error, "trailing bytes");
 
   int64_t sum = 0;

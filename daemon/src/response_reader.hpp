@@ -23,6 +23,7 @@ struct RolloutResponse {
   int64_t arrived_ns = 0;  // CLOCK_MONOTONIC when RolloutClient had it decoded (not on the wire)
   int32_t mc_samples = 0, max_components = 0;
   double mass_pruned = 0, mass_not_in_table = 0;
+  int64_t daemon_id = 0;  // the hgpd that answered
   int32_t n_x = 0;
   std::vector<int32_t> n_components;  // (n_steps)
   std::vector<int32_t> mode;          // (n_total), step 0's components first

@@ -54,6 +54,19 @@ std::vector<uint8_t> encode_status(const StatusContext& c, DaemonStats* stats) {
     s.cost_seconds_per_step = 0;
     s.cost_calibration_samples = 0;
   }
+  s.daemon_id = stats->daemon_id;
+  s.request_channel = c.request_channel;
+  s.membership = int16_t(c.membership);
+  s.status_period_us = c.status_period_us;
+  const RequestLimits limits = c.model ? c.model->request_limits() : RequestLimits();
+  s.n_x = limits.n_x;
+  s.n_u = limits.n_u;
+  s.max_horizon = limits.max_horizon;
+  s.max_components = limits.max_components;
+  s.max_mc_samples = limits.max_mc_samples;
+  s.group_size = c.group_size;
+  s.not_owner = stats->not_owner.load();
+  s.statuses_ignored = stats->statuses_ignored.load();
   std::vector<uint8_t> bytes(size_t(s.getEncodedSize()));
   s.encode(bytes.data(), 0, int(bytes.size()));
   return bytes;

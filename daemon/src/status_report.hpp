@@ -1,13 +1,16 @@
 // status_report.hpp - the HGP_STATUS message (hgp.daemon_status_t) from the daemon's
-// counters; built once a second on the main thread (allocation is fine there).
+// counters, and the group announcement (group_membership.hpp); built on the main thread
+// every status period and when the group asks (allocation is fine there).
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "daemon_stats.hpp"
 #include "serving_model.hpp"
+#include "status_reader.hpp"
 
 namespace hgpd {
 
@@ -19,6 +22,10 @@ struct StatusContext {
   int queue_depth = 0;
   int64_t recv_buf_requested = 0;
   int64_t recv_buf_granted = 0;
+  std::string request_channel;
+  Membership membership = Membership::kServing;
+  int64_t status_period_us = 1000000;
+  int group_size = 1;
   // More drop counters appended to the reject reasons (the UDP receive path's).
   std::vector<std::pair<const char*, int64_t>> extra_counts;
 };

@@ -30,8 +30,10 @@ long channel_length(const uint8_t* p, size_t available) {
 
 }  // namespace
 
-LcmFrameAssembler::LcmFrameAssembler(const char* channel, size_t max_message_bytes, int slots)
-    : channel_(channel), max_bytes_(max_message_bytes), slots_(size_t(slots > 0 ? slots : 1)) {
+LcmFrameAssembler::LcmFrameAssembler(const char* channel, size_t max_message_bytes, int slots,
+                                     const char* side_channel)
+    : channel_(channel), side_channel_(side_channel), max_bytes_(max_message_bytes),
+      slots_(size_t(slots > 0 ? slots : 1)) {
   for (Slot& s : slots_) {
     s.data.assign(max_bytes_, 0);
     s.have.assign(size_t(kLcmMaxFragments), 0);
@@ -72,13 +74,20 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed(uint64_t source, const uint8_t
     bump(malformed_);
     return Result::kNone;
   }
+  const size_t header = kLcmShortHeaderBytes + size_t(length) + 1;
+  if (!side_channel_.empty() && size_t(length) == side_channel_.size() &&
+      std::memcmp(name, side_channel_.data(), side_channel_.size()) == 0) {
+    *message = datagram + header;
+    *message_size = size - header;
+    if (message_arrival_ns) *message_arrival_ns = arrival_ns;
+    return Result::kSideMessage;
+  }
   if (size_t(length) != channel_.size() || std::memcmp(name, channel_.data(), channel_.size()) != 0) {
     bump(other_channel_);
     return Result::kNone;
   }
   // A short message is handed on whatever its size: it is in the datagram already, and the
   // request validator answers one that is too long.
-  const size_t header = kLcmShortHeaderBytes + size_t(length) + 1;
   *message = datagram + header;
   *message_size = size - header;
   if (message_arrival_ns) *message_arrival_ns = arrival_ns;
@@ -212,8 +221,8 @@ LcmFrameAssembler::Result LcmFrameAssembler::feed_long(uint64_t source, const ui
   return Result::kMessage;
 }
 
-UdpmReceiver::UdpmReceiver(const char* channel, size_t max_message_bytes)
-    : assembler_(channel, max_message_bytes), datagram_(65536) {}
+UdpmReceiver::UdpmReceiver(const char* channel, size_t max_message_bytes, const char* side_channel)
+    : assembler_(channel, max_message_bytes, 8, side_channel), datagram_(65536) {}
 
 UdpmReceiver::~UdpmReceiver() {
   if (fd_ >= 0) close(fd_);
@@ -342,6 +351,8 @@ void UdpmReceiver::run(const std::atomic<bool>& running, Handler* handler, int p
       const LcmFrameAssembler::Result r = assembler_.feed(source, datagram_.data(), size_t(n), &message,
                                                           &size, arrival_ns, &message_arrival_ns);
       if (r == LcmFrameAssembler::Result::kMessage) handler->on_message(message, size, message_arrival_ns);
+      if (r == LcmFrameAssembler::Result::kSideMessage)
+        handler->on_side_message(message, size, message_arrival_ns);
       if (r == LcmFrameAssembler::Result::kOversized)
         handler->on_oversized(message, size, assembler_.oversized_message_bytes(), message_arrival_ns);
       if (!running.load()) break;

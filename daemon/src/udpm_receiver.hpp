@@ -54,15 +54,19 @@ struct UdpmCounts {
 class LcmFrameAssembler {
  public:
   // Messages on `channel`; fragmented ones up to max_message_bytes, `slots` at a time.
-  LcmFrameAssembler(const char* channel, size_t max_message_bytes, int slots = 8);
+  // Short (unfragmented) messages on `side_channel` too, when one is named (the group's
+  // status announcements, which hgpd keeps small).
+  LcmFrameAssembler(const char* channel, size_t max_message_bytes, int slots = 8,
+                    const char* side_channel = "");
 
-  enum class Result { kNone, kMessage, kOversized };
+  enum class Result { kNone, kMessage, kOversized, kSideMessage };
   // One datagram from `source` (sender address and port) that arrived at arrival_ns.
   // kMessage: *message and *size are a complete message on the channel, valid until the
   // next feed(), and *message_arrival_ns the arrival of its earliest datagram. kOversized:
   // a fragmented message on the channel too large to reassemble was dropped; *message and
   // *size are then the start of it that came in its fragment 0 (enough to read who sent it
   // and where to answer) and oversized_message_bytes() the size its header declares.
+  // kSideMessage: *message and *size are a short message on the side channel.
   Result feed(uint64_t source, const uint8_t* datagram, size_t size, const uint8_t** message,
               size_t* message_size, int64_t arrival_ns = 0, int64_t* message_arrival_ns = nullptr);
 
@@ -93,6 +97,7 @@ class LcmFrameAssembler {
   static void bump(std::atomic<int64_t>& c) { c.fetch_add(1, std::memory_order_relaxed); }
 
   std::string channel_;
+  std::string side_channel_;  // empty: none
   size_t max_bytes_;
   std::vector<Slot> slots_;
   uint64_t clock_ = 0;
@@ -119,9 +124,11 @@ class UdpmReceiver {
     // bytes) is what its first fragment carried.
     virtual void on_oversized(const uint8_t* /*start*/, size_t /*start_size*/,
                               size_t /*message_bytes*/, int64_t /*arrival_ns*/) {}
+    // A short message on the side channel.
+    virtual void on_side_message(const uint8_t* /*data*/, size_t /*size*/, int64_t /*arrival_ns*/) {}
   };
 
-  UdpmReceiver(const char* channel, size_t max_message_bytes);
+  UdpmReceiver(const char* channel, size_t max_message_bytes, const char* side_channel = "");
   ~UdpmReceiver();
   UdpmReceiver(const UdpmReceiver&) = delete;
   UdpmReceiver& operator=(const UdpmReceiver&) = delete;

@@ -15,6 +15,7 @@ ResponseHeader header_for(int64_t request_id, ResponseStatus status, const char*
   ResponseHeader h;
   h.request_id = request_id;
   h.sequence = stats->next_sequence();
+  h.daemon_id = stats->daemon_id;
   h.status = status;
   h.message = message;
   if (model) {

@@ -296,6 +296,15 @@ TEST_CASE("the daemon publishes its status on HGP_STATUS", "[.][lcm]") {
   CHECK(status.workers == 2);
   CHECK(status.recv_buf_granted > 0);
   CHECK(status.latency_p50_us > 0);
+  // Its announcement as a group member: alone, serving, on the default channel.
+  CHECK(status.daemon_id == d.daemon->daemon_id());
+  CHECK(status.request_channel == "HGP_ROLLOUT_REQUEST");
+  CHECK(status.membership == hgp::daemon_status_t::MEMBERSHIP_SERVING);
+  CHECK(status.group_size == 1);
+  CHECK(status.not_owner == 0);
+  CHECK(status.n_x == 2);
+  CHECK(status.max_horizon == 20);
+  CHECK(reply.daemon_id == d.daemon->daemon_id());
   bool counted_short = false;
   for (int i = 0; i < status.n_reject_reasons; ++i)
     if (status.reject_reasons[size_t(i)] == "too_short") counted_short = status.reject_counts[size_t(i)] == 1;

@@ -70,6 +70,7 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   h.compute_us = 12;
   h.mass_pruned = 3.5e-7;
   h.mass_not_in_table = 0.25;
+  h.daemon_id = -0x0123456789abcdefLL;
   const std::vector<uint8_t> bytes = encode(h, &fake.result);
   hgpd::RolloutResponse r;
   std::string error;
@@ -81,6 +82,7 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   CHECK(r.model_checksum == 0xdeadbeef);
   CHECK(r.mass_pruned == 3.5e-7);
   CHECK(r.mass_not_in_table == 0.25);
+  CHECK(r.daemon_id == h.daemon_id);
   REQUIRE(r.n_steps() == 3);
   CHECK(r.n_components == std::vector<int32_t>{1, 2, 3});
   size_t c = 0;
@@ -101,6 +103,7 @@ TEST_CASE("a reply reads back bit for bit, covariances expanded from the triangl
   CHECK(generated.mass_pruned == 3.5e-7);
   CHECK(generated.mass_not_in_table == 0.25);
   CHECK(generated.cov[5][5] == fake.covs[size_t(2 * 4 + 2) * 9 + 8]);
+  CHECK(generated.daemon_id == h.daemon_id);
 }
 
 TEST_CASE("an error reply has no mixture and fits the refusal buffer", "[daemon][reply]") {
