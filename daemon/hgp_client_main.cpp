@@ -1,8 +1,13 @@
 // hgp-client - sends one rollout request to hgpd over LCM and prints or writes the
-// predicted mixture. Exit codes: 0 ok or degraded, 1 an error status from hgpd,
-// 2 bad flags or scenario, 3 no reply in time, 4 deadline truncated (mixture written).
+// predicted mixture, or (--status) prints the daemons that announce themselves. Exit
+// codes: 0 ok or degraded, 1 an error status from hgpd, 2 bad flags or scenario, 3 no
+// reply (no status) in time, 4 deadline truncated (mixture written).
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -16,19 +21,24 @@
 #include "request_builder.hpp"
 #include "response_encoder.hpp"
 #include "rollout_client.hpp"
+#include "status_reader.hpp"
 #include "scenario.hpp"
 
 namespace {
 
 const char* kUsage =
     "usage: hgp-client --scenario S.json [options]\n"
+    "       hgp-client --status [--status-channel C] [--lcm-url URL] [--timeout-ms MS]\n"
     "Asks hgpd for one long-term probabilistic rollout of the scenario and prints the\n"
-    "mixture as CSV (or writes --out FILE.csv / FILE.json).\n"
+    "mixture as CSV (or writes --out FILE.csv / FILE.json). --status listens to the\n"
+    "daemons' announcements instead and prints each group, one line per daemon.\n"
     "\n"
     "  --scenario PATH       scenario JSON (x0_mean, x0_cov, horizon, dt, policy) (required)\n"
     "  --lcm-url URL         default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n"
     "  --reply-lcm-url URL   where hgpd publishes replies (default: --lcm-url)\n"
     "  --request-channel C   hgpd --request-channel (default HGP_ROLLOUT_REQUEST)\n"
+    "  --status              print the daemons heard on --status-channel and exit\n"
+    "  --status-channel C    hgpd --status-channel (default HGP_STATUS)\n"
     "  --timeout-ms MS       give up after this long without a reply (default 5000)\n"
     "  --out PATH            write the mixture to PATH: .json for JSON, else CSV\n"
     "  --seed N              random stream of the rollout (default 0)\n"
@@ -40,6 +50,80 @@ const char* kUsage =
     "  --quiet               no summary line on stderr\n"
     "Exit: 0 ok or degraded, 1 error status, 2 bad input, 3 timeout, 4 deadline truncated.\n";
 
+struct StatusListener {
+  std::map<int64_t, hgpd::PeerStatus> members;  // latest status by daemon id
+  int64_t malformed = 0;
+  int64_t longest_period_us = 0;
+  static void on_status(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+    StatusListener* self = static_cast<StatusListener*>(user);
+    hgpd::PeerStatus s;
+    const char* why = "";
+    if (!hgpd::read_status(static_cast<const uint8_t*>(rbuf->data), rbuf->data_size, &s, &why)) {
+      ++self->malformed;
+      return;
+    }
+    self->members[s.daemon_id] = s;
+    self->longest_period_us = std::max(self->longest_period_us, s.status_period_us);
+  }
+};
+
+const char* membership_name(hgpd::Membership m) {
+  return m == hgpd::Membership::kServing ? "serving" : m == hgpd::Membership::kJoining ? "joining" : "leaving";
+}
+
+// Listens until every daemon has had a period and a bit to be heard (after the first
+// status), at most timeout_ms; prints one line per daemon, grouped by request channel.
+int print_group_status(const std::string& url, const std::string& channel, int timeout_ms) {
+  lcm_t* lcm = lcm_create(url.c_str());
+  if (!lcm) {
+    std::fprintf(stderr, "hgp-client: cannot open LCM at %s\n", url.c_str());
+    return 2;
+  }
+  StatusListener listener;
+  lcm_subscription_t* sub = lcm_subscribe(lcm, channel.c_str(), &StatusListener::on_status, &listener);
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point give_up = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  Clock::time_point first = Clock::time_point::max();
+  for (;;) {
+    const Clock::time_point now = Clock::now();
+    if (first == Clock::time_point::max() && !listener.members.empty()) first = now;
+    Clock::time_point end = give_up;
+    if (first != Clock::time_point::max())
+      end = std::min(give_up, first + std::chrono::microseconds(listener.longest_period_us * 11 / 10 + 20000));
+    if (now >= end) break;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - now).count();
+    lcm_handle_timeout(lcm, int(std::max<int64_t>(1, left)));
+  }
+  lcm_unsubscribe(lcm, sub);
+  lcm_destroy(lcm);
+  if (listener.members.empty()) {
+    std::fprintf(stderr, "hgp-client: no hgpd status on %s within %d ms%s\n", channel.c_str(), timeout_ms,
+                 listener.malformed ? " (only statuses of another hgpd version)" : "");
+    return 3;
+  }
+  std::map<std::string, std::vector<const hgpd::PeerStatus*>> groups;
+  for (const auto& [id, s] : listener.members) groups[s.request_channel].push_back(&s);
+  for (const auto& [request_channel, members] : groups) {
+    std::printf("group on %s (status %s): %zu daemons\n", hgp::printable_text(request_channel).c_str(),
+                channel.c_str(), members.size());
+    for (const hgpd::PeerStatus* s : members)
+      std::printf("  daemon %s %s model %s crc32 %08llx n_x %d n_u %d limits horizon %d components %d "
+                  "mc_samples %d; workers %d queue %d/%d; received %lld served %lld not_owner %lld "
+                  "overloaded %lld rejected %lld; sees %d members; p99 %.2f ms; uptime %.1f s\n",
+                  hgpd::format_daemon_id(s->daemon_id).c_str(), membership_name(s->membership),
+                  hgp::printable_text(s->model_name).c_str(), static_cast<unsigned long long>(s->model_checksum),
+                  s->n_x, s->n_u, s->max_horizon, s->max_components, s->max_mc_samples, s->workers,
+                  s->queue_depth, s->queue_capacity, static_cast<long long>(s->received),
+                  static_cast<long long>(s->served), static_cast<long long>(s->not_owner),
+                  static_cast<long long>(s->overloaded), static_cast<long long>(s->rejected), s->group_size,
+                  double(s->latency_p99_us) * 1e-3, double(s->uptime_us) * 1e-6);
+  }
+  if (listener.malformed)
+    std::printf("(%lld status messages of another hgpd version ignored)\n",
+                static_cast<long long>(listener.malformed));
+  return 0;
+}
+
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
@@ -47,13 +131,14 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  hgp::FlagParser flags(argc, argv, {"quiet"});
+  hgp::FlagParser flags(argc, argv, {"quiet", "status"});
   if (flags.help_requested()) {
     std::fputs(kUsage, stdout);
     return 0;
   }
   std::string scenario_path, out_path, url = hgpd::kDefaultLcmUrl, reply_url;
-  std::string request_channel = hgpd::kRequestChannel;
+  std::string request_channel = hgpd::kRequestChannel, status_channel = hgpd::kStatusChannel;
+  bool status = false;
   int32_t timeout_ms = 5000, deadline_ms = 0;
   bool quiet = false;
   hgpd::RequestOptions options;
@@ -61,6 +146,7 @@ int main(int argc, char** argv) {
   const bool ok = flags.get_string("scenario", &scenario_path) && flags.get_string("lcm-url", &url) &&
                   flags.get_string("reply-lcm-url", &reply_url) &&
                   flags.get_string("request-channel", &request_channel) &&
+                  flags.get_string("status-channel", &status_channel) && flags.get_switch("status", &status) &&
                   flags.get_int("timeout-ms", 1, 3600000, &timeout_ms) &&
                   flags.get_string("out", &out_path) &&
                   flags.get_int("seed", INT64_MIN, INT64_MAX, &seed) &&
@@ -73,6 +159,20 @@ int main(int argc, char** argv) {
   if (!ok) {
     std::fprintf(stderr, "hgp-client: %s\n", flags.error().c_str());
     return 2;
+  }
+  if (!hgpd::is_valid_channel_name(status_channel.data(), status_channel.size())) {
+    std::fprintf(stderr, "hgp-client: --status-channel '%s' must be 1..63 printable bytes "
+                 "without spaces\n", hgp::printable_text(status_channel).c_str());
+    return 2;
+  }
+  if (status) {
+    std::string url_error;
+    hgpd::UdpmUrl parsed;
+    if (!hgpd::parse_udpm_url(url, &parsed, &url_error)) {
+      std::fprintf(stderr, "hgp-client: %s\n", url_error.c_str());
+      return 2;
+    }
+    return print_group_status(url, status_channel, timeout_ms);
   }
   if (scenario_path.empty()) {
     std::fprintf(stderr, "hgp-client: --scenario is required (see --help)\n");
