@@ -62,6 +62,7 @@ void RolloutClient::on_reply(const lcm_recv_buf_t* rbuf, const char*, void* user
     return;
   }
   response.arrived_ns = monotonic_ns();
+  ++self->decoded_;
   const int64_t id = response.request_id;
   self->received_[id] = std::move(response);
 }

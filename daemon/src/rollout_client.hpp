@@ -47,6 +47,9 @@ class RolloutClient {
   // The same with a microsecond timeout, for callers that must act at a precise time.
   void poll_us(int64_t timeout_us);
   int64_t malformed_replies() const { return malformed_; }
+  // Every well-formed reply decoded, duplicates included (received() keeps the last one
+  // per id): minus the distinct ids answered, what a group of daemons answered twice.
+  int64_t replies_decoded() const { return decoded_; }
 
  private:
   static void on_reply(const lcm_recv_buf_t* rbuf, const char* channel, void* user);
@@ -59,6 +62,7 @@ class RolloutClient {
   int64_t next_id_ = 0;
   int64_t recv_buf_granted_ = -1;
   int64_t malformed_ = 0;
+  int64_t decoded_ = 0;
   std::string last_error_;
   std::map<int64_t, RolloutResponse> received_;
 };

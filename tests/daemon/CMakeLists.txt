@@ -40,6 +40,12 @@ endforeach()
 # 2,484 went unanswered (CI, 2026-12-12; most likely a starved receiver's buffer
 # overflowing); alone it passed 3 of 3. So it runs alone.
 set_tests_properties(daemon_fault_burst_netns PROPERTIES RUN_SERIAL TRUE)
+# Issue 21: three daemons share one request channel; a kill, a join (group tool + script).
+add_executable(hgpd_group_tool hgpd_group_tool.cpp)
+target_link_libraries(hgpd_group_tool PRIVATE hgpd_client_io)
+add_test(NAME daemon_group_netns
+         COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_group.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_group_tool>")
+set_tests_properties(daemon_group_netns PROPERTIES TIMEOUT 120)
 # Under ASan + UBSan (build-asan) the LCM end-to-end tests run ~10x slower (1 MB replies
 # encoded and checked under instrumentation: ~100 s on a busy 2-core machine): same tests,
 # a longer limit.

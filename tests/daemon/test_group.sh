@@ -1,0 +1,86 @@
+#!/bin/sh
+# Issue 21: several hgpd on one request channel answer each request once. Three daemons
+# (status period 200 ms, so a silent member is out after 600 ms) get 1,000 requests at
+# 500 Hz: each answered exactly once, all three take a share. Then one is SIGKILLed
+# mid-run: the requests lost are bounded by the timeout times the rate, and every request
+# sent a timeout (plus a margin) after the kill is answered once. Then a fourth daemon
+# joins and takes a share, every request still answered once.
+# usage: test_group.sh BIN_DIR FIXTURE_PROGRAM GROUP_TOOL  (inside a private network namespace)
+set -eu
+BIN=$1 FIXTURE=$2 TOOL=$3
+URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+T=$(mktemp -d)
+PIDS=
+cleanup() { for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$T"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; for f in "$T"/d*.log; do sed "s|^|  $(basename "$f"): |" "$f"; done; exit 1; }
+pass() { echo "ok: $*"; }
+[ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
+"$FIXTURE" "$T/model.hgp" "$T/scenario.json" 1
+
+# Starts daemon $1 (log $T/d$1.log) and waits up to 10 s for "serving on".
+start_daemon() {
+  "$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --status-period 0.2 2>"$T/d$1.log" &
+  eval "PID$1=$!"; PIDS="$PIDS $!"
+  i=0
+  while ! grep -q "serving on" "$T/d$1.log"; do
+    i=$((i + 1)); [ $i -gt 200 ] && fail "daemon $1 did not start"; sleep 0.05
+  done
+}
+id_of() { sed -n 's/^hgpd: daemon id \([0-9a-f]*\)$/\1/p' "$T/d$1.log"; }
+# Runs the tool; its key=value lines go to $T/$1.out.
+traffic() { out=$1; shift; "$TOOL" "$URL" "$T/scenario.json" "$@" >"$T/$out.out" || fail "group tool: $out"; }
+get() { sed -n "s/^$2=//p" "$T/$1.out"; }
+share() { v=$(get "$1" "share.$2"); echo "${v:-0}"; }
+
+start_daemon 1; start_daemon 2; start_daemon 3
+# Every member has heard the others (each logs "3 members" once the last one joined).
+i=0
+until [ "$(grep -l '3 members serve this model' "$T"/d1.log "$T"/d2.log "$T"/d3.log | wc -l)" -eq 3 ]; do
+  i=$((i + 1)); [ $i -gt 100 ] && fail "the three daemons do not see each other"; sleep 0.05
+done
+"$BIN/hgp-client" --status --lcm-url "$URL" --timeout-ms 2000 >"$T/status.txt" || fail "hgp-client --status"
+[ "$(grep -c ' serving model ' "$T/status.txt")" -eq 3 ] || fail "hgp-client --status: $(cat "$T/status.txt")"
+grep -q "group on HGP_ROLLOUT_REQUEST (status HGP_STATUS): 3 daemons" "$T/status.txt" || fail "status header"
+pass "hgp-client --status lists the 3 members"
+
+traffic stable 1000 500
+[ "$(get stable answered)" -eq 1000 ] || fail "stable: $(cat "$T/stable.out")"
+[ "$(get stable duplicates)" -eq 0 ] || fail "stable: duplicates: $(cat "$T/stable.out")"
+[ "$(get stable daemons)" -eq 3 ] || fail "stable: not all three answered: $(cat "$T/stable.out")"
+for d in 1 2 3; do
+  [ "$(share stable "$(id_of $d)")" -ge 150 ] || fail "stable: daemon $d's share: $(cat "$T/stable.out")"
+done
+pass "stable: 1000 requests, each answered once, shares $(share stable "$(id_of 1)") $(share stable "$(id_of 2)") $(share stable "$(id_of 3)")"
+
+# SIGKILL daemon 1 just before request 300 (0.6 s into the run).
+traffic kill 1000 500 "$PID1" 300
+wait "$PID1" 2>/dev/null || true
+lost=$(get kill lost_after_kill); last=$(get kill last_lost_after_kill)
+# Timeout 600 ms x 500 Hz = 300 requests can go to the dead member before it is out.
+[ "$lost" -le 300 ] || fail "kill: $lost lost, more than timeout x rate = 300: $(cat "$T/kill.out")"
+# From 600 ms + 200 ms of margin after the kill, every request is answered.
+[ "$last" -lt 700 ] || fail "kill: request $last (sent $(( (last - 300) * 2 )) ms after the kill) lost: $(cat "$T/kill.out")"
+[ "$(get kill lost)" -eq "$lost" ] || fail "kill: requests lost before the kill: $(cat "$T/kill.out")"
+[ "$(get kill duplicates)" -eq 0 ] || fail "kill: duplicates: $(cat "$T/kill.out")"
+[ "$(share kill "$(id_of 1)")" -le 300 ] || fail "kill: the dead daemon answered after its death"
+grep -q "group: daemon $(id_of 1) timed out" "$T/d2.log" || fail "daemon 2 did not log the timeout"
+pass "kill: $lost of 1000 lost (bound 300), the last sent $(( (last - 300) * 2 )) ms after the kill; no duplicates"
+
+traffic after_kill 1000 500
+[ "$(get after_kill answered)" -eq 1000 ] || fail "after the kill: $(cat "$T/after_kill.out")"
+[ "$(get after_kill duplicates)" -eq 0 ] || fail "after the kill: duplicates: $(cat "$T/after_kill.out")"
+[ "$(get after_kill daemons)" -eq 2 ] || fail "after the kill: $(cat "$T/after_kill.out")"
+pass "after the kill: 1000 requests, each answered once by the two left"
+
+start_daemon 4
+traffic joined 1000 500
+[ "$(get joined answered)" -eq 1000 ] || fail "joined: $(cat "$T/joined.out")"
+[ "$(get joined duplicates)" -eq 0 ] || fail "joined: duplicates: $(cat "$T/joined.out")"
+[ "$(share joined "$(id_of 4)")" -ge 150 ] || fail "joined: daemon 4's share: $(cat "$T/joined.out")"
+pass "a fourth daemon joined: share $(share joined "$(id_of 4)") of 1000, each answered once"
+
+for p in $PID2 $PID3 $PID4; do kill -TERM "$p"; done
+for p in $PID2 $PID3 $PID4; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
+PIDS=
+echo "test_group: all passed"
