@@ -15,6 +15,13 @@
 // After the run every client waits --grace-ms for outstanding replies; what never came
 // is "lost". A deadline miss is a reply later than the request's deadline or with status
 // deadline-truncated; degraded and refused (overloaded) are counted from the status.
+//
+// --daemons N starts N hgpd on the same request channel (a group, daemon/README.md
+// "Running several daemons") and reports each one's share of the replies and the
+// duplicates (replies beyond the first for a request); --kill-at-ms T SIGKILLs the first
+// daemon T ms into the run and reports the requests lost after it and when the last of
+// them was sent (the recovery time). The ownership decision each daemon makes per
+// request is timed in-process, apart from LCM.
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
@@ -36,12 +43,14 @@
 #include <vector>
 
 #include "clock.hpp"
+#include "group_membership.hpp"
 #include "output_file.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
 #include "stall_probe.hpp"
 #include "thread_placement.hpp"
+#include "wire.hpp"
 
 namespace hgp_bench {
 
@@ -55,6 +64,9 @@ struct DaemonBenchOptions {
   int grace_ms = 2000, pid = 0, horizon = 0;
   bool pin = false;
   int realtime_priority = 0;  // hgpd --realtime-priority (0 = normal scheduling)
+  int daemons = 1;            // hgpd processes in the group
+  int kill_at_ms = 0;         // SIGKILL the first daemon this far into the run (0 = never)
+  int status_period_ms = 1000;  // hgpd --status-period
 };
 
 // A served reply past its deadline, split into what hgpd measured (queue, compute) and
@@ -76,6 +88,9 @@ struct ClientResult {
   long late = 0, malformed = 0, send_failures = 0, unknown_ids = 0;
   long paced = 0;  // served replies whose rollout made its later steps cheaper to keep pace
   std::vector<double> paced_from;  // the step each of them began at
+  long duplicates = 0;                 // replies beyond the first for a request
+  std::map<int64_t, long> share;       // replies by daemon id
+  std::vector<int64_t> lost_sent_ns;   // send times of the requests never answered
   std::string error;
 };
 
@@ -191,6 +206,7 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
                        std::to_string(it->second.max_components) + " components" +
                        (centre ? ", centre variance" : "")];
         }
+        ++out->share[it->second.daemon_id];
         if (st == S::kOk) ++out->ok;
         else if (st == S::kDegraded) ++out->degraded;
         else if (st == S::kDeadlineTruncated) ++out->truncated;
@@ -240,6 +256,40 @@ void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int 
     collect();
   }
   out->malformed = client.malformed_replies();
+  out->duplicates = long(client.replies_decoded()) - out->received;
+  for (const auto& [id, sent_ns] : pending) out->lost_sent_ns.push_back(sent_ns);
+}
+
+// Nanoseconds per ownership decision (peek the id, rendezvous over the live set), as a
+// daemon's receive thread makes it for every request, with `members` in the group.
+double time_ownership_decision(int members) {
+  const int64_t heard_ns = hgpd::monotonic_ns();
+  hgpd::GroupMembership group(1, hgpd::kRequestChannel);
+  group.set_model(7);
+  group.set_serving(true);
+  for (int m = 2; m <= members; ++m) {
+    hgpd::PeerStatus s;
+    s.daemon_id = int64_t(m) * 0x9e3779b97f4a7c15LL;
+    s.model_checksum = 7;
+    std::strcpy(s.request_channel, hgpd::kRequestChannel);
+    s.status_period_us = 1000000;
+    group.on_status(s, heard_ns);
+  }
+  hgp::rollout_request_t request;
+  request.reply_channel = "R";
+  request.n_x = request.n_u = request.horizon = request.policy_steps = request.n_u_bounds = 0;
+  std::vector<uint8_t> bytes(size_t(request.getEncodedSize()));
+  request.encode(bytes.data(), 0, int(bytes.size()));
+  const int n = 2000000;
+  long owned = 0;
+  const int64_t t0 = hgpd::monotonic_ns();
+  for (int i = 0; i < n; ++i) {
+    hgpd::store_be64(bytes.data() + 16, uint64_t(i));  // the request id
+    owned += group.owns_message(bytes.data(), bytes.size(), t0) ? 1 : 0;
+  }
+  const double ns = double(hgpd::monotonic_ns() - t0) / n;
+  if (owned == 0 || owned == n) return NAN;  // the decision did not split the ids
+  return ns;
 }
 
 std::string self_path() {
@@ -272,6 +322,9 @@ const char* kUsage =
     "  0..W-1, worker i on core i, client i on core n-1-i mod n)\n"
     "  --realtime-priority P (1..47: hgpd --realtime-priority P, the clients at SCHED_FIFO\n"
     "  P + 2; the stall probe runs at 50)\n"
+    "  --daemons N (1: hgpd processes sharing the request channel; shares, duplicates)\n"
+    "  --kill-at-ms T (0: SIGKILL the first daemon T ms into the run; lost, recovery)\n"
+    "  --status-period-ms P (1000, hgpd --status-period: a member is out after 3 P)\n"
     "  --hgpd PATH (default: next to hgp-bench)\n"
     "  --lcm-url URL (connect to a running hgpd; --pid P to sample its CPU/RSS)\n"
     "  --json OUT (one JSON object with every figure)\n";
@@ -315,6 +368,9 @@ bool parse(int argc, char** argv, DaemonBenchOptions* o, std::string* error) {
     else if (a == "--grace-ms") ok = number(&o->grace_ms, 0, 600000);
     else if (a == "--pid") ok = number(&o->pid, 1, 1 << 30);
     else if (a == "--realtime-priority") ok = number(&o->realtime_priority, 0, 47);
+    else if (a == "--daemons") ok = number(&o->daemons, 1, 16);
+    else if (a == "--kill-at-ms") ok = number(&o->kill_at_ms, 0, 3600000);
+    else if (a == "--status-period-ms") ok = number(&o->status_period_ms, 10, 3600000);
     else if (a == "--pin") o->pin = true;
     else if (a == "--in-namespace") {
     } else {
@@ -325,6 +381,14 @@ bool parse(int argc, char** argv, DaemonBenchOptions* o, std::string* error) {
   }
   if (o->scenario.empty()) {
     *error = "--scenario is required";
+    return false;
+  }
+  if (o->daemons > 1 && !o->lcm_url.empty()) {
+    *error = "--daemons starts its own group: not with --lcm-url";
+    return false;
+  }
+  if (o->kill_at_ms > 0 && o->daemons < 2) {
+    *error = "--kill-at-ms needs --daemons 2 or more (someone must take over)";
     return false;
   }
   if (o->lcm_url.empty() && o->model.empty()) {
@@ -372,67 +436,99 @@ int bench_daemon(int argc, char** argv) {
     return 2;
   }
   const int n_cpu = int(std::max(1u, std::thread::hardware_concurrency()));
-  pid_t daemon_pid = o.pid;
+  std::vector<pid_t> daemon_pids;
+  if (o.pid > 0) daemon_pids.push_back(o.pid);
+  std::vector<std::string> log_paths;
+  std::vector<int64_t> daemon_ids;  // from each log's "daemon id" line
   std::string cost_model_line;  // from hgpd's log when the bench starts it
-  char log_path[] = "/tmp/hgp-bench-hgpd-XXXXXX";
+  auto stop_daemons = [&]() {
+    if (!start_daemon) return;
+    for (pid_t p : daemon_pids) kill(p, SIGTERM);
+    for (pid_t p : daemon_pids) {
+      int status = 0;
+      waitpid(p, &status, 0);
+    }
+    for (const std::string& path : log_paths) unlink(path.c_str());
+  };
   if (start_daemon) {
     o.lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
     if (o.hgpd.empty()) {
       std::string self = self_path();
       o.hgpd = self.substr(0, self.rfind('/') + 1) + "hgpd";
     }
-    const int log_fd = mkstemp(log_path);
-    if (log_fd < 0) {
-      std::fprintf(stderr, "hgp-bench daemon: cannot make a log file\n");
-      return 1;
-    }
     const std::string workers = std::to_string(o.workers);
     const std::string deadline = std::to_string(o.deadline_ms);
     const std::string priority = std::to_string(o.realtime_priority);
-    daemon_pid = fork();
-    if (daemon_pid == 0) {
-      if (o.pin) {
-        cpu_set_t set;
-        CPU_ZERO(&set);
-        for (int w = 0; w < o.workers; ++w) CPU_SET(w % n_cpu, &set);
-        sched_setaffinity(0, sizeof(set), &set);
-      }
-      dup2(log_fd, 2);
-      std::vector<const char*> args = {o.hgpd.c_str(), "--model", o.model.c_str(), "--lcm-url", o.lcm_url.c_str(),
-                                       "--workers", workers.c_str(), "--deadline-ms", deadline.c_str()};
-      if (o.pin) args.push_back("--pin-workers");
-      if (o.realtime_priority > 0) {
-        args.push_back("--realtime-priority");
-        args.push_back(priority.c_str());
-      }
-      args.push_back(nullptr);
-      execv(o.hgpd.c_str(), const_cast<char* const*>(args.data()));
-      std::fprintf(stderr, "exec %s failed\n", o.hgpd.c_str());
-      _exit(127);
-    }
-    close(log_fd);
-    // Wait up to 60 s for "serving on" in the daemon's log (model load included).
-    bool ready = false;
-    for (int i = 0; i < 1200 && !ready; ++i) {
-      std::ifstream f(log_path);
-      std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-      ready = text.find("serving on") != std::string::npos;
-      // hgpd's calibration, for the report: every admission decision starts from it.
-      const size_t at = text.find("cost model: ");
-      if (ready && at != std::string::npos) cost_model_line = text.substr(at, text.find('\n', at) - at);
-      int status = 0;
-      if (!ready && waitpid(daemon_pid, &status, WNOHANG) == daemon_pid) {
-        std::fprintf(stderr, "hgp-bench daemon: hgpd exited early:\n%s", text.c_str());
+    char period[32];
+    std::snprintf(period, sizeof(period), "%g", o.status_period_ms / 1000.0);
+    for (int d = 0; d < o.daemons; ++d) {
+      char log_path[] = "/tmp/hgp-bench-hgpd-XXXXXX";
+      const int log_fd = mkstemp(log_path);
+      if (log_fd < 0) {
+        std::fprintf(stderr, "hgp-bench daemon: cannot make a log file\n");
+        stop_daemons();
         return 1;
       }
-      if (!ready) usleep(50000);
-    }
-    if (!ready) {
-      std::fprintf(stderr, "hgp-bench daemon: hgpd did not start (log %s)\n", log_path);
-      kill(daemon_pid, SIGTERM);
-      return 1;
+      log_paths.push_back(log_path);
+      const pid_t pid = fork();
+      if (pid == 0) {
+        if (o.pin) {
+          cpu_set_t set;
+          CPU_ZERO(&set);
+          for (int w = 0; w < o.workers; ++w) CPU_SET(w % n_cpu, &set);
+          sched_setaffinity(0, sizeof(set), &set);
+        }
+        dup2(log_fd, 2);
+        std::vector<const char*> args = {o.hgpd.c_str(), "--model", o.model.c_str(), "--lcm-url", o.lcm_url.c_str(),
+                                         "--workers", workers.c_str(), "--deadline-ms", deadline.c_str(),
+                                         "--status-period", period};
+        if (o.pin) args.push_back("--pin-workers");
+        if (o.realtime_priority > 0) {
+          args.push_back("--realtime-priority");
+          args.push_back(priority.c_str());
+        }
+        args.push_back(nullptr);
+        execv(o.hgpd.c_str(), const_cast<char* const*>(args.data()));
+        std::fprintf(stderr, "exec %s failed\n", o.hgpd.c_str());
+        _exit(127);
+      }
+      close(log_fd);
+      daemon_pids.push_back(pid);
+      // Wait up to 60 s for "serving on" in the daemon's log (model load included); one
+      // daemon at a time, so each joins a group that is already serving.
+      bool ready = false;
+      for (int i = 0; i < 1200 && !ready; ++i) {
+        std::ifstream f(log_paths.back());
+        std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+        ready = text.find("serving on") != std::string::npos;
+        // hgpd's calibration, for the report: every admission decision starts from it.
+        const size_t at = text.find("cost model: ");
+        if (ready && at != std::string::npos && cost_model_line.empty())
+          cost_model_line = text.substr(at, text.find('\n', at) - at);
+        const size_t id_at = text.find("daemon id ");
+        if (ready && id_at != std::string::npos)
+          daemon_ids.push_back(int64_t(std::strtoull(text.c_str() + id_at + 10, nullptr, 16)));
+        int status = 0;
+        if (!ready && waitpid(pid, &status, WNOHANG) == pid) {
+          std::fprintf(stderr, "hgp-bench daemon: hgpd exited early:\n%s", text.c_str());
+          daemon_pids.pop_back();
+          stop_daemons();
+          return 1;
+        }
+        if (!ready) usleep(50000);
+      }
+      if (!ready) {
+        std::fprintf(stderr, "hgp-bench daemon: hgpd did not start (log %s)\n", log_paths.back().c_str());
+        stop_daemons();
+        return 1;
+      }
     }
   }
+  auto sample_daemons = [&]() {
+    std::vector<ProcSample> v;
+    for (pid_t p : daemon_pids) v.push_back(sample_process(p));
+    return v;
+  };
   // Warm-up: one request per client slot, not counted.
   {
     hgpd::RolloutClient warm;
@@ -446,13 +542,13 @@ int bench_daemon(int argc, char** argv) {
         hgpd::RolloutResponse response;
         if (!warm.call(&request, 5000, &response, &error)) {
           std::fprintf(stderr, "hgp-bench daemon: warm-up request: %s\n", error.c_str());
-          if (start_daemon) kill(daemon_pid, SIGTERM);
+          stop_daemons();
           return 1;
         }
       }
     }
   }
-  const ProcSample before = sample_process(daemon_pid);
+  const std::vector<ProcSample> befores = sample_daemons();
   const ProcSample clients_before = sample_process(getpid());
   std::vector<ClientResult> results(o.clients);
   std::vector<std::thread> threads;
@@ -461,16 +557,34 @@ int bench_daemon(int argc, char** argv) {
   probe.start();
   for (int c = 0; c < o.clients; ++c)
     threads.emplace_back(run_client, std::cref(o), std::cref(scenario), c, start, &results[c]);
+  int64_t kill_ns = 0;
+  if (o.kill_at_ms > 0 && start_daemon) {
+    std::this_thread::sleep_until(start + std::chrono::milliseconds(o.kill_at_ms));
+    kill_ns = hgpd::monotonic_ns();
+    kill(daemon_pids[0], SIGKILL);
+  }
   for (auto& t : threads) t.join();
   probe.stop();
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  const ProcSample after = sample_process(daemon_pid);
+  const std::vector<ProcSample> afters = sample_daemons();
+  // Summed over the daemons alive at both ends (a killed one has no figure after).
+  ProcSample before, after;
+  for (size_t d = 0; d < afters.size(); ++d) {
+    if (afters[d].cpu_s < 0 || befores[d].cpu_s < 0) continue;
+    before.cpu_s = std::max(0.0, before.cpu_s) + befores[d].cpu_s;
+    after.cpu_s = std::max(0.0, after.cpu_s) + afters[d].cpu_s;
+    before.rss_kb = std::max(0L, before.rss_kb) + befores[d].rss_kb;
+    after.rss_kb = std::max(0L, after.rss_kb) + afters[d].rss_kb;
+    after.hwm_kb = std::max(0L, after.hwm_kb) + afters[d].hwm_kb;
+  }
   const ProcSample clients_after = sample_process(getpid());
   if (start_daemon) {
-    kill(daemon_pid, SIGTERM);
-    int status = 0;
-    waitpid(daemon_pid, &status, 0);
-    unlink(log_path);
+    if (kill_ns > 0) {
+      int status = 0;
+      waitpid(daemon_pids[0], &status, 0);
+      daemon_pids.erase(daemon_pids.begin());
+    }
+    stop_daemons();
   }
 
   ClientResult total;
@@ -498,6 +612,9 @@ int bench_daemon(int argc, char** argv) {
     total.malformed += r.malformed;
     total.send_failures += r.send_failures;
     total.unknown_ids += r.unknown_ids;
+    total.duplicates += r.duplicates;
+    for (const auto& [id, n] : r.share) total.share[id] += n;
+    total.lost_sent_ns.insert(total.lost_sent_ns.end(), r.lost_sent_ns.begin(), r.lost_sent_ns.end());
   }
   // Latency percentiles over served replies; refusals (fast by design) apart.
   const double p50 = percentile(total.latency_ms, 0.5), p99 = percentile(total.latency_ms, 0.99),
@@ -508,10 +625,45 @@ int bench_daemon(int argc, char** argv) {
   if (getloadavg(load, 3) < 0) load[0] = NAN;
   const std::string realtime =
       o.realtime_priority > 0 ? ", SCHED_FIFO " + std::to_string(o.realtime_priority) : std::string();
-  std::printf("daemon bench: %d clients x %d Hz for %d s, deadline %d ms, %d workers%s%s, hgpd %s\n", o.clients,
+  std::printf("daemon bench: %d clients x %d Hz for %d s, deadline %d ms, %d workers%s%s, %s%s\n", o.clients,
               o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? ", pinned" : "", realtime.c_str(),
+              o.daemons > 1 ? (std::to_string(o.daemons) + " hgpd ").c_str() : "hgpd ",
               start_daemon ? "started in a private netns" : o.lcm_url.c_str());
   if (!cost_model_line.empty()) std::printf("hgpd %s\n", cost_model_line.c_str());
+  // The group: shares, duplicates, and what a kill cost.
+  long lost_after_kill = 0;
+  double recovery_ms = NAN;
+  if (kill_ns > 0)
+    for (int64_t sent_ns : total.lost_sent_ns)
+      if (sent_ns >= kill_ns) {
+        ++lost_after_kill;
+        const double ms = double(sent_ns - kill_ns) * 1e-6;
+        recovery_ms = std::isnan(recovery_ms) ? ms : std::max(recovery_ms, ms);
+      }
+  const double decision_ns = time_ownership_decision(o.daemons > 1 ? o.daemons : 3);
+  const double decision16_ns = time_ownership_decision(16);
+  std::string shares;
+  for (size_t d = 0; d < daemon_ids.size(); ++d) {
+    const auto found = total.share.find(daemon_ids[d]);
+    shares += (d ? ", " : "") + std::string("#") + std::to_string(d) + " " + hgpd::format_daemon_id(daemon_ids[d]) +
+              ": " + std::to_string(found == total.share.end() ? 0 : found->second);
+  }
+  if (o.daemons > 1) {
+    std::printf("group: %d daemons, status period %d ms (a member is out after %d ms); replies by daemon: %s; "
+                "duplicates %ld\n", o.daemons, o.status_period_ms, 3 * o.status_period_ms, shares.c_str(),
+                total.duplicates);
+    if (kill_ns > 0) {
+      std::printf("kill: #0 SIGKILLed %d ms into the run; lost after it %ld, before it %ld; ", o.kill_at_ms,
+                  lost_after_kill, long(total.lost_sent_ns.size()) - lost_after_kill);
+      if (lost_after_kill > 0)
+        std::printf("recovery: the last lost request was sent %.0f ms after the kill (%.2f status periods)\n",
+                    recovery_ms, recovery_ms / o.status_period_ms);
+      else
+        std::printf("recovery: nothing was lost\n");
+    }
+  }
+  std::printf("group logic per request (in-process: peek the id, rendezvous over the live set): %.1f ns with %d "
+              "members, %.1f ns with 16\n", decision_ns, o.daemons > 1 ? o.daemons : 3, decision16_ns);
   std::printf("requests: sent %ld, replies %ld (ok %ld, degraded %ld, truncated %ld, refused %ld, errors %ld), "
               "lost %ld, send failures %ld, malformed %ld, unknown ids %ld\n",
               total.sent, total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors,
@@ -581,12 +733,14 @@ int bench_daemon(int argc, char** argv) {
                    "\"errors\":%ld,\"lost\":%ld,\"deadline_misses\":%ld,\"p50_ms\":%s,\"p99_ms\":%s,"
                    "\"p999_ms\":%s,\"max_ms\":%s,\"daemon_cpu_s\":%.3f,\"wall_s\":%.3f,\"rss_before_kb\":%ld,"
                    "\"rss_after_kb\":%ld,\"rss_peak_kb\":%ld,\"load1\":%.2f,\"refusal_p99_ms\":%s,"
+                   "\"daemons\":%d,\"duplicates\":%ld,\"lost_after_kill\":%ld,\"recovery_ms\":%s,\"group_decision_ns\":%s,"
                    "\"machine_stalls\":%zu,\"longest_stall_ms\":%.3f,\"misses_during_stalls\":%ld,\"outside_p50_ms\":%s,\"outside_p99_ms\":%s,\"outside_max_ms\":%s,\"paced\":%ld,\"paced_from_p50\":%s,\"clients_cpu_s\":%.3f,\"served_with\":{%s}}\n",
                    o.clients, o.rate, o.duration, o.deadline_ms, o.workers, o.pin ? "true" : "false", o.realtime_priority, total.sent,
                    total.received, total.ok, total.degraded, total.truncated, total.refused, total.errors, lost,
                    total.late, json_number(p50).c_str(), json_number(p99).c_str(), json_number(p999).c_str(),
                    json_number(pmax).c_str(), cpu, wall, before.rss_kb, after.rss_kb, after.hwm_kb, load[0],
-                   json_number(refusal_p99).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
+                   json_number(refusal_p99).c_str(), o.daemons, total.duplicates, lost_after_kill,
+                   json_number(recovery_ms).c_str(), json_number(decision_ns).c_str(), probe.stalls().size(), probe.max_ms(), misses_in_stalls,
                    json_number(outside_p50).c_str(),
                    json_number(outside_p99).c_str(), json_number(outside_max).c_str(), total.paced,
                    json_number(paced_p50).c_str(),
