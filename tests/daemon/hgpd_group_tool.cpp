@@ -4,6 +4,8 @@
 // SIGKILLs that process just before request KILL_AT. Run it only inside a private network
 // namespace (the URL must have ttl=0).
 //   hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT]
+//   hgpd_group_tool junk-status URL   malformed messages on HGP_STATUS (each member must
+//                                     count and ignore them)
 // Prints key=value lines (sent, answered, duplicates, lost, lost_after_kill,
 // last_lost_after_kill, daemons, share.<id>); the script checks them. Exit 0, or 2 on bad
 // usage or when no daemon answers the warm-up.
@@ -16,23 +18,63 @@
 #include <string>
 #include <vector>
 
+#include <random>
+
+#include <lcm/lcm.h>
+
+#include "channels.hpp"
 #include "clock.hpp"
 #include "group_membership.hpp"
 #include "lcm_url.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
+#include "status_report.hpp"
 
 namespace {
 
 int usage() {
-  std::fprintf(stderr, "usage: hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT]\n");
+  std::fprintf(stderr, "usage: hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT] |\n"
+                       "       hgpd_group_tool junk-status URL\n");
   return 2;
+}
+
+// Statuses no member may act on: too short, the fingerprint alone, a real status cut in
+// half, the fingerprint then random bytes, a membership outside the constants.
+int junk_status(const std::string& url) {
+  lcm_t* lcm = lcm_create(url.c_str());
+  if (!lcm) return 2;
+  hgpd::DaemonStats stats;
+  stats.daemon_id = 0x5eed;
+  hgpd::StatusContext c;
+  c.request_channel = hgpd::kRequestChannel;
+  const std::vector<uint8_t> real = hgpd::encode_status(c, &stats);
+  std::vector<std::vector<uint8_t>> junk = {{1, 2, 3}, std::vector<uint8_t>(real.begin(), real.begin() + 8),
+                                            std::vector<uint8_t>(real.begin(), real.begin() + long(real.size() / 2))};
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 20; ++i) {
+    std::vector<uint8_t> r(real.begin(), real.begin() + 8);
+    for (int k = 0; k < 200; ++k) r.push_back(uint8_t(rng()));
+    junk.push_back(r);
+  }
+  std::vector<uint8_t> membership = real;
+  membership[real.size() - (2 + 8 + 6 * 4 + 2 * 8) + 1] = 9;
+  junk.push_back(membership);
+  for (const auto& j : junk) lcm_publish(lcm, hgpd::kStatusChannel, j.data(), unsigned(j.size()));
+  lcm_destroy(lcm);
+  std::printf("junk_statuses=%zu\n", junk.size());
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "junk-status") {
+    hgpd::UdpmUrl parsed;
+    std::string error;
+    if (!hgpd::parse_udpm_url(argv[2], &parsed, &error) || parsed.ttl != 0) return usage();
+    return junk_status(argv[2]);
+  }
   if (argc != 5 && argc != 7) return usage();
   const std::string url = argv[1];
   const long count = std::atol(argv[3]), rate = std::atol(argv[4]);

@@ -44,6 +44,7 @@ done
 grep -q "group on HGP_ROLLOUT_REQUEST (status HGP_STATUS): 3 daemons" "$T/status.txt" || fail "status header"
 pass "hgp-client --status lists the 3 members"
 
+"$TOOL" junk-status "$URL" >/dev/null || fail "junk-status"
 traffic stable 1000 500
 [ "$(get stable answered)" -eq 1000 ] || fail "stable: $(cat "$T/stable.out")"
 [ "$(get stable duplicates)" -eq 0 ] || fail "stable: duplicates: $(cat "$T/stable.out")"
@@ -51,6 +52,10 @@ traffic stable 1000 500
 for d in 1 2 3; do
   [ "$(share stable "$(id_of $d)")" -ge 150 ] || fail "stable: daemon $d's share: $(cat "$T/stable.out")"
 done
+for d in 1 2 3; do
+  grep -q "a status message that is not this version's was ignored" "$T/d$d.log" || fail "daemon $d: junk statuses not reported"
+done
+pass "malformed statuses: counted and ignored by each member"
 pass "stable: 1000 requests, each answered once, shares $(share stable "$(id_of 1)") $(share stable "$(id_of 2)") $(share stable "$(id_of 3)")"
 
 # SIGKILL daemon 1 just before request 300 (0.6 s into the run).
