@@ -115,9 +115,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
 
 Daemon::~Daemon() { shutdown(); }
 
-void Daemon::log(const std::string& line) const {
-  std::fprintf(stderr, "hgpd: %s\n", line.c_str());
-}
+void Daemon::log(const std::string& line) const { log_line(line); }
 
 bool Daemon::start(std::string* error) {
   start_ns_ = monotonic_ns();

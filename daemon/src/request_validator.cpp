@@ -17,22 +17,13 @@ bool reject(Validation* result, RejectReason reason, const char* format, Args...
   return false;
 }
 
-bool valid_channel(const char* chars, size_t length) {
-  if (length == 0) return false;
-  for (size_t i = 0; i < length; ++i) {
-    const unsigned char c = static_cast<unsigned char>(chars[i]);
-    if (c < 0x21 || c > 0x7e) return false;  // printable, no spaces
-  }
-  return true;
-}
-
 // Reads the id and reply channel that every answer needs.
 bool read_header(WireReader* in, const uint8_t* data, RequestView* view, Validation* result) {
   view->utime = in->i64();
   view->request_id = in->i64();
   const char* channel = nullptr;
   size_t length = 0;
-  if (!in->string(kMaxChannelLength, &channel, &length) || !valid_channel(channel, length))
+  if (!in->string(kMaxChannelLength, &channel, &length) || !is_valid_channel_name(channel, length))
     return reject(result, RejectReason::kBadHeader,
                   "request id or reply channel unreadable (channel must be 1..63 printable bytes)");
   if (is_reserved_channel(channel, length))
