@@ -43,8 +43,9 @@ void log_line(const std::string& line) { std::fprintf(stderr, "hgpd: %s\n", line
 class IntakeHandler : public UdpmReceiver::Handler {
  public:
   IntakeHandler(RequestIntake* intake, GroupMembership* group, DaemonStats* stats,
-                std::atomic<bool>* announce_now, bool quiet)
-      : intake_(intake), group_(group), stats_(stats), announce_now_(announce_now), quiet_(quiet) {}
+                std::atomic<bool>* announce_now, std::atomic<bool>* leave_heard, bool quiet)
+      : intake_(intake), group_(group), stats_(stats), announce_now_(announce_now),
+        leave_heard_(leave_heard), quiet_(quiet) {}
   void on_message(const uint8_t* data, size_t size, int64_t arrival_ns) override {
     if (!group_->owns_message(data, size, monotonic_ns())) return drop();
     intake_->on_message(data, size, arrival_ns);
@@ -67,6 +68,7 @@ class IntakeHandler : public UdpmReceiver::Handler {
     const GroupMembership::Event e = group_->on_status(status, now);
     using Event = GroupMembership::Event;
     if (e.kind == Event::kJoiningPeer) *announce_now_ = true;
+    if (e.kind == Event::kSelfLeaving) *leave_heard_ = true;
     if (e.kind == Event::kJoined && !e.same_model) {
       char line[320];
       std::snprintf(line, sizeof(line),
@@ -97,6 +99,7 @@ class IntakeHandler : public UdpmReceiver::Handler {
   GroupMembership* group_;
   DaemonStats* stats_;
   std::atomic<bool>* announce_now_;
+  std::atomic<bool>* leave_heard_;
   bool quiet_;
   bool full_reported_ = false;
 };
@@ -228,7 +231,7 @@ bool Daemon::start(std::string* error) {
     return false;
   }
   receive_handler_.reset(new IntakeHandler(intake_.get(), group_.get(), &stats_, &announce_now_,
-                                           options_.quiet));
+                                           &leave_heard_, options_.quiet));
   receiving_ = true;
   receive_thread_ = std::thread([this] { receiver_->run(receiving_, receive_handler_.get()); });
   // One above the workers: a request is queued (and a worker woken) at once, not after
@@ -266,12 +269,18 @@ bool Daemon::start(std::string* error) {
     log("warning: receive buffer too small, large messages will be lost: add "
         "recv_buf_size=4194304 to the URL and raise net.core.rmem_max to at least that");
   // Learn the group before owning a share: announce as joining (members answer at once
-  // with their statuses), listen, then serve and announce that (daemon/README.md).
+  // with their statuses), listen, then announce serving; the receive thread starts owning
+  // when it hears that announcement, where the members hear it (daemon/README.md).
   announce(Membership::kJoining);
   const double window_s = options_.status_period_s < 0.2 ? options_.status_period_s : 0.2;
   std::this_thread::sleep_for(std::chrono::microseconds(int64_t(window_s * 1e6)));
-  group_->set_serving(true);
   announce(Membership::kServing);
+  for (int i = 0; i < 400 && !group_->serving(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (!group_->serving()) {
+    log("warning: did not hear its own status within 2 s; serving without knowing the group");
+    group_->set_serving(true);
+  }
   if (!options_.quiet)
     log("serving on " + options_.request_channel + " as daemon " +
         format_daemon_id(stats_.daemon_id) + "; " +
@@ -417,11 +426,12 @@ int Daemon::run_until_signal() {
       reloading = true;
     } else if (signal == SIGINT || signal == SIGTERM) {
       log(std::string(signal_name(signal)) + ": draining");
-      // Out of the group at once: the members take this daemon's share from now on. Its
-      // receive path keeps serving that share for a moment, until they have heard it.
+      // Out of the group: the receive thread serves its share up to its own leaving
+      // announcement, the members take it from there on (up to 1 s for it to come back).
       const bool has_peers = group_->group_size(monotonic_ns()) > 1;
       announce(Membership::kLeaving);
-      if (has_peers) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      for (int i = 0; has_peers && i < 200 && !leave_heard_.load(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
       if (reloading) {
         cancel_load_ = true;
         finish_load();

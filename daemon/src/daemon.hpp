@@ -74,6 +74,7 @@ class Daemon {
   std::unique_ptr<GroupMembership> group_;
   std::atomic<int> membership_{int(Membership::kJoining)};
   std::atomic<bool> announce_now_{false};  // a joining peer asked for our status
+  std::atomic<bool> leave_heard_{false};   // our own leaving announcement came back
   ModelHolder models_;
   std::unique_ptr<RequestQueue> queue_;
   lcm_t* lcm_ = nullptr;        // requests and status

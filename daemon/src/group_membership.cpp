@@ -67,6 +67,11 @@ void GroupMembership::set_serving(bool serving) {
   serving_ = serving;
 }
 
+bool GroupMembership::serving() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return serving_;
+}
+
 int GroupMembership::find(int64_t id) const {
   for (int i = 0; i < n_peers_; ++i)
     if (peers_[i].id == id) return i;
@@ -77,10 +82,20 @@ void GroupMembership::remove(int index) { peers_[index] = peers_[--n_peers_]; }
 
 GroupMembership::Event GroupMembership::on_status(const PeerStatus& s, int64_t now_ns) {
   Event e;
-  if (s.daemon_id == self_id_ || channel_ != s.request_channel) return e;
+  if (channel_ != s.request_channel) return e;
   e.id = s.daemon_id;
   e.checksum = s.model_checksum;
   std::lock_guard<std::mutex> lock(mutex_);
+  if (s.daemon_id == self_id_) {
+    if (s.membership == Membership::kServing && !serving_) {
+      serving_ = true;
+      e.kind = Event::kSelfServing;
+    } else if (s.membership == Membership::kLeaving) {
+      serving_ = false;
+      e.kind = Event::kSelfLeaving;
+    }
+    return e;
+  }
   e.same_model = s.model_checksum == checksum_;
   const int at = find(s.daemon_id);
   if (s.membership == Membership::kLeaving) {

@@ -43,15 +43,20 @@ class GroupMembership {
   void set_model(int64_t checksum);
   // False while joining: this daemon owns nothing until it has learnt the set.
   void set_serving(bool serving);
+  bool serving() const;
 
   struct Event {
-    enum Kind { kNone, kJoined, kLeft, kJoiningPeer, kFull } kind = kNone;
+    enum Kind { kNone, kJoined, kLeft, kJoiningPeer, kFull, kSelfServing, kSelfLeaving } kind = kNone;
     int64_t id = 0;
     int64_t checksum = 0;  // the peer's model
     bool same_model = true;
   };
   // A status heard on the status channel at now_ns (CLOCK_MONOTONIC). Statuses of other
-  // request channels and this daemon's own are ignored (kNone).
+  // request channels are ignored (kNone). This daemon's own come back through the same
+  // socket as the requests, so the members all see it at the same point of the request
+  // stream: hearing its own `serving` it starts owning its share, hearing its own
+  // `leaving` it stops (kSelfServing, kSelfLeaving). The handover is then exact where
+  // multicast keeps one order for every receiver (one host).
   Event on_status(const PeerStatus& status, int64_t now_ns);
   // Removes members not heard for kTimeoutPeriods of their periods; writes up to
   // `capacity` of their ids to *expired and returns how many went.

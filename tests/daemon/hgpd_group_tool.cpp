@@ -1,9 +1,9 @@
 // hgpd_group_tool - traffic for the group test (tests/daemon/test_group.sh): sends COUNT
 // requests at RATE_HZ (open loop, one client) to a group of hgpd and counts, per request,
 // the replies it got and, per daemon id, the replies each daemon sent. With KILL_PID it
-// SIGKILLs that process just before request KILL_AT. Run it only inside a private network
-// namespace (the URL must have ttl=0).
-//   hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT]
+// sends that process SIGKILL (or SIGTERM with TERM) just before request KILL_AT. Run it
+// only inside a private network namespace (the URL must have ttl=0).
+//   hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT [TERM]]
 //   hgpd_group_tool junk-status URL   malformed messages on HGP_STATUS (each member must
 //                                     count and ignore them)
 // Prints key=value lines (sent, answered, duplicates, lost, lost_after_kill,
@@ -34,7 +34,7 @@
 namespace {
 
 int usage() {
-  std::fprintf(stderr, "usage: hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT] |\n"
+  std::fprintf(stderr, "usage: hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT [TERM]] |\n"
                        "       hgpd_group_tool junk-status URL\n");
   return 2;
 }
@@ -75,17 +75,19 @@ int main(int argc, char** argv) {
     if (!hgpd::parse_udpm_url(argv[2], &parsed, &error) || parsed.ttl != 0) return usage();
     return junk_status(argv[2]);
   }
-  if (argc != 5 && argc != 7) return usage();
+  if (argc != 5 && argc != 7 && argc != 8) return usage();
   const std::string url = argv[1];
   const long count = std::atol(argv[3]), rate = std::atol(argv[4]);
-  const long kill_pid = argc == 7 ? std::atol(argv[5]) : 0, kill_at = argc == 7 ? std::atol(argv[6]) : -1;
+  const long kill_pid = argc >= 7 ? std::atol(argv[5]) : 0, kill_at = argc >= 7 ? std::atol(argv[6]) : -1;
+  if (argc == 8 && std::string(argv[7]) != "TERM") return usage();
+  const int kill_signal = argc == 8 ? SIGTERM : SIGKILL;
   hgpd::UdpmUrl parsed;
   std::string error;
   if (!hgpd::parse_udpm_url(url, &parsed, &error) || parsed.ttl != 0) {
     std::fprintf(stderr, "hgpd_group_tool: the URL must parse and have ttl=0\n");
     return 2;
   }
-  if (count < 1 || rate < 1 || (argc == 7 && (kill_pid < 2 || kill_at < 0 || kill_at >= count))) return usage();
+  if (count < 1 || rate < 1 || (argc >= 7 && (kill_pid < 2 || kill_at < 0 || kill_at >= count))) return usage();
   hgp::Scenario scenario;
   if (!hgp::read_scenario(argv[2], &scenario, &error)) {
     std::fprintf(stderr, "hgpd_group_tool: %s\n", error.c_str());
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
       client.poll_us((due - now) / 1000);
       collect();
     }
-    if (k == kill_at) kill(pid_t(kill_pid), SIGKILL);
+    if (k == kill_at) kill(pid_t(kill_pid), kill_signal);
     hgp::rollout_request_t r = hgpd::build_request(scenario, options);
     r.seed = k;
     int64_t id = 0;

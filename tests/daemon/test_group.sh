@@ -4,7 +4,9 @@
 # 500 Hz: each answered exactly once, all three take a share. Then one is SIGKILLed
 # mid-run: the requests lost are bounded by the timeout times the rate, and every request
 # sent a timeout (plus a margin) after the kill is answered once. Then a fourth daemon
-# joins and takes a share, every request still answered once.
+# joins during a run and takes a share, and leaves (SIGTERM) during the next: on one host
+# each member takes or gives its share where the others hear its announcement, so nothing
+# is lost or answered twice.
 # usage: test_group.sh BIN_DIR FIXTURE_PROGRAM GROUP_TOOL  (inside a private network namespace)
 set -eu
 BIN=$1 FIXTURE=$2 TOOL=$3
@@ -78,14 +80,31 @@ traffic after_kill 1000 500
 [ "$(get after_kill daemons)" -eq 2 ] || fail "after the kill: $(cat "$T/after_kill.out")"
 pass "after the kill: 1000 requests, each answered once by the two left"
 
+# Daemon 4 starts 0.5 s into a 2 s run.
+traffic joining 1000 500 & TRAFFIC=$!
+sleep 0.5
 start_daemon 4
+wait $TRAFFIC || fail "group tool: joining"
+[ "$(get joining answered)" -eq 1000 ] || fail "joining: $(cat "$T/joining.out")"
+[ "$(get joining duplicates)" -eq 0 ] || fail "joining: duplicates: $(cat "$T/joining.out")"
+[ "$(share joining "$(id_of 4)")" -ge 50 ] || fail "joining: daemon 4's share: $(cat "$T/joining.out")"
+pass "a fourth daemon joined mid-run: share $(share joining "$(id_of 4)") of 1000, each answered once"
+
 traffic joined 1000 500
 [ "$(get joined answered)" -eq 1000 ] || fail "joined: $(cat "$T/joined.out")"
 [ "$(get joined duplicates)" -eq 0 ] || fail "joined: duplicates: $(cat "$T/joined.out")"
 [ "$(share joined "$(id_of 4)")" -ge 150 ] || fail "joined: daemon 4's share: $(cat "$T/joined.out")"
-pass "a fourth daemon joined: share $(share joined "$(id_of 4)") of 1000, each answered once"
+pass "with four: share $(share joined "$(id_of 4)") of 1000 for the newcomer, each answered once"
 
-for p in $PID2 $PID3 $PID4; do kill -TERM "$p"; done
-for p in $PID2 $PID3 $PID4; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
+# SIGTERM daemon 4 just before request 300.
+traffic leaving 1000 500 "$PID4" 300 TERM
+wait "$PID4" || fail "daemon 4 did not exit 0 after SIGTERM"
+[ "$(get leaving answered)" -eq 1000 ] || fail "leaving: $(cat "$T/leaving.out")"
+[ "$(get leaving duplicates)" -eq 0 ] || fail "leaving: duplicates: $(cat "$T/leaving.out")"
+grep -q "group: daemon $(id_of 4) left" "$T/d2.log" || fail "daemon 2 did not log the leave"
+pass "daemon 4 left mid-run (SIGTERM): 1000 requests, each answered once"
+
+for p in $PID2 $PID3; do kill -TERM "$p"; done
+for p in $PID2 $PID3; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
 PIDS=
 echo "test_group: all passed"

@@ -167,6 +167,22 @@ TEST_CASE("a joining daemon owns nothing; an unreadable request id is everyone's
   CHECK(self.owns_message(other.data(), other.size(), 0));
 }
 
+TEST_CASE("a daemon owns from its own serving announcement on and stops at its own leaving one",
+          "[daemon][group]") {
+  GroupMembership self(1, "HGP_ROLLOUT_REQUEST");
+  self.set_model(kCrc);
+  using Event = GroupMembership::Event;
+  CHECK(self.on_status(status_of(1, kCrc, Membership::kJoining), 0).kind == Event::kNone);
+  CHECK_FALSE(self.owns(9, 0));
+  CHECK(self.on_status(status_of(1), 0).kind == Event::kSelfServing);
+  CHECK(self.serving());
+  CHECK(self.owns(9, 0));
+  CHECK(self.on_status(status_of(1), 0).kind == Event::kNone);  // every later period
+  CHECK(self.on_status(status_of(1, kCrc, Membership::kLeaving), 0).kind == Event::kSelfLeaving);
+  CHECK_FALSE(self.owns(9, 0));
+  CHECK(self.group_size(0) == 0);
+}
+
 TEST_CASE("more peers than the table holds are reported and ignored", "[daemon][group]") {
   GroupMembership self(1, "HGP_ROLLOUT_REQUEST");
   self.set_model(kCrc);
