@@ -6,7 +6,7 @@
 //   hgpd_group_tool URL SCENARIO COUNT RATE_HZ [KILL_PID KILL_AT [TERM]]
 //   hgpd_group_tool junk-status URL   malformed messages on HGP_STATUS (each member must
 //                                     count and ignore them)
-// Prints key=value lines (sent, answered, duplicates, lost, lost_after_kill,
+// Prints key=value lines (sent, answered, duplicates, lost, first_lost, lost_after_kill,
 // last_lost_after_kill, daemons, share.<id>); the script checks them. Exit 0, or 2 on bad
 // usage or when no daemon answers the warm-up.
 #include <signal.h>
@@ -147,20 +147,21 @@ int main(int argc, char** argv) {
     client.poll_us(20000);
     collect();
   }
-  long answered = 0, lost = 0, lost_after_kill = 0, last_lost_after_kill = -1;
+  long answered = 0, lost = 0, lost_after_kill = 0, last_lost_after_kill = -1, first_lost = -1;
   for (long k = 0; k < count; ++k) {
     if (answers[size_t(k)] > 0) ++answered;
     if (answers[size_t(k)] > 0) continue;
     ++lost;
+    if (first_lost < 0) first_lost = k;
     if (kill_at >= 0 && k >= kill_at) {
       ++lost_after_kill;
       last_lost_after_kill = k;
     }
   }
   const long duplicates = long(client.replies_decoded() - decoded_before) - answered;
-  std::printf("sent=%zu\nanswered=%ld\nduplicates=%ld\nlost=%ld\nlost_after_kill=%ld\n"
+  std::printf("sent=%zu\nanswered=%ld\nduplicates=%ld\nlost=%ld\nfirst_lost=%ld\nlost_after_kill=%ld\n"
               "last_lost_after_kill=%ld\nmalformed=%lld\ndaemons=%zu\n",
-              index_of.size(), answered, duplicates, lost, lost_after_kill, last_lost_after_kill,
+              index_of.size(), answered, duplicates, lost, first_lost, lost_after_kill, last_lost_after_kill,
               static_cast<long long>(client.malformed_replies()), share.size());
   for (const auto& [id, n] : share) std::printf("share.%s=%ld\n", hgpd::format_daemon_id(id).c_str(), n);
   return 0;

@@ -63,16 +63,19 @@ pass "stable: 1000 requests, each answered once, shares $(share stable "$(id_of 
 # SIGKILL daemon 1 just before request 300 (0.6 s into the run).
 traffic kill 1000 500 "$PID1" 300
 wait "$PID1" 2>/dev/null || true
-lost=$(get kill lost_after_kill); last=$(get kill last_lost_after_kill)
-# Timeout 600 ms x 500 Hz = 300 requests can go to the dead member before it is out.
+lost=$(get kill lost); last=$(get kill last_lost_after_kill); first=$(get kill first_lost)
+# Timeout 600 ms x 500 Hz = 300 requests can go to the dead member before it is out, and
+# those it had received but not answered when it died (its queue and socket buffer: on a
+# busy machine a few ms of requests).
 [ "$lost" -le 300 ] || fail "kill: $lost lost, more than timeout x rate = 300: $(cat "$T/kill.out")"
+# Nothing sent 100 ms or more before the kill is lost.
+[ "$first" -ge 250 ] || fail "kill: request $first lost, sent well before the kill: $(cat "$T/kill.out")"
 # From 600 ms + 200 ms of margin after the kill, every request is answered.
 [ "$last" -lt 700 ] || fail "kill: request $last (sent $(( (last - 300) * 2 )) ms after the kill) lost: $(cat "$T/kill.out")"
-[ "$(get kill lost)" -eq "$lost" ] || fail "kill: requests lost before the kill: $(cat "$T/kill.out")"
 [ "$(get kill duplicates)" -eq 0 ] || fail "kill: duplicates: $(cat "$T/kill.out")"
 [ "$(share kill "$(id_of 1)")" -le 300 ] || fail "kill: the dead daemon answered after its death"
 grep -q "group: daemon $(id_of 1) timed out" "$T/d2.log" || fail "daemon 2 did not log the timeout"
-pass "kill: $lost of 1000 lost (bound 300), the last sent $(( (last - 300) * 2 )) ms after the kill; no duplicates"
+pass "kill: $lost of 1000 lost (bound 300; $(get kill lost_after_kill) sent after the kill), the last sent $(( (last - 300) * 2 )) ms after the kill; no duplicates"
 
 traffic after_kill 1000 500
 [ "$(get after_kill answered)" -eq 1000 ] || fail "after the kill: $(cat "$T/after_kill.out")"
