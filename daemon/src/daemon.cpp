@@ -78,11 +78,11 @@ class IntakeHandler : public UdpmReceiver::Handler {
                     format_daemon_id(e.id).c_str(), static_cast<unsigned long long>(e.checksum));
       log_line(line);
     } else if (e.kind == Event::kJoined && !quiet_) {
-      log_line("group: daemon " + format_daemon_id(e.id) + " joined; " +
-               std::to_string(group_->group_size(now)) + " members serve this model");
+      log_line("group: daemon " + format_daemon_id(e.id) + " joined; members serving this model: " +
+               std::to_string(group_->group_size(now)));
     } else if (e.kind == Event::kLeft && !quiet_) {
-      log_line("group: daemon " + format_daemon_id(e.id) + " left; " +
-               std::to_string(group_->group_size(now)) + " members serve this model");
+      log_line("group: daemon " + format_daemon_id(e.id) + " left; members serving this model: " +
+               std::to_string(group_->group_size(now)));
     } else if (e.kind == Event::kFull && !full_reported_) {
       full_reported_ = true;
       log_line("warning: group: more than " + std::to_string(GroupMembership::kMaxPeers) +
@@ -283,8 +283,8 @@ bool Daemon::start(std::string* error) {
   }
   if (!options_.quiet)
     log("serving on " + options_.request_channel + " as daemon " +
-        format_daemon_id(stats_.daemon_id) + "; " +
-        std::to_string(group_->group_size(monotonic_ns())) + " members serve this model");
+        format_daemon_id(stats_.daemon_id) + "; members serving this model: " +
+        std::to_string(group_->group_size(monotonic_ns())));
   return true;
 }
 
@@ -375,8 +375,8 @@ void Daemon::expire_members() {
   const int n = group_->expire(monotonic_ns(), gone, 8);
   for (int i = 0; i < n && i < 8 && !options_.quiet; ++i)
     log("group: daemon " + format_daemon_id(gone[i]) + " timed out (no status for " +
-        std::to_string(GroupMembership::kTimeoutPeriods) + " of its periods); " +
-        std::to_string(group_->group_size(monotonic_ns())) + " members serve this model");
+        std::to_string(GroupMembership::kTimeoutPeriods) + " of its periods); members serving this model: " +
+        std::to_string(group_->group_size(monotonic_ns())));
 }
 
 int Daemon::wait_for_signal(int64_t timeout_ns) {

@@ -38,7 +38,7 @@ share() { v=$(get "$1" "share.$2"); echo "${v:-0}"; }
 start_daemon 1; start_daemon 2; start_daemon 3
 # Every member has heard the others (each logs "3 members" once the last one joined).
 i=0
-until [ "$(grep -l '3 members serve this model' "$T"/d1.log "$T"/d2.log "$T"/d3.log | wc -l)" -eq 3 ]; do
+until [ "$(grep -l 'members serving this model: 3' "$T"/d1.log "$T"/d2.log "$T"/d3.log | wc -l)" -eq 3 ]; do
   i=$((i + 1)); [ $i -gt 100 ] && fail "the three daemons do not see each other"; sleep 0.05
 done
 "$BIN/hgp-client" --status --lcm-url "$URL" --timeout-ms 2000 >"$T/status.txt" || fail "hgp-client --status"
