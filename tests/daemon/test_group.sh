@@ -6,7 +6,7 @@
 # sent a timeout (plus a margin) after the kill is answered once. Then a fourth daemon
 # joins during a run and takes a share, and leaves (SIGTERM) during the next: on one host
 # each member takes or gives its share where the others hear its announcement, so nothing
-# is lost or answered twice.
+# is lost or answered twice. Last, a second group on another request channel.
 # usage: test_group.sh BIN_DIR FIXTURE_PROGRAM GROUP_TOOL  (inside a private network namespace)
 set -eu
 BIN=$1 FIXTURE=$2 TOOL=$3
@@ -20,13 +20,14 @@ pass() { echo "ok: $*"; }
 [ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
 "$FIXTURE" "$T/model.hgp" "$T/scenario.json" 1
 
-# Starts daemon $1 (log $T/d$1.log) and waits up to 10 s for "serving on".
+# Starts daemon $1 (log $T/d$1.log; more flags after it) and waits up to 10 s for "serving on".
 start_daemon() {
-  "$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --status-period 0.2 2>"$T/d$1.log" &
-  eval "PID$1=$!"; PIDS="$PIDS $!"
+  n=$1; shift
+  "$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --status-period 0.2 "$@" 2>"$T/d$n.log" &
+  eval "PID$n=$!"; PIDS="$PIDS $!"
   i=0
-  while ! grep -q "serving on" "$T/d$1.log"; do
-    i=$((i + 1)); [ $i -gt 200 ] && fail "daemon $1 did not start"; sleep 0.05
+  while ! grep -q "serving on" "$T/d$n.log"; do
+    i=$((i + 1)); [ $i -gt 200 ] && fail "daemon $n did not start"; sleep 0.05
   done
 }
 id_of() { sed -n 's/^hgpd: daemon id \([0-9a-f]*\)$/\1/p' "$T/d$1.log"; }
@@ -107,7 +108,22 @@ wait "$PID4" || fail "daemon 4 did not exit 0 after SIGTERM"
 grep -q "group: daemon $(id_of 4) left" "$T/d2.log" || fail "daemon 2 did not log the leave"
 pass "daemon 4 left mid-run (SIGTERM): 1000 requests, each answered once"
 
-for p in $PID2 $PID3; do kill -TERM "$p"; done
-for p in $PID2 $PID3; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
+# A second group on its own request channel, announcing on the same status channel: the
+# first group ignores it, a client of it reaches only it, --status lists both groups.
+start_daemon 5 --request-channel ROBOT2_REQ
+"$BIN/hgp-client" --lcm-url "$URL" --scenario "$T/scenario.json" --request-channel ROBOT2_REQ \
+  --timeout-ms 3000 2>"$T/robot2.err" >/dev/null || fail "ROBOT2_REQ: $(cat "$T/robot2.err")"
+grep -q "daemon $(id_of 5)\$" "$T/robot2.err" || fail "ROBOT2_REQ answered by another daemon: $(cat "$T/robot2.err")"
+traffic two_groups 200 500
+[ "$(get two_groups answered)" -eq 200 ] && [ "$(get two_groups duplicates)" -eq 0 ] &&
+  [ "$(share two_groups "$(id_of 5)")" -eq 0 ] || fail "two groups: $(cat "$T/two_groups.out")"
+"$BIN/hgp-client" --status --lcm-url "$URL" --timeout-ms 2000 >"$T/status2.txt" || fail "hgp-client --status"
+grep -q "group on ROBOT2_REQ (status HGP_STATUS): 1 daemons" "$T/status2.txt" &&
+  grep -q "group on HGP_ROLLOUT_REQUEST (status HGP_STATUS): 2 daemons" "$T/status2.txt" ||
+  fail "status of two groups: $(cat "$T/status2.txt")"
+pass "a second group on --request-channel ROBOT2_REQ: served apart, the first group undisturbed"
+
+for p in $PID2 $PID3 $PID5; do kill -TERM "$p"; done
+for p in $PID2 $PID3 $PID5; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
 PIDS=
 echo "test_group: all passed"
