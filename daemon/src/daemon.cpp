@@ -342,7 +342,7 @@ bool Daemon::reload(std::string* error) {
   return apply_reload(next, *error);
 }
 
-void Daemon::publish_status() {
+void Daemon::publish_status(bool take_latency) {
   const std::shared_ptr<ServingModel> model = models_.get();
   StatusContext c;
   c.model = model.get();
@@ -356,6 +356,9 @@ void Daemon::publish_status() {
   c.membership = Membership(membership_.load());
   c.status_period_us = int64_t(options_.status_period_s * 1e6);
   c.group_size = group_->group_size(monotonic_ns());
+  if (take_latency)
+    last_latency_ = stats_.take_latency_period();
+  c.latency = &last_latency_;
   const UdpmCounts udp = receive_counts();
   c.extra_counts = {{"udp_malformed", udp.malformed},
                     {"udp_oversized", udp.oversized},
@@ -367,7 +370,7 @@ void Daemon::publish_status() {
 
 void Daemon::announce(Membership membership) {
   membership_ = int(membership);
-  publish_status();
+  publish_status(false);
 }
 
 void Daemon::expire_members() {
@@ -404,7 +407,7 @@ int Daemon::run_until_signal() {
     }
     expire_members();
     const int64_t now = monotonic_ns();
-    if (announce_now_.exchange(false) && now < next_status) publish_status();
+    if (announce_now_.exchange(false) && now < next_status) publish_status(false);
     if (now >= next_status) {
       publish_status();
       next_status += period_ns;

@@ -45,7 +45,8 @@ class Daemon {
   bool stopped_by_signal() const { return stopped_by_signal_; }
   // Stops receiving, serves what is queued, joins every thread. Idempotent.
   void shutdown();
-  void publish_status();
+  // The periodic status: it takes the latency period.
+  void publish_status() { publish_status(true); }
 
   const DaemonStats& stats() const { return stats_; }
   int64_t daemon_id() const { return stats_.daemon_id; }
@@ -56,6 +57,7 @@ class Daemon {
 
  private:
   void log(const std::string& line) const;
+  void publish_status(bool take_latency);
   // The status as a member in state `membership` would send it.
   void announce(Membership membership);
   // Logs members that timed out.
@@ -75,6 +77,7 @@ class Daemon {
   std::atomic<int> membership_{int(Membership::kJoining)};
   std::atomic<bool> announce_now_{false};  // a joining peer asked for our status
   std::atomic<bool> leave_heard_{false};   // our own leaving announcement came back
+  LatencyPercentiles last_latency_;        // of the last periodic status (main thread)
   ModelHolder models_;
   std::unique_ptr<RequestQueue> queue_;
   lcm_t* lcm_ = nullptr;        // requests and status

@@ -37,7 +37,7 @@ std::vector<uint8_t> encode_status(const StatusContext& c, DaemonStats* stats) {
     s.reject_counts.push_back(count);
   }
   s.n_reject_reasons = int32_t(s.reject_reasons.size());
-  const LatencyPercentiles p = stats->take_latency_period();
+  const LatencyPercentiles p = c.latency ? *c.latency : stats->take_latency_period();
   s.latency_p50_us = p.p50_us;
   s.latency_p90_us = p.p90_us;
   s.latency_p99_us = p.p99_us;

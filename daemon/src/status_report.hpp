@@ -26,11 +26,14 @@ struct StatusContext {
   Membership membership = Membership::kServing;
   int64_t status_period_us = 1000000;
   int group_size = 1;
+  // The latency figures to send; null: take the period from stats (the periodic status).
+  // Extra announcements (joins, leaves) repeat the last period's instead of cutting one.
+  const LatencyPercentiles* latency = nullptr;
   // More drop counters appended to the reject reasons (the UDP receive path's).
   std::vector<std::pair<const char*, int64_t>> extra_counts;
 };
 
-// Encoded hgp.daemon_status_t; takes the latency period from stats.
+// Encoded hgp.daemon_status_t; takes the latency period from stats unless context.latency.
 std::vector<uint8_t> encode_status(const StatusContext& context, DaemonStats* stats);
 
 }  // namespace hgpd
