@@ -11,9 +11,8 @@
 #include <sstream>
 #include <string>
 
-#include "daemon_options.hpp"
 #include "flag_parser.hpp"
-#include "group_membership.hpp"
+#include "group_protocol.hpp"
 #include "lcm_url.hpp"
 #include "mixture_output.hpp"
 #include "output_file.hpp"

@@ -14,18 +14,10 @@
 #include <mutex>
 #include <string>
 
+#include "group_protocol.hpp"
 #include "status_reader.hpp"
 
 namespace hgpd {
-
-// A 64-bit mix of both ids. Part of the group protocol: every process and version must
-// compute the same weights, so it is defined here and never changed.
-uint64_t rendezvous_weight(int64_t daemon_id, int64_t request_id);
-
-// A fresh daemon id: 8 bytes of /dev/urandom, else pid, time and an address mixed; never 0.
-int64_t new_daemon_id();
-// 16 hex digits, as the log, hgp-client --status and the benchmarks print it.
-std::string format_daemon_id(int64_t id);
 
 // The request id of a raw hgp.rollout_request_t: false when the bytes are too short or
 // carry another fingerprint (then the validator refuses them, and nobody can answer).

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "group_membership.hpp"
+#include "group_protocol.hpp"
 
 namespace hgpd {
 namespace {
