@@ -4,7 +4,8 @@
 //
 // ---- Algorithm 2 as hgp implements it ------------------------------------------------
 // The prediction of x_t is a mixture of weighted Gaussian segments, at most one per
-// mode. Step 0 is p(x0): with initial_mode >= 0 one segment of weight 1; with -1 one
+// mode. Step 0 is p(x0): with initial_mode >= 0 (or -2, the guard's label at the initial
+// mean and the first noiseless action) one segment of weight 1; with -1 one
 // segment per mode with initial_mode_prob > 0, weighted by it (then capped as in 5).
 // For each step t and each segment s (mode i, weight w, p(x) = N(mu, P)):
 //  1. Joint p(x, u) with the step's policy u = clip(K x + k + e), e ~ N(0, S): exact
@@ -57,18 +58,20 @@
 // The request is validated before any work (HGP_ERR_BAD_REQUEST / HGP_ERR_OVER_LIMIT);
 // the deadline (CLOCK_MONOTONIC) is checked after each step, and with
 // request.pace_min_mc_samples a rollout falling behind it makes its remaining steps
-// cheaper (keep_pace) rather than stopping short. Nothing allocates: all
-// arrays are the workspace's (workspace.hpp), Eigen only maps them.
+// cheaper, one rung of the ladder at a time (pacing.hpp), rather than stopping short.
+// Nothing allocates: all arrays are the workspace's (workspace.hpp), Eigen only maps them.
 // -------------------------------------------------------------------------------------
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
+#include "expected_cost.hpp"
 #include "gaussian_merge.hpp"
 #include "gp_predict.hpp"
 #include "guard_linear.hpp"
 #include "hgp/hgp.h"
 #include "model_internal.hpp"
+#include "pacing.hpp"
 #include "hgp/clock.hpp"
 #include "policy.hpp"
 #include "sampler.hpp"
@@ -101,22 +104,18 @@ struct Rollout {
   hgp_workspace& ws;
   WorkspaceArrays& a;
   const hgp_rollout_request& request;
-  hgp_rollout_result& result;
+  hgp_rollout_result* result;       // each output may be nullptr (not asked for)
+  hgp_moments* moments;
+  const hgp_cost* cost;             // with cost_out
+  hgp_cost_summary* cost_out;
+  bool cost_uses_joint = false;     // a quadratic cost with an action term
+  double step_cost_first = 0, step_cost_second = 0;  // sum_s w_s E c, E c^2 of this step
   UtWeights ut;
   int n = 0, nu = 0, d = 0, n_points = 0, n_samples = 0, max_segments = 0;
   bool centre_variance = false;
   int n_segments = 0;
-  // Pacing (request.pace_min_mc_samples): the step the current rung began at, the
-  // propagations (a component's UT through one GP, the unit of a step's work) so far and
-  // at the end of the last step, when that was, and the time per propagation of the
-  // rung's last kPaceWindow steps (a ring).
-  static constexpr int kPaceWindow = 8;
-  int64_t last_step_ns = 0, propagations = 0, last_step_propagations = 0;
-  // This thread's CPU time at the end of the last step; CPU time of the steps so far and
-  // their time off the CPU, each step's counted up to a scheduler slice (keep_pace's share).
-  int64_t last_step_cpu_ns = 0, cpu_so_far_ns = 0, off_cpu_so_far_ns = 0;
-  double step_rate_ns[kPaceWindow] = {};
-  int rung_start_step = 0, paced_at_step = 0;
+  Pacer pacer;
+  int64_t propagations = 0;  // a component's UT through one GP: the unit of a step's work
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
   double prune_weight = 0;      // of the step's mass; 0: prune nothing
@@ -126,11 +125,17 @@ struct Rollout {
   int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
 
   Rollout(const ModelView& m, hgp_workspace& w, const hgp_rollout_request& r,
-          hgp_rollout_result& res)
-      : model(m), ws(w), a(w.arrays), request(r), result(res) {}
+          hgp_rollout_result* res, hgp_moments* mom, const hgp_cost* c, hgp_cost_summary* co)
+      : model(m), ws(w), a(w.arrays), request(r), result(res), moments(mom), cost(c), cost_out(co) {}
 
   hgp_status validate();
-  void initial_segments();
+  hgp_status validate_cost();
+  bool add_cost(int t, double w, const double* x_mean, const double* x_cov, const double* joint_mean,
+                const double* joint_cov);
+  hgp_status close_step_cost(int t);
+  hgp_status final_step_cost(int t);
+  hgp_status initial_segments();
+  int initial_mode = -1;  // the request's, or the guard's with -2
   hgp_status step(int t);
   hgp_status process_segment(int t, const PolicyStep& policy, int s);
   hgp_status propagate_split(int from_mode, int to_mode, double weight);
@@ -139,15 +144,29 @@ struct Rollout {
   void keep_pace(int done, int64_t now);
 };
 
+// After `done` steps at `now`: the pacer's rung for the remaining steps (pacing.hpp).
+void Rollout::keep_pace(int done, int64_t now) {
+  hgp_rung rung{n_samples, centre_variance ? 1 : 0, max_segments};
+  if (!pacer.after_step(done, now, propagations, segments_max, &rung)) return;
+  n_samples = rung.mc_samples;
+  centre_variance = rung.variance_at_centre != 0;
+  max_segments = rung.max_segments;
+}
+
 hgp_status Rollout::validate() {
   const hgp_rollout_request& r = request;
   n = model.n_x;
   nu = model.n_u;
   d = n + nu;
   n_points = ut_point_count(d);
-  if (result.n_x != n) return HGP_ERR_MODEL_MISMATCH;
-  if (!result.n_components || !result.mode || !result.weight || !result.mean || !result.cov)
+  if (result && result->n_x != n) return HGP_ERR_MODEL_MISMATCH;
+  if (result && (!result->n_components || !result->mode || !result->weight || !result->mean ||
+                 !result->cov))
     return HGP_ERR_NULL_ARGUMENT;
+  if (moments && (moments->n_x != n || moments->n_modes != model.n_modes)) return HGP_ERR_MODEL_MISMATCH;
+  if (moments && (!moments->mean || !moments->cov || !moments->mode_prob)) return HGP_ERR_NULL_ARGUMENT;
+  if (cost_out && !cost) return HGP_ERR_NULL_ARGUMENT;
+  if (cost_out && (!cost_out->step_mean || !cost_out->step_sd)) return HGP_ERR_NULL_ARGUMENT;
   if (r.horizon < 1 || r.mc_samples < 0 || r.max_segments < 0 || r.deadline_ns < 0 ||
       (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0)
     return HGP_ERR_BAD_REQUEST;
@@ -157,12 +176,16 @@ hgp_status Rollout::validate() {
   max_segments = r.max_segments == 0 ? ws.limits.max_segments : r.max_segments;
   if (n_samples > ws.limits.mc_samples || max_segments > ws.limits.max_segments)
     return HGP_ERR_OVER_LIMIT;
-  if (result.capacity_steps < r.horizon + 1 || result.capacity_segments < max_segments)
+  if (result && (result->capacity_steps < r.horizon + 1 || result->capacity_segments < max_segments))
+    return HGP_ERR_OVER_LIMIT;
+  if ((moments && moments->capacity_steps < r.horizon + 1) ||
+      (cost_out && cost_out->capacity_steps < r.horizon + 1))
     return HGP_ERR_OVER_LIMIT;
   if (!r.x0_mean || !r.x0_cov) return HGP_ERR_NULL_ARGUMENT;
   if (!all_finite(r.x0_mean, n) || !all_finite(r.x0_cov, size_t(n) * n)) return HGP_ERR_BAD_REQUEST;
   if (!symmetric_psd(n, r.x0_cov, a.x_factor)) return HGP_ERR_BAD_REQUEST;
-  if (r.initial_mode < -1 || r.initial_mode >= model.n_modes) return HGP_ERR_BAD_REQUEST;
+  if (r.initial_mode < -2 || r.initial_mode >= model.n_modes || (r.exact != 0 && r.exact != 1))
+    return HGP_ERR_BAD_REQUEST;
   if (r.initial_mode == -1) {
     double total = 0;
     for (int i = 0; i < model.n_modes; ++i) total += model.initial_mode_prob[i];
@@ -189,7 +212,79 @@ hgp_status Rollout::validate() {
   }
   if (!(r.prune_weight < 1)) return HGP_ERR_BAD_REQUEST;  // also NaN
   prune_weight = r.prune_weight == 0 ? HGP_DEFAULT_PRUNE_WEIGHT : r.prune_weight > 0 ? r.prune_weight : 0;
+  return cost_out ? validate_cost() : HGP_OK;
+}
+
+// The cost's kind, targets and weights; builds the joint's weight blockdiag(Q, R).
+hgp_status Rollout::validate_cost() {
+  const hgp_cost& c = *cost;
+  if (c.kind != HGP_COST_QUADRATIC && c.kind != HGP_COST_SATURATING) return HGP_ERR_BAD_REQUEST;
+  if (!c.x_target || !c.x_weight) return HGP_ERR_NULL_ARGUMENT;
+  if (c.n_targets != 1 && c.n_targets < request.horizon + 1) return HGP_ERR_BAD_REQUEST;
+  const size_t targets = size_t(c.n_targets);
+  if (!all_finite(c.x_target, targets * n) || !all_finite(c.x_weight, size_t(n) * n) ||
+      !symmetric_psd(n, c.x_weight, a.cost_scratch))
+    return HGP_ERR_BAD_REQUEST;
+  if (c.kind == HGP_COST_SATURATING && (c.u_weight || c.u_target)) return HGP_ERR_BAD_REQUEST;
+  if (c.u_target && !all_finite(c.u_target, targets * nu)) return HGP_ERR_BAD_REQUEST;
+  if (c.u_weight && (!all_finite(c.u_weight, size_t(nu) * nu) ||
+                     !symmetric_psd(nu, c.u_weight, a.cost_scratch)))
+    return HGP_ERR_BAD_REQUEST;
+  cost_uses_joint = c.u_weight != nullptr;
+  for (int i = 0; i < d * d; ++i) a.cost_weight[i] = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) a.cost_weight[i * d + j] = c.x_weight[i * n + j];
+  if (cost_uses_joint)
+    for (int i = 0; i < nu; ++i)
+      for (int j = 0; j < nu; ++j) a.cost_weight[(n + i) * d + n + j] = c.u_weight[i * nu + j];
   return HGP_OK;
+}
+
+// Adds w E c and w E c^2 of step t's component: from its joint p(x, u) when the cost has
+// an action term and the joint is given, else from p(x).
+bool Rollout::add_cost(int t, double w, const double* x_mean, const double* x_cov,
+                       const double* joint_mean, const double* joint_cov) {
+  const hgp_cost& c = *cost;
+  const size_t entry = c.n_targets == 1 ? 0 : size_t(t);
+  double first = 0, second = 0;
+  if (c.kind == HGP_COST_SATURATING) {
+    if (!saturating_cost_moments(n, x_mean, x_cov, c.x_target + entry * n, c.x_weight, a.cost_scratch,
+                                 &first, &second))
+      return false;
+  } else if (cost_uses_joint && joint_mean) {
+    std::memcpy(a.cost_target, c.x_target + entry * n, sizeof(double) * n);
+    for (int r = 0; r < nu; ++r) a.cost_target[n + r] = c.u_target ? c.u_target[entry * nu + r] : 0.0;
+    quadratic_cost_moments(d, joint_mean, joint_cov, a.cost_target, a.cost_weight, a.cost_scratch,
+                           &first, &second);
+  } else {
+    quadratic_cost_moments(n, x_mean, x_cov, c.x_target + entry * n, c.x_weight, a.cost_scratch,
+                           &first, &second);
+  }
+  step_cost_first += w * first;
+  step_cost_second += w * second;
+  return std::isfinite(first) && std::isfinite(second);
+}
+
+// Writes step t's accumulated cost into the summary and starts the next step's.
+hgp_status Rollout::close_step_cost(int t) {
+  const double mean = step_cost_first;
+  const double var = step_cost_second - mean * mean;
+  cost_out->step_mean[t] = mean;
+  cost_out->step_sd[t] = var > 0 ? std::sqrt(var) : 0.0;
+  cost_out->total_mean += mean;
+  cost_out->total_sd += cost_out->step_sd[t];
+  cost_out->steps_written = t + 1;
+  step_cost_first = step_cost_second = 0;
+  return std::isfinite(mean) && std::isfinite(var) ? HGP_OK : HGP_ERR_NUMERICAL;
+}
+
+// The last step written: no action follows it, the cost is its state term.
+hgp_status Rollout::final_step_cost(int t) {
+  const size_t nn = size_t(n) * n;
+  for (int s = 0; s < n_segments; ++s)
+    if (!add_cost(t, a.seg_weight[s], a.seg_mean + size_t(s) * n, a.seg_cov + s * nn, nullptr, nullptr))
+      return HGP_ERR_NUMERICAL;
+  return close_step_cost(t);
 }
 
 // Keeps the max_segments heaviest of the modes' totals in a.mode_total (ties: lower
@@ -244,17 +339,30 @@ void Rollout::cap_and_merge() {
   if (kept > segments_max) segments_max = kept;
 }
 
-void Rollout::initial_segments() {
+hgp_status Rollout::initial_segments() {
   const int modes = model.n_modes;
   const size_t nn = size_t(n) * n;
   const size_t seg_cap = ws.dims.segments;
+  initial_mode = request.initial_mode;
+  if (initial_mode == -2) {
+    // The guard at (x0_mean, clip(K_0 x0_mean + k_0)).
+    const PolicyStep first = policy_step(request.policy, n, nu, 0);
+    double* xu = a.joint_mean;
+    std::memcpy(xu, request.x0_mean, sizeof(double) * n);
+    for (int r = 0; r < nu; ++r) xu[n + r] = 0;
+    policy_action(first, xu, xu + n, xu + n);
+    int32_t label = -1;
+    if (!all_finite(xu, size_t(d))) return HGP_ERR_BAD_REQUEST;
+    if (!svm_classify(model.guard, a.sv_rows, xu, 1, &label, nullptr, ws.scratch)) return HGP_ERR_NUMERICAL;
+    if (label < 0 || label >= modes) return HGP_ERR_BAD_REQUEST;
+    initial_mode = label;
+  }
   for (int j = 0; j < modes; ++j) {
     a.child_count[j] = 0;
     a.mode_total[j] = 0;
   }
   for (int j = 0; j < modes; ++j) {
-    const double w = request.initial_mode == -1 ? model.initial_mode_prob[j]
-                                                : (j == request.initial_mode ? 1.0 : 0.0);
+    const double w = initial_mode == -1 ? model.initial_mode_prob[j] : (j == initial_mode ? 1.0 : 0.0);
     if (!(w > 0)) continue;
     const size_t slot = size_t(j) * seg_cap;
     a.child_count[j] = 1;
@@ -267,20 +375,30 @@ void Rollout::initial_segments() {
         cov[c * n + r] = 0.5 * (request.x0_cov[r * n + c] + request.x0_cov[c * n + r]);
   }
   cap_and_merge();
+  return HGP_OK;
 }
 
 void Rollout::write_step(int t) {
-  const size_t base = size_t(t) * result.capacity_segments;
   const size_t nn = size_t(n) * n;
-  result.n_components[t] = n_segments;
-  for (int c = 0; c < n_segments; ++c) {
-    result.mode[base + c] = a.seg_mode[c];
-    result.weight[base + c] = a.seg_weight[c];
-    std::memcpy(result.mean + (base + c) * n, a.seg_mean + size_t(c) * n, sizeof(double) * n);
-    // Symmetric, so column-major and row-major coincide.
-    std::memcpy(result.cov + (base + c) * nn, a.seg_cov + c * nn, sizeof(double) * nn);
+  if (moments) {
+    merge_gaussians(n, n_segments, a.seg_weight, a.seg_mean, a.seg_cov, moments->mean + size_t(t) * n,
+                    moments->cov + size_t(t) * nn);
+    double* prob = moments->mode_prob + size_t(t) * model.n_modes;
+    for (int j = 0; j < model.n_modes; ++j) prob[j] = 0;
+    for (int c = 0; c < n_segments; ++c) prob[a.seg_mode[c]] += a.seg_weight[c];
+    moments->steps_written = t + 1;
   }
-  result.steps_written = t + 1;
+  if (!result) return;
+  const size_t base = size_t(t) * result->capacity_segments;
+  result->n_components[t] = n_segments;
+  for (int c = 0; c < n_segments; ++c) {
+    result->mode[base + c] = a.seg_mode[c];
+    result->weight[base + c] = a.seg_weight[c];
+    std::memcpy(result->mean + (base + c) * n, a.seg_mean + size_t(c) * n, sizeof(double) * n);
+    // Symmetric, so column-major and row-major coincide.
+    std::memcpy(result->cov + (base + c) * nn, a.seg_cov + c * nn, sizeof(double) * nn);
+  }
+  result->steps_written = t + 1;
 }
 
 // Propagates the split in a.split_mean / a.split_cov (n_xu) from mode `from_mode` into
@@ -331,6 +449,7 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
   if (policy.clipped() && !policy_clip_inactive(policy, a.joint_mean, a.joint_cov, kClipSigmas))
     policy_joint_unscented(policy, ut, x_mean, a.x_factor, a.noise_factor, a.sigma_points,
                            a.sigma_outputs, a.joint_factor, a.joint_mean, a.joint_cov);
+  if (cost_out && !add_cost(t, w, x_mean, x_cov, a.joint_mean, a.joint_cov)) return HGP_ERR_NUMERICAL;
 
   // 2. Guard split on antithetic draws of (x, e).
   const int N = n_samples;
@@ -437,73 +556,12 @@ hgp_status Rollout::step(int t) {
     const hgp_status status = process_segment(t, policy, s);
     if (status != HGP_OK) return status;
   }
+  if (cost_out) {
+    const hgp_status status = close_step_cost(t);
+    if (status != HGP_OK) return status;
+  }
   cap_and_merge();
   return HGP_OK;
-}
-
-// After `done` steps at `now`: when the rest, at this rung's time per propagation and with
-// one propagation per component for as many components as the mixture has had at its
-// largest (pruning keeps a step light until a split brings components back), would not
-// be done by the deadline, the remaining steps go one rung cheaper, in the order of hgpd's
-// admission (the cheapest loss of accuracy first, BENCHMARKS.md).
-// - The time per propagation is thread CPU time, the median over the rung's last
-//   kPaceWindow steps: it follows a machine that got slower within a few steps, while one
-//   step stretched by a stall (100 ms seen in CI) does not decide; a mean or a smoothed
-//   rate would pace a 1000-step rollout with seconds to spare.
-// - It becomes wall time through the share of the core this thread got since the rollout
-//   began: a core shared with busy threads gives steps of their usual CPU time and gaps of
-//   a scheduler slice between some of them, which a median of wall times never sees (two
-//   busy loops on the 2 cores, tests/lib/test_pacing.cpp's rollouts at 40 % of their time:
-//   5 of 20 paced ones finished on the median of wall times, 10 of 11 with the share). A
-//   step's gap counts up to kLongestSliceNs, the longest slice Linux's CFS gives (6 ms x
-//   (1 + log2 of up to 8 CPUs)): longer is a stall, not a neighbour's turn.
-// - The first kWarmUpSteps steps are not measured for the rate: they run on cold caches
-//   (up to 2x slower per propagation on the arm model) and paced rollouts that were on
-//   time (with 2 warm-up steps and 10 % to spare, 30 % of the arm rollouts at 4 x 20 Hz
-//   were paced; with 4 and none, 16 %, misses unchanged). Each later rung is measured for
-//   a step before the next.
-void Rollout::keep_pace(int done, int64_t now) {
-  constexpr int kWarmUpSteps = 4;
-  if (request.pace_min_mc_samples <= 0 || request.deadline_ns <= 0) return;
-  const int64_t cpu_now = thread_cpu_ns();
-  const int64_t wall_step = now - last_step_ns, cpu_step = cpu_now - last_step_cpu_ns;
-  const int64_t in_step = propagations - last_step_propagations;
-  const double rate = double(cpu_step) / double(in_step > 0 ? in_step : 1);
-  constexpr int64_t kLongestSliceNs = 24000000;
-  const int64_t off_cpu = wall_step - cpu_step;
-  cpu_so_far_ns += cpu_step;
-  off_cpu_so_far_ns += off_cpu < 0 ? 0 : off_cpu < kLongestSliceNs ? off_cpu : kLongestSliceNs;
-  last_step_ns = now;
-  last_step_cpu_ns = cpu_now;
-  last_step_propagations = propagations;
-  if (done <= kWarmUpSteps) {
-    rung_start_step = done;
-    return;
-  }
-  const int measured = done - rung_start_step, left = request.horizon - done;
-  step_rate_ns[(measured - 1) % kPaceWindow] = rate;
-  if (left <= 0) return;
-  const int window = measured < kPaceWindow ? measured : kPaceWindow;
-  double sorted[kPaceWindow];
-  std::copy(step_rate_ns, step_rate_ns + window, sorted);
-  std::sort(sorted, sorted + window);  // <= 8 values, in place
-  const double cpu_per_propagation_ns =
-      window % 2 == 1 ? sorted[window / 2] : 0.5 * (sorted[window / 2 - 1] + sorted[window / 2]);
-  const double counted_wall_ns = double(cpu_so_far_ns + off_cpu_so_far_ns);
-  double share = counted_wall_ns > 0 ? double(cpu_so_far_ns) / counted_wall_ns : 1.0;
-  share = share < 0.05 ? 0.05 : share;
-  const double per_propagation_ns = cpu_per_propagation_ns / share;
-  if (double(now) + per_propagation_ns * segments_max * left <= double(request.deadline_ns)) return;
-  if (n_samples > request.pace_min_mc_samples)
-    n_samples = n_samples / 2 > request.pace_min_mc_samples ? n_samples / 2 : request.pace_min_mc_samples;
-  else if (!centre_variance)
-    centre_variance = true;
-  else if (max_segments > 1)
-    max_segments /= 2;
-  else
-    return;  // nothing cheaper left: the deadline check decides
-  if (paced_at_step == 0) paced_at_step = done + 1;
-  rung_start_step = done;
 }
 
 }  // namespace
@@ -550,37 +608,49 @@ extern "C" hgp_status hgp_result_bind(hgp_rollout_result* result, int32_t n_x, i
   return HGP_OK;
 }
 
-extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspace,
-                                  const hgp_rollout_request* request, hgp_rollout_result* result,
-                                  hgp_rollout_stats* stats) {
-  const int64_t start = hgp::monotonic_ns();
+namespace hgp {
+namespace {
+
+// One rollout into whichever outputs are given (validated by Rollout::validate).
+hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const hgp_rollout_request* request,
+                       hgp_rollout_result* result, hgp_moments* moments, const hgp_cost* cost,
+                       hgp_cost_summary* cost_out, hgp_rollout_stats* stats) {
+  const int64_t start = monotonic_ns();
   if (stats) std::memset(stats, 0, sizeof(*stats));
-  if (!model || !workspace || !request || !result) return HGP_ERR_NULL_ARGUMENT;
-  if (!hgp::workspace_matches(*workspace, model)) return HGP_ERR_MODEL_MISMATCH;
-  result->steps_written = 0;
-  hgp::Rollout rollout(model->view, *workspace, *request, *result);
+  if (result) result->steps_written = 0;
+  if (moments) moments->steps_written = 0;
+  if (cost_out) {
+    cost_out->steps_written = 0;
+    cost_out->total_mean = cost_out->total_sd = 0;
+  }
+  Rollout rollout(model->view, *workspace, *request, result, moments, cost, cost_out);
   workspace->scratch.release(0);
   workspace->scratch.reset_high_water();
   hgp_status status = rollout.validate();
   int steps_completed = 0;
   if (status == HGP_OK) {
-    rollout.initial_segments();
-    rollout.write_step(0);
-    rollout.last_step_ns = hgp::monotonic_ns();
-    if (request->pace_min_mc_samples > 0) rollout.last_step_cpu_ns = hgp::thread_cpu_ns();
-    for (int t = 0; t < request->horizon; ++t) {
+    status = rollout.initial_segments();
+    if (status == HGP_OK) rollout.write_step(0);
+    // Exact requests are never paced.
+    rollout.pacer.start(monotonic_ns(), request->horizon, request->deadline_ns,
+                        request->exact ? 0 : request->pace_min_mc_samples);
+    for (int t = 0; t < request->horizon && status == HGP_OK; ++t) {
       status = rollout.step(t);
       if (status != HGP_OK) break;
       rollout.write_step(t + 1);
       steps_completed = t + 1;
       if (request->deadline_ns > 0 && t + 1 < request->horizon) {
-        const int64_t now = hgp::monotonic_ns();
+        const int64_t now = monotonic_ns();
         if (now >= request->deadline_ns) {
           status = HGP_ERR_DEADLINE;
           break;
         }
         rollout.keep_pace(t + 1, now);
       }
+    }
+    if (cost_out && (status == HGP_OK || status == HGP_ERR_DEADLINE)) {
+      const hgp_status cost_status = rollout.final_step_cost(steps_completed);
+      if (cost_status != HGP_OK) status = cost_status;
     }
   }
   workspace->last_flops = rollout.flops;
@@ -594,14 +664,100 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
     stats->jitter_escalations = rollout.repairs.jitter_escalations;
     stats->workspace_high_water = workspace->scratch.high_water();
     stats->workspace_bytes = workspace->bytes;
-    stats->elapsed_seconds = double(hgp::monotonic_ns() - start) * 1e-9;
-    stats->paced_at_step = rollout.paced_at_step;
+    stats->elapsed_seconds = double(monotonic_ns() - start) * 1e-9;
+    stats->paced_at_step = rollout.pacer.paced_at_step();
     stats->max_segments_used = rollout.max_segments;
     stats->variance_at_centre_used = rollout.centre_variance ? 1 : 0;
     stats->guard_samples = rollout.guard_samples;
     stats->guard_exact_samples = rollout.guard_exact_samples;
+    stats->initial_mode_used = rollout.initial_mode;
   }
   return status;
+}
+
+}  // namespace
+}  // namespace hgp
+
+extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspace,
+                                  const hgp_rollout_request* request, hgp_rollout_result* result,
+                                  hgp_rollout_stats* stats) {
+  if (stats) std::memset(stats, 0, sizeof(*stats));
+  if (!model || !workspace || !request || !result) return HGP_ERR_NULL_ARGUMENT;
+  if (!hgp::workspace_matches(*workspace, model)) return HGP_ERR_MODEL_MISMATCH;
+  return hgp::run_rollout(model, workspace, request, result, nullptr, nullptr, nullptr, stats);
+}
+
+extern "C" hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* workspace,
+                                        const hgp_batch_request* request, hgp_rollout_result* results,
+                                        hgp_moments* moments, hgp_cost_summary* costs,
+                                        hgp_rollout_stats* stats) {
+  if (!model || !workspace || !request) return HGP_ERR_NULL_ARGUMENT;
+  if (!hgp::workspace_matches(*workspace, model)) return HGP_ERR_MODEL_MISMATCH;
+  const int32_t count = request->n_candidates;
+  if (count < 1) return HGP_ERR_BAD_REQUEST;
+  if (!request->policies) return HGP_ERR_NULL_ARGUMENT;
+  if (costs && !request->cost) return HGP_ERR_NULL_ARGUMENT;
+  // One rung for every candidate, or their random numbers would not be common.
+  if (request->base.pace_min_mc_samples != 0) return HGP_ERR_BAD_REQUEST;
+  for (int32_t c = 0; c < count; ++c) {
+    if (results) results[c].steps_written = 0;
+    if (moments) moments[c].steps_written = 0;
+    if (costs) costs[c].steps_written = 0;
+    if (stats) std::memset(stats + c, 0, sizeof(*stats));
+  }
+  hgp_rollout_request one = request->base;
+  for (int32_t c = 0; c < count; ++c) {
+    one.policy = request->policies[c];  // same seed: common random numbers
+    const hgp_status status =
+        hgp::run_rollout(model, workspace, &one, results ? results + c : nullptr, moments ? moments + c : nullptr,
+                         request->cost, costs ? costs + c : nullptr, stats ? stats + c : nullptr);
+    if (status != HGP_OK) return status;
+  }
+  return HGP_OK;
+}
+
+extern "C" size_t hgp_moments_size(int32_t n_x, int32_t n_modes, int32_t max_horizon) {
+  if (n_x <= 0 || n_modes <= 0 || max_horizon < 0) return 0;
+  const size_t steps = size_t(max_horizon) + 1, n = size_t(n_x);
+  return steps * (n + n * n + size_t(n_modes)) * sizeof(double);
+}
+
+extern "C" hgp_status hgp_moments_bind(hgp_moments* moments, int32_t n_x, int32_t n_modes,
+                                       int32_t max_horizon, void* memory, size_t bytes) {
+  if (!moments || !memory) return HGP_ERR_NULL_ARGUMENT;
+  if (n_x <= 0 || n_modes <= 0 || max_horizon < 0 || max_horizon > hgp::kMaxHorizonLimit)
+    return HGP_ERR_BAD_LIMITS;
+  if (reinterpret_cast<uintptr_t>(memory) % alignof(double) != 0) return HGP_ERR_BAD_ALIGNMENT;
+  if (bytes < hgp_moments_size(n_x, n_modes, max_horizon)) return HGP_ERR_WORKSPACE_TOO_SMALL;
+  const size_t steps = size_t(max_horizon) + 1, n = size_t(n_x);
+  moments->capacity_steps = int32_t(steps);
+  moments->n_x = n_x;
+  moments->n_modes = n_modes;
+  moments->steps_written = 0;
+  moments->mean = static_cast<double*>(memory);
+  moments->cov = moments->mean + steps * n;
+  moments->mode_prob = moments->cov + steps * n * n;
+  return HGP_OK;
+}
+
+extern "C" size_t hgp_cost_summary_size(int32_t max_horizon) {
+  if (max_horizon < 0) return 0;
+  return 2 * (size_t(max_horizon) + 1) * sizeof(double);
+}
+
+extern "C" hgp_status hgp_cost_summary_bind(hgp_cost_summary* summary, int32_t max_horizon, void* memory,
+                                            size_t bytes) {
+  if (!summary || !memory) return HGP_ERR_NULL_ARGUMENT;
+  if (max_horizon < 0 || max_horizon > hgp::kMaxHorizonLimit) return HGP_ERR_BAD_LIMITS;
+  if (reinterpret_cast<uintptr_t>(memory) % alignof(double) != 0) return HGP_ERR_BAD_ALIGNMENT;
+  if (bytes < hgp_cost_summary_size(max_horizon)) return HGP_ERR_WORKSPACE_TOO_SMALL;
+  const size_t steps = size_t(max_horizon) + 1;
+  summary->capacity_steps = int32_t(steps);
+  summary->steps_written = 0;
+  summary->step_mean = static_cast<double*>(memory);
+  summary->step_sd = summary->step_mean + steps;
+  summary->total_mean = summary->total_sd = 0;
+  return HGP_OK;
 }
 
 extern "C" hgp_status hgp_guard_predict(const hgp_model* model, hgp_workspace* workspace,

@@ -62,6 +62,9 @@ struct WorkspaceDims {
   X(double, ut_point_weight, D.points)                              \
   X(double, centre_point_weight, D.points)                          \
   X(double, sv_rows, D.guard_sv * D.guard_in)                       \
+  X(double, cost_weight, D.d * D.d)                                 \
+  X(double, cost_target, D.d)                                       \
+  X(double, cost_scratch, 2 * D.d * D.d + 2 * D.d)                  \
   X(uint8_t, scratch, D.scratch)
 
 struct WorkspaceArrays {

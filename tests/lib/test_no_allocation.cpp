@@ -153,3 +153,65 @@ TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]
   CHECK(ok == 3);
   CHECK(g_allocations.load() == 0);
 }
+
+TEST_CASE("a batch of candidates with moments and costs allocates nothing", "[lib][batch][alloc]") {
+  hgp_test::SyntheticSizes sizes;
+  sizes.n_x = 6;
+  sizes.n_u = 3;
+  sizes.n_modes = 4;
+  sizes.n_transitions = 6;
+  sizes.n_inducing = 24;
+  sizes.n_sv = 60;
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(sizes, 3));
+  REQUIRE(loaded.status == HGP_OK);
+  const hgp_limits limits{15, 3, 48};
+  hgp_test::RolloutRunner r(loaded.model, limits);
+  REQUIRE(r.create_status == HGP_OK);
+  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
+  for (int i = 0; i < 3; ++i) r.S[i * 4] = 1e-3;
+  REQUIRE(r.run() == HGP_OK);
+  r.request.initial_mode = -2;
+  constexpr int kCandidates = 8;
+  std::vector<std::vector<double>> gains(kCandidates, r.K);
+  std::vector<hgp_policy> policies(kCandidates);
+  for (int c = 0; c < kCandidates; ++c) {
+    for (int i = 0; i < 3; ++i) gains[size_t(c)][size_t(i) * 6 + i] = -0.1 * c;
+    policies[size_t(c)] = r.request.policy;
+    policies[size_t(c)].K = gains[size_t(c)].data();
+  }
+  std::vector<double> target(6, 0.2), q(36, 0.0), rw(9, 0.0);
+  for (int i = 0; i < 6; ++i) q[size_t(i) * 7] = 1;
+  for (int i = 0; i < 3; ++i) rw[size_t(i) * 4] = 0.1;
+  hgp_cost cost{HGP_COST_QUADRATIC, 1, target.data(), q.data(), nullptr, rw.data()};
+  hgp_batch_request batch{};
+  batch.base = r.request;
+  batch.n_candidates = kCandidates;
+  batch.policies = policies.data();
+  batch.cost = &cost;
+  const size_t mb = hgp_moments_size(6, 4, 15), cb = hgp_cost_summary_size(15);
+  std::vector<double> memory(kCandidates * (mb + cb) / 8 + 2);
+  std::vector<hgp_moments> moments(kCandidates);
+  std::vector<hgp_cost_summary> costs(kCandidates);
+  std::vector<hgp_rollout_stats> stats(kCandidates);
+  for (int c = 0; c < kCandidates; ++c) {
+    REQUIRE(hgp_moments_bind(&moments[size_t(c)], 6, 4, 15, memory.data() + c * (mb / 8), mb) == HGP_OK);
+    REQUIRE(hgp_cost_summary_bind(&costs[size_t(c)], 15, memory.data() + kCandidates * (mb / 8) + c * (cb / 8),
+                                  cb) == HGP_OK);
+  }
+  g_allocations = 0;
+  g_counting = true;
+  Eigen::internal::set_is_malloc_allowed(false);
+  int ok = 0;
+  for (int i = 0; i < 5; ++i) {
+    batch.base.seed = uint64_t(i + 1);
+    cost.kind = i % 2 == 0 ? HGP_COST_QUADRATIC : HGP_COST_SATURATING;
+    cost.u_weight = i % 2 == 0 ? rw.data() : nullptr;
+    ok += hgp_rollout_batch(loaded.model, r.workspace, &batch, nullptr, moments.data(), costs.data(),
+                            stats.data()) == HGP_OK;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  g_counting = false;
+  CHECK(ok == 5);
+  CHECK(costs[kCandidates - 1].steps_written == 16);
+  CHECK(g_allocations.load() == 0);
+}

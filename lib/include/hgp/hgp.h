@@ -23,6 +23,10 @@ extern "C" {
 #endif
 
 #define HGP_FORMAT_VERSION 1u
+/* Version of this C API. 2 added the degradation ladder (hgp_rung_next), the request's
+ * `exact` flag, initial_mode -2 and stats.initial_mode_used (appended to their structs),
+ * and batches of candidate policies with moments and expected costs (hgp_rollout_batch). */
+#define HGP_API_VERSION 2u
 
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
 typedef enum hgp_status {
@@ -141,7 +145,12 @@ typedef struct hgp_rollout_request {
   int32_t horizon;          /* steps to predict, 1..max_horizon */
   const double* x0_mean;    /* (n_x) */
   const double* x0_cov;     /* (n_x x n_x) symmetric PSD */
-  int32_t initial_mode;     /* mode of p(x0), or -1 for the model's initial-mode prior */
+  int32_t initial_mode;     /* mode of p(x0); -1: the model's initial-mode prior; -2: the
+                               guard's label at the initial mean and the policy's first
+                               action without noise, u = clip(K_0 x0_mean + k_0) (one
+                               deterministic mode: no sampling, so the same request gives
+                               the same mode; a label that is not a mode is
+                               HGP_ERR_BAD_REQUEST) */
   hgp_policy policy;
   int32_t mc_samples;       /* guard samples per segment and step; 0 = workspace limit */
   int32_t max_segments;     /* 0 = workspace limit */
@@ -163,6 +172,10 @@ typedef struct hgp_rollout_request {
                                segment keeps its heaviest split, a step its heaviest
                                component): 0 selects HGP_DEFAULT_PRUNE_WEIGHT, a negative
                                value keeps every component (the paper's setting); < 1 */
+  int32_t exact;            /* 1: exact-or-refuse, never cheaper than asked: no pacing
+                               whatever pace_min_mc_samples says (the deadline still stops
+                               the rollout, HGP_ERR_DEADLINE), so the same request and seed
+                               give bit-identical results on any load. 0 (default): off */
 } hgp_rollout_request;
 
 /* Components lighter than this carry nothing a likelihood or a plot can see, but cost as
@@ -214,6 +227,7 @@ typedef struct hgp_rollout_stats {
   int64_t guard_samples;        /* Monte Carlo samples the guard classified */
   int64_t guard_exact_samples;  /* of which the linearised guard could not certify: they took
                                    the guard's own (libsvm-identical) path */
+  int32_t initial_mode_used;    /* the request's initial_mode, or with -2 the mode taken */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.
@@ -221,6 +235,96 @@ typedef struct hgp_rollout_stats {
 hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspace,
                        const hgp_rollout_request* request, hgp_rollout_result* result,
                        hgp_rollout_stats* stats);
+
+/* ---- Batches of candidate policies, moments and expected costs -------------- */
+
+/* Per step the mixture's mean and covariance and the mode probabilities. Step t as in a
+ * result (0 = p(x0)). */
+typedef struct hgp_moments {
+  int32_t capacity_steps;  /* horizon + 1 the arrays hold */
+  int32_t n_x;
+  int32_t n_modes;
+  int32_t steps_written;
+  double* mean;            /* (capacity_steps x n_x) */
+  double* cov;             /* (capacity_steps x n_x x n_x) */
+  double* mode_prob;       /* (capacity_steps x n_modes), 0 for modes not in the mixture */
+} hgp_moments;
+
+size_t hgp_moments_size(int32_t n_x, int32_t n_modes, int32_t max_horizon);
+hgp_status hgp_moments_bind(hgp_moments* moments, int32_t n_x, int32_t n_modes,
+                            int32_t max_horizon, void* memory, size_t bytes);
+
+typedef enum hgp_cost_kind {
+  HGP_COST_QUADRATIC = 1,  /* (x - x*)' Q (x - x*) + (u - u*)' R (u - u*) */
+  HGP_COST_SATURATING = 2  /* 1 - exp(-(x - x*)' W (x - x*) / 2) (PILCO's), no action term */
+} hgp_cost_kind;
+
+/* A cost on the predicted states (and actions). Step t (0..horizon) costs
+ * c_t = state term of x_t + action term of u_t, the action term for t < horizon only,
+ * taken from the policy's joint p(x_t, u_t) of each component (the same joint the
+ * rollout uses, through the clip by the UT when the bounds can act). */
+typedef struct hgp_cost {
+  int32_t kind;            /* hgp_cost_kind */
+  int32_t n_targets;       /* 1 = one target for every step, else >= horizon + 1 (entry t at step t) */
+  const double* x_target;  /* (n_targets x n_x) */
+  const double* x_weight;  /* (n_x x n_x) symmetric PSD: Q, or W for the saturating cost */
+  const double* u_target;  /* (n_targets x n_u) or NULL (0); quadratic only */
+  const double* u_weight;  /* (n_u x n_u) symmetric PSD, or NULL: no action term; quadratic only */
+} hgp_cost;
+
+/* Expected cost in closed form over each step's Gaussian mixture. */
+typedef struct hgp_cost_summary {
+  int32_t capacity_steps;  /* horizon + 1 entries the arrays hold */
+  int32_t steps_written;
+  double* step_mean;       /* (capacity_steps) E c_t */
+  double* step_sd;         /* (capacity_steps) standard deviation of c_t */
+  double total_mean;       /* sum over the steps written of E c_t */
+  double total_sd;         /* sum of step_sd: an upper bound on the sd of the total (exact when
+                              the steps' costs are perfectly correlated; the rollout predicts
+                              each step's marginal, not the steps' correlation) */
+} hgp_cost_summary;
+
+size_t hgp_cost_summary_size(int32_t max_horizon);
+hgp_status hgp_cost_summary_bind(hgp_cost_summary* summary, int32_t max_horizon, void* memory,
+                                 size_t bytes);
+
+typedef struct hgp_batch_request {
+  hgp_rollout_request base;   /* the initial distribution, horizon, rung, seed, deadline; its
+                                 policy is not used; pace_min_mc_samples must be 0 (pacing
+                                 would give candidates different rungs) */
+  int32_t n_candidates;       /* >= 1 */
+  const hgp_policy* policies; /* (n_candidates) */
+  const hgp_cost* cost;       /* required when costs are asked for, else may be NULL */
+} hgp_batch_request;
+
+/* Rolls out each candidate policy from the same p(x0) with common random numbers: every
+ * candidate uses base.seed, so the guard draws of step t in mode i are the same standard
+ * normals for every candidate, and the differences of their costs have far less variance
+ * than with independent seeds. Candidates run one after another in the one workspace
+ * (memory does not grow with n_candidates) and allocate nothing. Each output array, when
+ * not NULL, has n_candidates entries: results (as hgp_rollout), moments, costs (needs
+ * request->cost), stats. The first error stops the batch and is returned; with
+ * HGP_ERR_DEADLINE the candidates not reached have steps_written 0. */
+hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* workspace,
+                             const hgp_batch_request* request, hgp_rollout_result* results,
+                             hgp_moments* moments, hgp_cost_summary* costs,
+                             hgp_rollout_stats* stats);
+
+/* ---- Degradation ladder ---------------------------------------------------- */
+
+/* What a rollout is computed with, from the most accurate to the cheapest. */
+typedef struct hgp_rung {
+  int32_t mc_samples;          /* guard samples per segment and step */
+  int32_t variance_at_centre;  /* 0: GP variance over the sigma points; 1: at the centre */
+  int32_t max_segments;        /* component cap */
+} hgp_rung;
+
+/* The next cheaper rung after *rung, the cheapest loss of accuracy first: guard samples
+ * halved down to min_mc_samples, then the GP variance at the centre point, then the
+ * component cap halved down to 1. Returns 1 and writes *next (may alias rung), or 0
+ * (and leaves *next alone) when rung is already the cheapest or an argument is NULL.
+ * Pacing (pace_min_mc_samples) and hgpd's admission both walk this one ladder. */
+int32_t hgp_rung_next(const hgp_rung* rung, int32_t min_mc_samples, hgp_rung* next);
 
 /* ---- Single evaluations (for evaluation tools and benchmarks) --------------- */
 
