@@ -16,20 +16,44 @@ double expected_components(const AdmissionInput& in, int cap) {
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;
   const double scale = in.tracker ? in.tracker->planning_scale(in.now_ns) : 1.0;
+  hgp_rung rung{in.mc_samples, 0, in.components};
   auto predict = [&]() {
-    a.estimated_s = cost.rollout_s(in.horizon, expected_components(in, a.components), a.mc_samples,
-                                   a.centre_variance);
+    a.estimated_s = cost.rollout_s(in.horizon, expected_components(in, rung.max_segments),
+                                   rung.mc_samples, rung.variance_at_centre != 0);
     a.predicted_s = scale * a.estimated_s;
     return a.predicted_s;
   };
-  a.mc_samples = in.mc_samples;
-  a.components = in.components;
+  auto take = [&]() {
+    a.mc_samples = rung.mc_samples;
+    a.components = rung.max_segments;
+    a.centre_variance = rung.variance_at_centre != 0;
+  };
+  take();
   const int mc_floor = std::min(in.min_mc_samples, in.mc_samples);
+  if (in.exact) {
+    // Exact-or-refuse: the asked-for rung, planned with the margin a paced request keeps
+    // for its cheapest rung, since nothing can make this one cheaper once it runs.
+    const double exact_s =
+        (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
+        cost.rollout_s(in.horizon, expected_components(in, rung.max_segments), rung.mc_samples, false);
+    predict();
+    if (exact_s <= in.budget_s) return a;
+    a.decision = Admission::kRefuse;
+    std::snprintf(a.message, sizeof(a.message),
+                  "exact request cannot meet its deadline: mc_samples %d, %d components need "
+                  "%.0f us with room for a slow one; %.0f us left",
+                  a.mc_samples, a.components, exact_s * 1e6, std::max(0.0, in.budget_s) * 1e6);
+    return a;
+  }
   // Room to pace: the cheapest rung, planned for kCheapestRungMargin deviations, must fit
   // (cost_tracker.hpp); otherwise a slow rollout could only end truncated.
+  hgp_rung cheapest = rung;
+  while (hgp_rung_next(&cheapest, mc_floor, &cheapest)) {
+  }
   const double cheapest_s =
       (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
-      cost.rollout_s(in.horizon, expected_components(in, 1), mc_floor, true);
+      cost.rollout_s(in.horizon, expected_components(in, cheapest.max_segments), cheapest.mc_samples,
+                     cheapest.variance_at_centre != 0);
   if (cheapest_s > in.budget_s) {
     a.decision = Admission::kRefuse;
     std::snprintf(a.message, sizeof(a.message),
@@ -39,12 +63,10 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
     return a;
   }
   if (predict() <= in.budget_s) return a;
-
-  while (a.mc_samples > mc_floor && predict() > in.budget_s)
-    a.mc_samples = std::max(mc_floor, a.mc_samples / 2);
-  if (predict() > in.budget_s) a.centre_variance = true;
-  while (a.components > 1 && predict() > in.budget_s) a.components = std::max(1, a.components / 2);
-  predict();
+  // Down the library's ladder (hgp_rung_next), the rung pacing would take too.
+  while (predict() > in.budget_s && hgp_rung_next(&rung, mc_floor, &rung)) {
+  }
+  take();
   if (a.predicted_s <= in.budget_s) {
     a.decision = Admission::kDegraded;
     std::snprintf(a.message, sizeof(a.message),

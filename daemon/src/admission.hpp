@@ -1,9 +1,8 @@
 // admission.hpp - the bounded-latency decision for one request: run it as asked, run it
 // degraded so the cost model says it meets its deadline, or refuse it as overloaded. The
-// ladder, cheapest loss of accuracy first (scripts/degradation_study.sh measures each
-// rung on the arm: 256 -> 32 samples and the centre-point variance cost 0-3 nats of NLL,
-// one component 7-30): halve the guard samples down to the floor, then take the GP
-// variance at the UT centre only (the authors' choice), then halve the components. The
+// rungs are the library's degradation ladder (hgp_rung_next: guard samples halved to the
+// floor, then the GP variance at the UT centre, then the components halved; BENCHMARKS.md
+// section 4 measures what each costs in accuracy). The
 // rollout still gets the deadline and paces itself down the same ladder when it runs
 // slow, so a request is refused unless even the cheapest rung would fit with a wide margin
 // (CostTracker::kCheapestRungMargin); a wrong estimate ends as "deadline truncated", never
@@ -23,6 +22,7 @@ struct AdmissionInput {
   int components = 0;        // asked for (already defaulted)
   int min_mc_samples = 1;    // degrading stops here (or at mc_samples if smaller)
   int n_modes = 1;           // components alive per step never exceed the modes
+  bool exact = false;        // exact-or-refuse: the asked-for rung or kRefuse, never degraded
   double budget_s = 0;       // time left until the deadline, minus publishing
   const CostTracker* tracker = nullptr;  // learned load and occupancy; nullptr = calibration only
   int64_t now_ns = 0;        // CLOCK_MONOTONIC at admission (the tracker's relaxation)

@@ -92,9 +92,10 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   view->initial_mode = in.i32();
   view->policy_steps = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
-  if (!in_range(view->initial_mode, -1, limits.n_modes - 1))
+  // -2: the runtime takes the mode from the guard at the initial mean (hgp.h).
+  if (!in_range(view->initial_mode, -2, limits.n_modes - 1))
     return reject(result, RejectReason::kDimensionMismatch,
-                  "initial_mode %d outside -1..%d (the model's modes)", view->initial_mode,
+                  "initial_mode %d outside -2..%d (the model's modes)", view->initial_mode,
                   limits.n_modes - 1);
   if (view->policy_steps != 1 && !in_range(view->policy_steps, view->horizon, limits.max_horizon))
     return reject(result, RejectReason::kCountOverLimit,

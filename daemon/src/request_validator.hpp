@@ -16,7 +16,7 @@ namespace hgpd {
 struct RequestLimits {
   int32_t n_x = 0;             // model state dimension
   int32_t n_u = 0;             // model action dimension
-  int32_t n_modes = 0;         // model modes (initial_mode must be -1 or below this)
+  int32_t n_modes = 0;         // model modes (initial_mode must be -2, -1 or below this)
   int32_t max_horizon = 0;     // --max-horizon; also the largest policy_steps
   int32_t max_components = 0;  // --max-components
   int32_t max_mc_samples = 0;  // --mc-samples

@@ -93,7 +93,7 @@ void Worker::serve(const RequestSlot& slot) {
   // The request was validated against the model of its receipt; a reload since may have
   // changed the modes.
   if (view.initial_mode >= limits.n_modes) {
-    std::snprintf(message, sizeof(message), "initial_mode %d outside -1..%d (the model's modes)",
+    std::snprintf(message, sizeof(message), "initial_mode %d outside -2..%d (the model's modes)",
                   view.initial_mode, limits.n_modes - 1);
     stats_->count_reject(RejectReason::kDimensionMismatch);
     reply(slot, *model, ResponseStatus::kModelMismatch, message, nullptr, queue_us, 0, 0, 0);

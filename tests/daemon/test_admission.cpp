@@ -165,3 +165,25 @@ TEST_CASE("a learned slowdown relaxes while everything is refused", "[daemon][ad
   tracker.record(1, 10, 10, 1.0, 1.0, kNow + 5 * second);
   CHECK(tracker.time_scale() < 1.1);
 }
+
+TEST_CASE("an exact request is run as asked or refused but never degraded", "[daemon][admission]") {
+  const hgpd::CostModel c = cost();
+  hgpd::AdmissionInput in = input(c.rollout_s(100, 4, 256) * 1.01);
+  in.exact = true;
+  hgpd::Admission a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRun);
+  CHECK(a.mc_samples == 256);
+  CHECK(a.components == 4);
+  CHECK_FALSE(a.centre_variance);
+
+  // A budget the plain request meets by degrading: the exact one is refused.
+  in.budget_s = c.rollout_s(100, 4, 128);
+  in.exact = false;
+  CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kDegraded);
+  in.exact = true;
+  a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRefuse);
+  CHECK(a.mc_samples == 256);
+  CHECK(a.components == 4);
+  CHECK(std::string(a.message).find("exact") != std::string::npos);
+}

@@ -96,6 +96,7 @@ TEST_CASE("counts over the limits or the dimensions of the model are named", "[d
       {"horizon over the limit", horizon, 51, RejectReason::kHorizon},
       {"horizon zero", horizon, 0, RejectReason::kHorizon},
       {"initial mode past the modes", initial_mode, 3, RejectReason::kDimensionMismatch},
+      {"initial mode below -2 (from the guard)", initial_mode, -3, RejectReason::kDimensionMismatch},
       {"policy steps huge", policy_steps, 0x7fffffff, RejectReason::kCountOverLimit},
       {"policy steps negative", policy_steps, -5, RejectReason::kCountOverLimit},
       {"policy steps shorter than the horizon", policy_steps, 5, RejectReason::kCountOverLimit},
