@@ -15,11 +15,15 @@ double expected_components(const AdmissionInput& in, int cap) {
 
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;
+  // A batch runs its candidates one after another at one rung.
+  auto rollout_s = [&](double components, int samples, bool centre) {
+    return double(std::max(1, in.candidates)) * cost.rollout_s(in.horizon, components, samples, centre);
+  };
   const double scale = in.tracker ? in.tracker->planning_scale(in.now_ns) : 1.0;
   hgp_rung rung{in.mc_samples, 0, in.components};
   auto predict = [&]() {
-    a.estimated_s = cost.rollout_s(in.horizon, expected_components(in, rung.max_segments),
-                                   rung.mc_samples, rung.variance_at_centre != 0);
+    a.estimated_s = rollout_s(expected_components(in, rung.max_segments), rung.mc_samples,
+                              rung.variance_at_centre != 0);
     a.predicted_s = scale * a.estimated_s;
     return a.predicted_s;
   };
@@ -35,7 +39,7 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
     // for its cheapest rung, since nothing can make this one cheaper once it runs.
     const double exact_s =
         (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
-        cost.rollout_s(in.horizon, expected_components(in, rung.max_segments), rung.mc_samples, false);
+        rollout_s(expected_components(in, rung.max_segments), rung.mc_samples, false);
     predict();
     if (exact_s <= in.budget_s) return a;
     a.decision = Admission::kRefuse;
@@ -52,8 +56,8 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
   }
   const double cheapest_s =
       (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
-      cost.rollout_s(in.horizon, expected_components(in, cheapest.max_segments), cheapest.mc_samples,
-                     cheapest.variance_at_centre != 0);
+      rollout_s(expected_components(in, cheapest.max_segments), cheapest.mc_samples,
+                cheapest.variance_at_centre != 0);
   if (cheapest_s > in.budget_s) {
     a.decision = Admission::kRefuse;
     std::snprintf(a.message, sizeof(a.message),

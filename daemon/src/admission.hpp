@@ -23,6 +23,7 @@ struct AdmissionInput {
   int min_mc_samples = 1;    // degrading stops here (or at mc_samples if smaller)
   int n_modes = 1;           // components alive per step never exceed the modes
   bool exact = false;        // exact-or-refuse: the asked-for rung or kRefuse, never degraded
+  int candidates = 1;        // rollouts of a batch request, one after another
   double budget_s = 0;       // time left until the deadline, minus publishing
   const CostTracker* tracker = nullptr;  // learned load and occupancy; nullptr = calibration only
   int64_t now_ns = 0;        // CLOCK_MONOTONIC at admission (the tracker's relaxation)

@@ -101,7 +101,7 @@ bool Daemon::start(std::string* error) {
   models_.set(model);
   const RequestLimits& limits = model->request_limits();
   const hgp_model_info& info = model->info();
-  const size_t request_bytes = max_request_bytes(limits);
+  const size_t request_bytes = max_queued_request_bytes(limits);  // batch requests too
   const size_t reply_bytes =
       max_response_bytes(limits.n_x, limits.max_horizon, limits.max_components);
   if (!options_.quiet) {

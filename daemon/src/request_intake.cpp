@@ -8,8 +8,13 @@
 namespace hgpd {
 
 void RequestIntake::on_message(const uint8_t* data, size_t size, int64_t received_ns) {
-  stats_->received.fetch_add(1);
   const std::shared_ptr<ServingModel> model = models_->get();
+  // Queue slots are sized for batch requests too; a single request is held to its own size.
+  if (size > max_request_bytes(model->request_limits()) && !is_batch_request(data, size)) {
+    on_oversized(data, size, size, received_ns);
+    return;
+  }
+  stats_->received.fetch_add(1);
   RequestView view;
   Validation validation;
   validate_request(data, size, model->request_limits(), &view, &validation);
@@ -24,13 +29,14 @@ void RequestIntake::on_message(const uint8_t* data, size_t size, int64_t receive
                                       ? ResponseStatus::kModelMismatch
                                       : ResponseStatus::kBadRequest;
     send_refusal(sink_, stats_, channel, view.request_id, status, validation.message,
-                 model.get(), received_ns);
+                 model.get(), received_ns, view.batch);
     return;
   }
   RequestSlot* slot = size <= queue_->slot_bytes() ? queue_->acquire() : nullptr;
   if (!slot) {
     send_refusal(sink_, stats_, channel, view.request_id, ResponseStatus::kOverloaded,
-                 "queue full: the daemon is at capacity, retry later", model.get(), received_ns);
+                 "queue full: the daemon is at capacity, retry later", model.get(), received_ns,
+                 view.batch);
     return;
   }
   std::memcpy(slot->bytes.data(), data, size);
@@ -61,12 +67,15 @@ void RequestIntake::on_oversized(const uint8_t* start, size_t start_size, size_t
   std::snprintf(message, sizeof(message),
                 "request of %zu bytes exceeds %zu, the largest this daemon reads for its model "
                 "and --max-horizon%s%s",
-                message_bytes, max_request_bytes(model->request_limits()), says_why ? ": " : "",
+                message_bytes,
+                is_batch_request(start, start_size) ? max_queued_request_bytes(model->request_limits())
+                                                    : max_request_bytes(model->request_limits()),
+                says_why ? ": " : "",
                 says_why ? validation.message : "");
   const char* channel = reinterpret_cast<const char*>(start) + view.reply_channel_offset;
   send_refusal(sink_, stats_, channel, view.request_id,
                is_model_mismatch(reason) ? ResponseStatus::kModelMismatch : ResponseStatus::kBadRequest,
-               message, model.get(), received_ns);
+               message, model.get(), received_ns, view.batch);
 }
 
 }  // namespace hgpd

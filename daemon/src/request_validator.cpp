@@ -1,8 +1,11 @@
 #include "request_validator.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "channels.hpp"
+#include "batch_response.hpp"
+#include "hgp/rollout_batch_request_t.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "wire.hpp"
 
@@ -54,6 +57,9 @@ bool read_array(WireReader* in, uint64_t count, size_t* offset, const char* name
 
 bool in_range(int32_t value, int32_t low, int32_t high) { return value >= low && value <= high; }
 
+bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
+                    RequestView* view, Validation* result);
+
 bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, RequestView* view,
               Validation* result) {
   if (size < 8)
@@ -61,6 +67,7 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
                   size);
   WireReader in(data, size);
   const int64_t fingerprint = in.i64();
+  if (fingerprint == batch_request_fingerprint()) return validate_batch(in, data, size, limits, view, result);
   if (fingerprint != request_fingerprint()) {
     // Perhaps a client built with another version of the type: answer it if the header
     // still reads, so its user learns why; otherwise it is only counted.
@@ -139,16 +146,152 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   return true;
 }
 
+// The batch request after its fingerprint (rollout_batch_request_t.lcm): the same checks
+// as the single request's, for the candidates, the reply mode and the cost, and a reply
+// that fits the worker's buffer.
+bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
+                    RequestView* view, Validation* result) {
+  view->batch = true;
+  if (!read_header(&in, data, view, result)) return false;
+  if (size > kMaxBatchRequestBytes)
+    return reject(result, RejectReason::kOversized, "batch request of %zu bytes exceeds %zu", size,
+                  kMaxBatchRequestBytes);
+  const int32_t version = in.i32();
+  view->n_x = in.i32();
+  view->n_u = in.i32();
+  view->horizon = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its sizes");
+  if (version != 1)
+    return reject(result, RejectReason::kBadValue, "batch request version %d; this hgpd reads 1", version);
+  if (view->n_x != limits.n_x || view->n_u != limits.n_u)
+    return reject(result, RejectReason::kDimensionMismatch,
+                  "request has n_x = %d, n_u = %d; the model has n_x = %d, n_u = %d", view->n_x,
+                  view->n_u, limits.n_x, limits.n_u);
+  if (!in_range(view->horizon, 1, limits.max_horizon))
+    return reject(result, RejectReason::kHorizon, "horizon %d outside 1..%d (--max-horizon)",
+                  view->horizon, limits.max_horizon);
+  const uint64_t n_x = uint64_t(view->n_x), n_u = uint64_t(view->n_u);
+  if (!read_array(&in, n_x, &view->x0_mean_offset, "x0_mean", result)) return false;
+  if (!read_array(&in, n_x * n_x, &view->x0_cov_offset, "x0_cov", result)) return false;
+  view->initial_mode = in.i32();
+  view->n_candidates = in.i32();
+  view->policy_steps = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
+  if (!in_range(view->initial_mode, -2, limits.n_modes - 1))
+    return reject(result, RejectReason::kDimensionMismatch,
+                  "initial_mode %d outside -2..%d (the model's modes)", view->initial_mode,
+                  limits.n_modes - 1);
+  if (!in_range(view->n_candidates, 1, kMaxCandidates))
+    return reject(result, RejectReason::kCountOverLimit, "n_candidates %d outside 1..%d",
+                  view->n_candidates, kMaxCandidates);
+  if (view->policy_steps != 1 && !in_range(view->policy_steps, view->horizon, limits.max_horizon))
+    return reject(result, RejectReason::kCountOverLimit,
+                  "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)",
+                  view->policy_steps, view->horizon, limits.max_horizon);
+  const uint64_t steps = uint64_t(view->policy_steps), candidates = uint64_t(view->n_candidates);
+  if (!read_array(&in, candidates * steps * n_u * n_x, &view->K_offset, "policy K", result)) return false;
+  if (!read_array(&in, candidates * steps * n_u, &view->k_offset, "policy k", result)) return false;
+  if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
+  view->n_u_bounds = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before bounds");
+  if (view->n_u_bounds != 0 && view->n_u_bounds != view->n_u)
+    return reject(result, RejectReason::kCountOverLimit, "n_u_bounds %d must be 0 or n_u = %d",
+                  view->n_u_bounds, view->n_u);
+  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_min_offset, "u_min", result)) return false;
+  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_max_offset, "u_max", result)) return false;
+  view->mc_samples = in.i32();
+  view->max_components = in.i32();
+  view->deadline_us = in.i32();
+  view->seed = in.i64();
+  view->ut_alpha = in.f64();
+  view->ut_beta = in.f64();
+  view->ut_kappa = in.f64();
+  const int8_t exact = in.i8();
+  view->reply_mode = in.i8();
+  view->cost_kind = in.i8();
+  const int8_t per_step = in.i8();
+  view->n_targets = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its options");
+  if (!in_range(view->mc_samples, 0, limits.max_mc_samples))
+    return reject(result, RejectReason::kCountOverLimit, "mc_samples %d outside 0..%d (--mc-samples)",
+                  view->mc_samples, limits.max_mc_samples);
+  if (!in_range(view->max_components, 0, limits.max_components))
+    return reject(result, RejectReason::kCountOverLimit,
+                  "max_components %d outside 0..%d (--max-components)", view->max_components,
+                  limits.max_components);
+  if (view->deadline_us < 0)
+    return reject(result, RejectReason::kBadValue, "deadline_us %d is negative", view->deadline_us);
+  if (exact != 0 && exact != 1) return reject(result, RejectReason::kBadValue, "exact %d is not 0 or 1", exact);
+  if (per_step != 0 && per_step != 1)
+    return reject(result, RejectReason::kBadValue, "cost_per_step %d is not 0 or 1", per_step);
+  view->exact = exact == 1;
+  view->cost_per_step = per_step == 1;
+  if (view->reply_mode != kReplyMoments && view->reply_mode != kReplyCost)
+    return reject(result, RejectReason::kBadValue, "reply_mode %d is not MOMENTS (1) or COST (2)",
+                  view->reply_mode);
+  if (view->reply_mode == kReplyCost && view->cost_kind != HGP_COST_QUADRATIC &&
+      view->cost_kind != HGP_COST_SATURATING)
+    return reject(result, RejectReason::kBadValue, "cost_kind %d is not QUADRATIC (1) or SATURATING (2)",
+                  view->cost_kind);
+  if (view->n_targets != 1 && view->n_targets != view->horizon + 1)
+    return reject(result, RejectReason::kCountOverLimit, "n_targets %d must be 1 or horizon + 1 = %d",
+                  view->n_targets, view->horizon + 1);
+  const uint64_t targets = uint64_t(view->n_targets);
+  if (!read_array(&in, targets * n_x, &view->x_target_offset, "x_target", result)) return false;
+  if (!read_array(&in, n_x * n_x, &view->x_weight_offset, "x_weight", result)) return false;
+  view->n_u_target = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before u_target");
+  if (view->n_u_target != 0 && view->n_u_target != view->n_u)
+    return reject(result, RejectReason::kCountOverLimit, "n_u_target %d must be 0 or n_u = %d",
+                  view->n_u_target, view->n_u);
+  if (!read_array(&in, targets * uint64_t(view->n_u_target), &view->u_target_offset, "u_target", result))
+    return false;
+  view->n_u_weight = in.i32();
+  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before u_weight");
+  if (view->n_u_weight != 0 && view->n_u_weight != view->n_u)
+    return reject(result, RejectReason::kCountOverLimit, "n_u_weight %d must be 0 or n_u = %d",
+                  view->n_u_weight, view->n_u);
+  if (view->cost_kind == HGP_COST_SATURATING && (view->n_u_weight != 0 || view->n_u_target != 0))
+    return reject(result, RejectReason::kBadValue, "the saturating cost has no action term");
+  const uint64_t nw = uint64_t(view->n_u_weight);
+  if (!read_array(&in, nw * nw, &view->u_weight_offset, "u_weight", result)) return false;
+  if (in.remaining() != 0)
+    return reject(result, RejectReason::kTrailingBytes, "%zu bytes after the last field", in.remaining());
+  const size_t reply = batch_response_bytes(*view, limits.n_modes);
+  const size_t capacity = batch_reply_capacity(limits);
+  if (reply > capacity)
+    return reject(result, RejectReason::kCountOverLimit,
+                  "the reply would take %zu bytes, more than %zu: ask for costs or fewer candidates",
+                  reply, capacity);
+  return true;
+}
+
 }  // namespace
 
 int64_t request_fingerprint() { return hgp::rollout_request_t::getHash(); }
+int64_t batch_request_fingerprint() { return hgp::rollout_batch_request_t::getHash(); }
+
+bool is_batch_request(const uint8_t* data, size_t size) {
+  return size >= 8 && int64_t(load_be64(data)) == batch_request_fingerprint();
+}
 
 size_t max_request_bytes(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
   const size_t steps = size_t(limits.max_horizon);
-  return 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 3 * 4 + 8 * (n_x + n_x * n_x) +
-         2 * 4 + 8 * steps * (n_u * n_x + n_u + n_u * n_u) + 4 + 8 * 2 * n_u + 3 * 4 + 8 +
-         3 * 8;
+  return 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 3 * 4 + 8 * (n_x + n_x * n_x) + 2 * 4 +
+         8 * steps * (n_u * n_x + n_u + n_u * n_u) + 4 + 8 * 2 * n_u + 3 * 4 + 8 + 3 * 8;
+}
+
+size_t max_queued_request_bytes(const RequestLimits& limits) {
+  const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
+  const size_t steps = size_t(limits.max_horizon);
+  const size_t single = max_request_bytes(limits);
+  const size_t candidates = size_t(kMaxCandidates);
+  const size_t batch = 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 4 * 4 + 8 * (n_x + n_x * n_x) +
+                       3 * 4 + 8 * steps * (candidates * (n_u * n_x + n_u) + n_u * n_u) + 4 +
+                       8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 4 + 4 + 8 * (steps + 1) * (n_x + n_u) +
+                       8 * n_x * n_x + 4 + 4 + 8 * n_u * n_u;
+  return std::max(single, std::min(batch, kMaxBatchRequestBytes));
 }
 
 void validate_request(const uint8_t* data, size_t size, const RequestLimits& limits,

@@ -1,4 +1,5 @@
-// request_validator.hpp - structural check of a raw hgp.rollout_request_t before
+// request_validator.hpp - structural check of a raw hgp.rollout_request_t (or
+// hgp.rollout_batch_request_t, told apart by the fingerprint) before
 // anything is decoded or allocated: the 8-byte fingerprint, every count against the
 // daemon's limits and against the bytes left, the exact message length. Produces a
 // view of byte offsets into the message; the generated decode() is never run on
@@ -23,9 +24,20 @@ struct RequestLimits {
 };
 
 constexpr size_t kMaxChannelLength = 63;  // LCM_MAX_CHANNEL_NAME_LENGTH
+constexpr int32_t kMaxCandidates = 64;     // candidates of one batch request
+constexpr size_t kMaxBatchRequestBytes = size_t(1) << 20;  // a queue slot holds one
 
-// Largest well-formed request for these limits, bytes (the size of a queue slot).
+// The batch request's reply modes and cost kinds (rollout_batch_request_t's constants).
+constexpr int32_t kReplyMoments = 1, kReplyCost = 2;
+
+// Largest well-formed rollout_request_t for these limits, bytes: one larger is refused
+// as oversized.
 size_t max_request_bytes(const RequestLimits& limits);
+// Largest message of either type hgpd reads (the size of a queue slot and of the
+// receiver's reassembly): a batch request may be larger, up to kMaxBatchRequestBytes.
+size_t max_queued_request_bytes(const RequestLimits& limits);
+// True when the message starts with rollout_batch_request_t's fingerprint.
+bool is_batch_request(const uint8_t* data, size_t size);
 
 // Scalars of a request and the byte offsets of its arrays (big-endian doubles), valid
 // for the buffer that was validated or any copy of it.
@@ -45,6 +57,15 @@ struct RequestView {
   size_t S_offset = 0;        // (policy_steps x n_u x n_u)
   size_t u_min_offset = 0;    // (n_u_bounds)
   size_t u_max_offset = 0;    // (n_u_bounds)
+  // A rollout_batch_request_t: K and k then hold n_candidates policies each.
+  bool batch = false;
+  int32_t n_candidates = 1, reply_mode = 0, cost_kind = 0, n_targets = 0, n_u_target = 0,
+          n_u_weight = 0;
+  bool exact = false, cost_per_step = false;
+  size_t x_target_offset = 0;  // (n_targets x n_x)
+  size_t x_weight_offset = 0;  // (n_x x n_x)
+  size_t u_target_offset = 0;  // (n_targets x n_u_target)
+  size_t u_weight_offset = 0;  // (n_u_weight x n_u_weight)
 };
 
 // The outcome; `answerable` says the id and reply channel were read and can be used to
@@ -62,5 +83,7 @@ void validate_request(const uint8_t* data, size_t size, const RequestLimits& lim
 
 // The fingerprint hgp.rollout_request_t has on the wire (big-endian first 8 bytes).
 int64_t request_fingerprint();
+// The same for hgp.rollout_batch_request_t.
+int64_t batch_request_fingerprint();
 
 }  // namespace hgpd

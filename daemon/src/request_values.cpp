@@ -17,7 +17,8 @@ bool reject(Validation* result, RejectReason reason, const char* format, Args...
   return false;
 }
 
-// Copies `count` big-endian doubles; false on the first non-finite or huge value.
+}  // namespace
+
 bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_index) {
   for (size_t i = 0; i < count; ++i) {
     const double v = load_be_double(source + 8 * i);
@@ -29,8 +30,6 @@ bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_i
   }
   return true;
 }
-
-}  // namespace
 
 RequestValues::RequestValues(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
@@ -51,6 +50,11 @@ RequestValues::RequestValues(const RequestLimits& limits) {
 // indefinite ones do not.
 bool RequestValues::check_psd(const double* a, int n, const char* name, int step,
                               Validation* result) {
+  return check_symmetric_psd(a, n, name, step, cholesky_scratch_.data(), result);
+}
+
+bool check_symmetric_psd(const double* a, int n, const char* name, int step, double* l,
+                         Validation* result) {
   double max_diag = 0;
   for (int i = 0; i < n; ++i) max_diag = std::max(max_diag, a[i * n + i]);
   for (int i = 0; i < n; ++i) {
@@ -63,7 +67,6 @@ bool RequestValues::check_psd(const double* a, int n, const char* name, int step
         return reject(result, RejectReason::kNotPsd, "%s[%d] is not symmetric", name, step);
     }
   }
-  double* l = cholesky_scratch_.data();
   const double eps = 1e-12 * max_diag + 1e-300;
   for (int j = 0; j < n; ++j) {
     double d = a[j * n + j] + eps;

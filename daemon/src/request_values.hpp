@@ -13,6 +13,15 @@ namespace hgpd {
 // Largest magnitude accepted (as the scenario reader does), so products stay finite.
 constexpr double kMaxMagnitude = 1e100;
 
+// Symmetric (to 1e-9 relative) and PSD, else false with *result naming `name`[step];
+// scratch holds n x n doubles.
+bool check_symmetric_psd(const double* matrix, int n, const char* name, int step, double* scratch,
+                         Validation* result);
+
+// Copies `count` big-endian doubles; false on the first NaN, Inf or value beyond
+// kMaxMagnitude, with its index.
+bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_index);
+
 class RequestValues {
  public:
   explicit RequestValues(const RequestLimits& limits);  // the only allocation

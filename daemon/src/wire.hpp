@@ -49,6 +49,7 @@ class WireReader {
   int16_t i16() {
     return take(2) ? int16_t((uint16_t(data_[pos_ - 2]) << 8) | data_[pos_ - 1]) : 0;
   }
+  int8_t i8() { return take(1) ? int8_t(data_[pos_ - 1]) : 0; }
   double f64() { return take(8) ? load_be_double(data_ + pos_ - 8) : 0.0; }
 
   // A string field: *chars points into the buffer (not NUL-terminated view of *length bytes).
@@ -105,6 +106,7 @@ class WireWriter {
     }
   }
   void f64(double v) { if (room(8)) { store_be_double(data_ + pos_, v); pos_ += 8; } }
+  void i8(int8_t v) { if (room(1)) data_[pos_++] = uint8_t(v); }
   void string(const char* chars, size_t length) {
     i32(int32_t(length + 1));
     if (room(length + 1)) {

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "admission.hpp"
+#include "batch_response.hpp"
 #include "clock.hpp"
 #include "response_encoder.hpp"
 
@@ -39,18 +40,35 @@ void count_and_publish(ReplySink* sink, DaemonStats* stats, const char* channel,
 
 void send_refusal(ReplySink* sink, DaemonStats* stats, const char* channel, int64_t request_id,
                   ResponseStatus status, const char* message, const ServingModel* model,
-                  int64_t received_ns) {
+                  int64_t received_ns, bool batch) {
   uint8_t buffer[1024];  // header-only reply: fingerprint + scalars + two bounded strings
   const ResponseHeader h = header_for(request_id, status, message, model, stats);
-  const size_t size = encode_response(h, nullptr, buffer, sizeof(buffer));
+  BatchReplyHeader bh;
+  bh.base = h;
+  const size_t size = batch ? encode_batch_response(bh, 0, nullptr, nullptr, nullptr, buffer, sizeof(buffer))
+                            : encode_response(h, nullptr, buffer, sizeof(buffer));
   count_and_publish(sink, stats, channel, buffer, size, status, received_ns, 0);
 }
 
 Worker::Worker(const WorkerOptions& options, const RequestLimits& limits,
                const ModelHolder* models, ReplySink* sink, DaemonStats* stats)
     : options_(options), limits_(limits), models_(models), sink_(sink), stats_(stats),
-      values_(limits),
-      reply_buffer_(max_response_bytes(limits.n_x, limits.max_horizon, limits.max_components)) {}
+      values_(limits), batch_values_(limits), costs_(size_t(kMaxCandidates)),
+      batch_stats_(size_t(kMaxCandidates)), reply_buffer_(batch_reply_capacity(limits)) {
+  const size_t cost_doubles = hgp_cost_summary_size(limits.max_horizon) / sizeof(double);
+  cost_memory_.resize(cost_doubles * size_t(kMaxCandidates));
+  for (size_t c = 0; c < costs_.size(); ++c)
+    hgp_cost_summary_bind(&costs_[c], limits.max_horizon, cost_memory_.data() + c * cost_doubles,
+                          cost_doubles * sizeof(double));
+  const size_t moment_bytes = hgp_moments_size(limits.n_x, limits.n_modes, limits.max_horizon);
+  const size_t fit = moment_bytes > 0 ? reply_buffer_.size() / moment_bytes + 1 : 1;
+  moments_.resize(std::min(size_t(kMaxCandidates), fit));
+  const size_t moment_doubles = moment_bytes / sizeof(double);
+  moment_memory_.resize(std::max<size_t>(1, moment_doubles * moments_.size()));
+  for (size_t c = 0; c < moments_.size() && moment_bytes > 0; ++c)
+    hgp_moments_bind(&moments_[c], limits.n_x, limits.n_modes, limits.max_horizon,
+                     moment_memory_.data() + c * moment_doubles, moment_bytes);
+}
 
 void Worker::run(RequestQueue* queue) {
   while (RequestSlot* slot = queue->pop()) {
@@ -89,6 +107,10 @@ void Worker::serve(const RequestSlot& slot) {
   const int64_t queue_us = (start_ns - slot.received_ns) / 1000;
   const RequestLimits& limits = model->request_limits();
   char message[512];  // the encoder cuts at kMaxMessageLength
+  if (view.batch) {
+    serve_batch(slot, *model, start_ns, queue_us);
+    return;
+  }
 
   // The request was validated against the model of its receipt; a reload since may have
   // changed the modes.
@@ -211,6 +233,121 @@ void Worker::serve(const RequestSlot& slot) {
   }
   reply(slot, *model, reply_status, reply_message, mixture, queue_us, compute_us, used_samples,
         used_components, mixture ? &rollout_stats : nullptr);
+}
+
+void Worker::reply_batch(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
+                         const char* message, int32_t answered, int64_t queue_us, int64_t compute_us,
+                         const hgp_rung& rung) {
+  const RequestView& view = slot.view;
+  BatchReplyHeader h;
+  h.base = header_for(view.request_id, status, message, &model, stats_);
+  h.base.queue_us = queue_us;
+  h.base.compute_us = compute_us;
+  h.base.mc_samples = rung.mc_samples;
+  h.base.max_components = rung.max_segments;
+  h.variance_at_centre = rung.variance_at_centre;
+  h.paced_from_step = 0;  // batches are never paced (their random numbers stay common)
+  h.reply_mode = view.reply_mode;
+  h.horizon = view.horizon;
+  h.cost_per_step = view.cost_per_step;
+  const bool moments = view.reply_mode == kReplyMoments;
+  if (moments && answered > int32_t(moments_.size())) answered = int32_t(moments_.size());
+  const size_t size =
+      encode_batch_response(h, answered, batch_stats_.data(), moments ? nullptr : costs_.data(),
+                            moments ? moments_.data() : nullptr, reply_buffer_.data(), reply_buffer_.size());
+  const char* channel = reinterpret_cast<const char*>(slot.bytes.data()) + view.reply_channel_offset;
+  count_and_publish(sink_, stats_, channel, reply_buffer_.data(), size, status, received_ns_, deadline_ns_);
+}
+
+void Worker::serve_batch(const RequestSlot& slot, const ServingModel& model, int64_t start_ns,
+                         int64_t queue_us) {
+  const RequestView& view = slot.view;
+  const RequestLimits& limits = model.request_limits();
+  hgp_rung rung{0, 0, 0};
+  hgp_batch_request request;
+  Validation checked;
+  if (!batch_values_.decode(slot.bytes.data(), view, &request, &checked)) {
+    stats_->count_reject(checked.reason);
+    reply_batch(slot, model, ResponseStatus::kBadRequest, checked.message, 0, queue_us, 0, rung);
+    return;
+  }
+  const bool moments = view.reply_mode == kReplyMoments;
+  if (moments && view.n_candidates > int32_t(moments_.size())) {  // the validator's size check prevents it
+    stats_->count_reject(RejectReason::kCountOverLimit);
+    reply_batch(slot, model, ResponseStatus::kBadRequest, "too many candidates for a moments reply", 0,
+                queue_us, 0, rung);
+    return;
+  }
+  AdmissionInput in;
+  in.horizon = view.horizon;
+  in.mc_samples = view.mc_samples > 0 ? view.mc_samples : limits.max_mc_samples;
+  in.components = view.max_components > 0 ? view.max_components : limits.max_components;
+  in.min_mc_samples = options_.min_mc_samples;
+  in.n_modes = limits.n_modes;
+  in.tracker = &model.tracker();
+  in.now_ns = start_ns;
+  in.exact = view.exact;
+  in.candidates = view.n_candidates;
+  const CostModel& cost = model.cost();
+  const double reserve_s = cost.publish_s(batch_response_bytes(view, limits.n_modes)) +
+                           double(options_.delivery_margin_us) * 1e-6;
+  in.budget_s = double(deadline_ns_ - start_ns) * 1e-9 - reserve_s;
+  const Admission admission = admit(cost, in);
+  rung = hgp_rung{admission.mc_samples, admission.centre_variance ? 1 : 0, admission.components};
+  if (admission.decision == Admission::kRefuse) {
+    reply_batch(slot, model, ResponseStatus::kOverloaded, admission.message, 0, queue_us, 0, rung);
+    return;
+  }
+  request.base.mc_samples = rung.mc_samples;
+  request.base.max_segments = rung.max_segments;
+  request.base.variance_at_centre = rung.variance_at_centre;
+  request.base.deadline_ns = deadline_ns_ - int64_t(reserve_s * 1e9);
+  request.base.pace_min_mc_samples = 0;  // one rung for all: common random numbers
+  // Candidate by candidate (the same seed each: exactly hgp_rollout_batch's numbers), so a
+  // deadline leaves the candidates done so far.
+  hgp_status status = HGP_OK;
+  int32_t answered = 0;
+  double segment_steps = 0;
+  int steps_completed = 0;
+  for (int32_t c = 0; c < view.n_candidates && status == HGP_OK; ++c) {
+    hgp_batch_request one = request;
+    one.n_candidates = 1;
+    one.policies = request.policies + c;
+    status = hgp_rollout_batch(model.model(), model.workspace(options_.index), &one, nullptr,
+                               moments ? &moments_[size_t(c)] : nullptr, moments ? nullptr : &costs_[size_t(c)],
+                               &batch_stats_[size_t(c)]);
+    segment_steps += double(batch_stats_[size_t(c)].segment_steps);
+    steps_completed += batch_stats_[size_t(c)].steps_completed;
+    if (status == HGP_OK) answered = c + 1;
+  }
+  const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
+  if (status == HGP_OK || status == HGP_ERR_DEADLINE)
+    model.tracker().record(rung.max_segments, steps_completed, segment_steps,
+                           cost.work_s(segment_steps, rung.mc_samples, rung.variance_at_centre != 0),
+                           double(compute_us) * 1e-6, monotonic_ns());
+  ResponseStatus reply_status = ResponseStatus::kOk;
+  const char* reply_message = "";
+  char message[512];
+  if (status == HGP_OK && admission.decision == Admission::kDegraded) {
+    reply_status = ResponseStatus::kDegraded;
+    reply_message = admission.message;
+  } else if (status == HGP_ERR_DEADLINE) {
+    reply_status = ResponseStatus::kDeadlineTruncated;
+    std::snprintf(message, sizeof(message), "deadline reached after %d of %d candidates (%.1f ms)",
+                  answered, view.n_candidates, double(compute_us) * 1e-3);
+    reply_message = message;
+  } else if (status != HGP_OK) {
+    reply_message = hgp_status_message(status);
+    if (status == HGP_ERR_BAD_REQUEST || status == HGP_ERR_OVER_LIMIT) {
+      reply_status = ResponseStatus::kBadRequest;
+    } else if (status == HGP_ERR_MODEL_MISMATCH) {
+      reply_status = ResponseStatus::kModelMismatch;
+    } else {
+      reply_status = ResponseStatus::kInternalError;
+    }
+    stats_->count_reject(RejectReason::kRuntime);
+  }
+  reply_batch(slot, model, reply_status, reply_message, answered, queue_us, compute_us, rung);
 }
 
 }  // namespace hgpd

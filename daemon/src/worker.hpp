@@ -1,12 +1,14 @@
 // worker.hpp - serves one queued request at a time: decodes it into memory sized at
-// start, checks its values, decides admission, runs the rollout in this worker's own
-// workspace, encodes the reply into this worker's buffer and publishes it. After
+// start, checks its values, decides admission, runs the rollout (or a batch request's
+// candidates, one after another) in this worker's own workspace, encodes the reply into
+// this worker's buffer and publishes it. After
 // construction nothing here allocates (tests count it).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "batch_values.hpp"
 #include "daemon_stats.hpp"
 #include "model_holder.hpp"
 #include "reply_sink.hpp"
@@ -36,6 +38,10 @@ class Worker {
   void run(RequestQueue* queue);
 
  private:
+  void serve_batch(const RequestSlot& slot, const ServingModel& model, int64_t start_ns, int64_t queue_us);
+  void reply_batch(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
+                   const char* message, int32_t answered, int64_t queue_us, int64_t compute_us,
+                   const hgp_rung& rung);
   void reply(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
              const char* message, const hgp_rollout_result* result, int64_t queue_us,
              int64_t compute_us, int mc_samples, int components,
@@ -47,15 +53,23 @@ class Worker {
   ReplySink* sink_;
   DaemonStats* stats_;
   RequestValues values_;
+  BatchValues batch_values_;
+  // A batch's per-candidate outputs, sized at start: costs for kMaxCandidates, moments for
+  // as many candidates as the largest reply holds.
+  std::vector<double> cost_memory_, moment_memory_;
+  std::vector<hgp_cost_summary> costs_;
+  std::vector<hgp_moments> moments_;
+  std::vector<hgp_rollout_stats> batch_stats_;
   std::vector<uint8_t> reply_buffer_;
   int64_t deadline_ns_ = 0;  // of the request being served
   int64_t received_ns_ = 0;
 };
 
 // Publishes a reply without a mixture (bad request, overloaded, ...) from any thread;
-// uses a stack buffer. `model` may be NULL.
+// uses a stack buffer. `model` may be NULL. A batch request's refusal is a
+// rollout_batch_response_t with no candidates.
 void send_refusal(ReplySink* sink, DaemonStats* stats, const char* channel, int64_t request_id,
                   ResponseStatus status, const char* message, const ServingModel* model,
-                  int64_t received_ns);
+                  int64_t received_ns, bool batch = false);
 
 }  // namespace hgpd

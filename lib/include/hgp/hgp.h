@@ -24,7 +24,8 @@ extern "C" {
 
 #define HGP_FORMAT_VERSION 1u
 /* Version of this C API. 2 added the degradation ladder (hgp_rung_next), the request's
- * `exact` flag, initial_mode -2 and stats.initial_mode_used (appended to their structs),
+ * `exact` flag, initial_mode -2, stats.initial_mode_used and stats.segment_steps (appended
+ * to their structs),
  * and batches of candidate policies with moments and expected costs (hgp_rollout_batch). */
 #define HGP_API_VERSION 2u
 
@@ -228,6 +229,7 @@ typedef struct hgp_rollout_stats {
   int64_t guard_exact_samples;  /* of which the linearised guard could not certify: they took
                                    the guard's own (libsvm-identical) path */
   int32_t initial_mode_used;    /* the request's initial_mode, or with -2 the mode taken */
+  int64_t segment_steps;        /* components summed over the steps predicted (the work done) */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.

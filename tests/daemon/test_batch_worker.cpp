@@ -1,0 +1,333 @@
+// Batch requests (rollout_batch_request_t) in-process, intake -> queue -> worker -> reply:
+// cost and moments replies equal the library's hgp_rollout_batch bit for bit and carry
+// the rung and the masses; a 64-candidate cost reply stays under 8 KB; an exact request
+// the deadline cannot take is refused, not degraded; every truncation of a batch request
+// is refused with a reply; the single request type is still served beside it.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+
+#include "batch_response.hpp"
+#include "clock.hpp"
+#include "daemon_test_support.hpp"
+#include "hgp/rollout_batch_request_t.hpp"
+#include "request_intake.hpp"
+#include "worker.hpp"
+
+using hgpd::ResponseStatus;
+
+namespace {
+
+struct BatchServer {
+  explicit BatchServer(const hgp::ModelSpec& spec) : file("batch_" + spec.name + ".hgp") {
+    REQUIRE(hgpd_test::save(spec, file.path));
+    limits.max_horizon = 30;
+    limits.max_components = 4;
+    limits.mc_samples = 64;
+    limits.workers = 1;
+    std::string error;
+    auto model = hgpd::ServingModel::load(file.path, limits, &error);
+    INFO(error);
+    REQUIRE(model);
+    holder.set(model);
+    queue.reset(new hgpd::RequestQueue(4, hgpd::max_queued_request_bytes(model->request_limits())));
+    hgpd::WorkerOptions options;
+    options.min_mc_samples = 8;
+    worker.reset(new hgpd::Worker(options, model->request_limits(), &holder, &capture, &stats));
+    intake.reset(new hgpd::RequestIntake(&holder, queue.get(), &capture, &stats));
+  }
+  std::vector<hgpd_test::CapturingSink::Reply> submit(const std::vector<uint8_t>& bytes) {
+    intake->on_message(bytes.data(), bytes.size(), hgpd::monotonic_ns());
+    while (queue->depth() > 0) {
+      hgpd::RequestSlot* slot = queue->pop();
+      worker->serve(*slot);
+      queue->recycle(slot);
+    }
+    return capture.take();
+  }
+  hgpd::BatchResponse one(const hgp::rollout_batch_request_t& r, size_t* bytes = nullptr) {
+    std::vector<uint8_t> wire(size_t(r.getEncodedSize()));
+    r.encode(wire.data(), 0, int(wire.size()));
+    auto replies = submit(wire);
+    REQUIRE(replies.size() == 1);
+    hgpd::BatchResponse out;
+    std::string error;
+    INFO(error);
+    REQUIRE(hgpd::read_batch_response(replies[0].bytes.data(), replies[0].bytes.size(), &out, &error));
+    if (bytes) *bytes = replies[0].bytes.size();
+    return out;
+  }
+  hgpd_test::TempFile file;
+  hgpd::ServingLimits limits;
+  hgpd::ModelHolder holder;
+  hgpd::DaemonStats stats;
+  hgpd_test::CapturingSink capture;
+  std::unique_ptr<hgpd::RequestQueue> queue;
+  std::unique_ptr<hgpd::Worker> worker;
+  std::unique_ptr<hgpd::RequestIntake> intake;
+};
+
+// n candidates on the 2-D fixture model: gain -0.1 - 0.01 c, offset 0.01 c.
+hgp::rollout_batch_request_t batch_request(int n, int horizon, int8_t mode) {
+  hgp::rollout_batch_request_t r;
+  r.utime = 0;
+  r.request_id = 77;
+  r.reply_channel = "TEST_REPLY";
+  r.version = 1;
+  r.n_x = 2;
+  r.n_u = 1;
+  r.horizon = horizon;
+  r.x0_mean = {0.05, 0.05};
+  r.x0_cov = {{1e-3, 0}, {0, 1e-3}};
+  r.initial_mode = 0;
+  r.n_candidates = n;
+  r.policy_steps = 1;
+  r.K.assign(size_t(n), std::vector<std::vector<std::vector<double>>>(1, std::vector<std::vector<double>>(1, std::vector<double>(2))));
+  r.k.assign(size_t(n), std::vector<std::vector<double>>(1, std::vector<double>(1)));
+  for (int c = 0; c < n; ++c) {
+    r.K[size_t(c)][0][0] = {-0.1 - 0.01 * c, -0.1};
+    r.k[size_t(c)][0][0] = 0.01 * c;
+  }
+  r.S = {{{1e-4}}};
+  r.n_u_bounds = 0;
+  r.mc_samples = 0;
+  r.max_components = 0;
+  r.deadline_us = 0;
+  r.seed = 9;
+  r.ut_alpha = r.ut_beta = r.ut_kappa = 0;
+  r.exact = 0;
+  r.reply_mode = mode;
+  r.cost_kind = hgp::rollout_batch_request_t::COST_QUADRATIC;
+  r.cost_per_step = 0;
+  r.n_targets = 1;
+  r.x_target = {{0.3, 0.0}};
+  r.x_weight = {{1.0, 0.0}, {0.0, 0.5}};
+  r.n_u_target = 0;
+  r.n_u_weight = 1;
+  r.u_weight = {{0.1}};
+  return r;
+}
+
+// The same batch through the library, in memory of its own.
+struct LibraryBatch {
+  LibraryBatch(const std::string& path, const hgp::rollout_batch_request_t& r) {
+    char error[256];
+    REQUIRE(hgp_model_load_file(path.c_str(), &model, error, sizeof(error)) == HGP_OK);
+    const hgp_limits limits{30, 4, 64};
+    REQUIRE(hgp_workspace_new(model, &limits, &workspace) == HGP_OK);
+    const int n = r.n_candidates;
+    x0_mean = r.x0_mean;
+    x0_cov = {r.x0_cov[0][0], r.x0_cov[0][1], r.x0_cov[1][0], r.x0_cov[1][1]};
+    for (int c = 0; c < n; ++c) {
+      K.push_back({r.K[size_t(c)][0][0][0], r.K[size_t(c)][0][0][1]});
+      k.push_back({r.k[size_t(c)][0][0]});
+    }
+    S = {r.S[0][0][0]};
+    for (int c = 0; c < n; ++c) policies.push_back(hgp_policy{1, K[size_t(c)].data(), k[size_t(c)].data(), S.data(), nullptr, nullptr});
+    hgp_batch_request b{};
+    hgp_rollout_request_init(&b.base);
+    b.base.horizon = r.horizon;
+    b.base.x0_mean = x0_mean.data();
+    b.base.x0_cov = x0_cov.data();
+    b.base.initial_mode = r.initial_mode;
+    b.base.seed = uint64_t(r.seed);
+    b.n_candidates = n;
+    b.policies = policies.data();
+    x_target = {r.x_target[0][0], r.x_target[0][1]};
+    x_weight = {r.x_weight[0][0], r.x_weight[0][1], r.x_weight[1][0], r.x_weight[1][1]};
+    u_weight = {r.u_weight[0][0]};
+    cost = hgp_cost{r.cost_kind, 1, x_target.data(), x_weight.data(), nullptr, u_weight.data()};
+    b.cost = &cost;
+    const size_t cb = hgp_cost_summary_size(r.horizon), mb = hgp_moments_size(2, 3, r.horizon);
+    memory.resize(size_t(n) * (cb + mb) / 8);
+    costs.resize(size_t(n));
+    moments.resize(size_t(n));
+    stats.resize(size_t(n));
+    for (int c = 0; c < n; ++c) {
+      hgp_cost_summary_bind(&costs[size_t(c)], r.horizon, memory.data() + size_t(c) * (cb / 8), cb);
+      hgp_moments_bind(&moments[size_t(c)], 2, 3, r.horizon, memory.data() + size_t(n) * (cb / 8) + size_t(c) * (mb / 8), mb);
+    }
+    status = hgp_rollout_batch(model, workspace, &b, nullptr, moments.data(), costs.data(), stats.data());
+  }
+  ~LibraryBatch() {
+    hgp_workspace_free(workspace);
+    hgp_model_free(model);
+  }
+  hgp_model* model = nullptr;
+  hgp_workspace* workspace = nullptr;
+  hgp_status status = HGP_ERR_NULL_ARGUMENT;
+  std::vector<double> x0_mean, x0_cov, S, x_target, x_weight, u_weight, memory;
+  std::vector<std::vector<double>> K, k;
+  std::vector<hgp_policy> policies;
+  hgp_cost cost{};
+  std::vector<hgp_cost_summary> costs;
+  std::vector<hgp_moments> moments;
+  std::vector<hgp_rollout_stats> stats;
+};
+
+bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+}  // namespace
+
+TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  hgp::rollout_batch_request_t r = batch_request(5, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  r.cost_per_step = 1;
+  const hgpd::BatchResponse reply = server.one(r);
+  INFO(reply.message);
+  REQUIRE(reply.status == ResponseStatus::kOk);
+  CHECK(reply.request_id == 77);
+  CHECK(reply.n_candidates == 5);
+  CHECK(reply.mc_samples == 64);  // the rung that served it
+  CHECK(reply.max_components == 4);
+  CHECK(reply.variance_at_centre == 0);
+  CHECK(reply.paced_from_step == 0);
+  REQUIRE(reply.n_cost_steps == 21);
+  LibraryBatch lib(server.file.path, r);
+  REQUIRE(lib.status == HGP_OK);
+  for (int c = 0; c < 5; ++c) {
+    CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
+    CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
+    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].mass_pruned));
+    CHECK(same_double(reply.mass_not_in_table[size_t(c)], lib.stats[size_t(c)].mass_not_in_table));
+    CHECK(reply.initial_mode[size_t(c)] == 0);
+    for (int t = 0; t <= 20; ++t)
+      CHECK(same_double(reply.step_cost_mean[size_t(c) * 21 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
+  }
+  CHECK(reply.cost_mean[0] != reply.cost_mean[4]);
+}
+
+TEST_CASE("a batch moments reply equals the library's moments", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  const hgp::rollout_batch_request_t r = batch_request(3, 15, hgp::rollout_batch_request_t::REPLY_MOMENTS);
+  const hgpd::BatchResponse reply = server.one(r);
+  INFO(reply.message);
+  REQUIRE(reply.status == ResponseStatus::kOk);
+  REQUIRE(reply.n_steps == 16);
+  REQUIRE(reply.n_x == 2);
+  REQUIRE(reply.n_modes == 3);
+  CHECK(reply.cost_mean.empty());
+  LibraryBatch lib(server.file.path, r);
+  REQUIRE(lib.status == HGP_OK);
+  for (int c = 0; c < 3; ++c)
+    for (int t = 0; t < 16; ++t) {
+      for (int i = 0; i < 2; ++i)
+        CHECK(same_double(reply.mean[(size_t(c) * 16 + size_t(t)) * 2 + size_t(i)], lib.moments[size_t(c)].mean[t * 2 + i]));
+      for (int i = 0; i < 4; ++i)
+        CHECK(same_double(reply.cov[(size_t(c) * 16 + size_t(t)) * 4 + size_t(i)], lib.moments[size_t(c)].cov[t * 4 + i]));
+      for (int j = 0; j < 3; ++j)
+        CHECK(same_double(reply.mode_prob[(size_t(c) * 16 + size_t(t)) * 3 + size_t(j)],
+                          lib.moments[size_t(c)].mode_prob[t * 3 + j]));
+    }
+}
+
+TEST_CASE("a 64-candidate cost reply is under 8 KB", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  const hgp::rollout_batch_request_t r = batch_request(64, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  size_t bytes = 0;
+  const hgpd::BatchResponse reply = server.one(r, &bytes);
+  INFO(reply.message);
+  REQUIRE(reply.status == ResponseStatus::kOk);
+  CHECK(reply.n_candidates == 64);
+  CHECK(bytes <= 8192);
+}
+
+TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][batch][exact]") {
+  BatchServer server(hgpd_test::small_model());
+  // A deadline that fits the cheapest rung but not the asked-for one (from the calibrated
+  // cost model, so no timing decides the outcome).
+  const hgpd::CostModel& cost = server.holder.get()->cost();
+  hgp::rollout_batch_request_t r = batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  const double full_s = 8 * cost.rollout_s(30, 3, 64, false);
+  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, true);
+  INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
+  REQUIRE(full_s > 3 * cheap_s);
+  r.deadline_us = int32_t(1000 + 0.5 * full_s * 1e6);  // the worker's 1 ms delivery margin first
+  r.exact = 1;
+  const hgpd::BatchResponse exact = server.one(r);
+  INFO(exact.message);
+  CHECK(exact.status == ResponseStatus::kOverloaded);
+  CHECK(exact.n_candidates == 0);
+  CHECK_THAT(exact.message, Catch::Contains("exact"));
+  r.exact = 0;
+  const hgpd::BatchResponse plain = server.one(r);
+  INFO(plain.message);
+  CHECK((plain.status == ResponseStatus::kDegraded || plain.status == ResponseStatus::kDeadlineTruncated));
+  CHECK((plain.mc_samples < 64 || plain.variance_at_centre == 1 || plain.max_components < 4));
+  // With room, the exact request is served at the asked-for rung.
+  r.exact = 1;
+  r.deadline_us = 0;
+  const hgpd::BatchResponse room = server.one(r);
+  INFO(room.message);
+  CHECK(room.status == ResponseStatus::kOk);
+  CHECK(room.mc_samples == 64);
+}
+
+TEST_CASE("every truncation and bad count of a batch request is answered, and old requests still are", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  hgp::rollout_batch_request_t r = batch_request(3, 10, hgp::rollout_batch_request_t::REPLY_COST);
+  std::vector<uint8_t> wire(size_t(r.getEncodedSize()));
+  r.encode(wire.data(), 0, int(wire.size()));
+  // Every prefix that still holds the reply channel gets a bad-request reply, never a crash.
+  for (size_t cut = 60; cut < wire.size(); cut += 7) {
+    const std::vector<uint8_t> part(wire.begin(), wire.begin() + long(cut));
+    auto replies = server.submit(part);
+    INFO("cut at " << cut);
+    REQUIRE(replies.size() == 1);
+    hgpd::BatchResponse reply;
+    std::string error;
+    REQUIRE(hgpd::read_batch_response(replies[0].bytes.data(), replies[0].bytes.size(), &reply, &error));
+    CHECK(reply.request_id == 77);
+    CHECK(reply.status == ResponseStatus::kBadRequest);
+    CHECK(reply.n_candidates == 0);
+  }
+  struct Case {
+    const char* what;
+    hgp::rollout_batch_request_t request;
+  };
+  std::vector<Case> cases;
+  auto with = [&](const char* what, auto change) {
+    hgp::rollout_batch_request_t c = r;
+    change(c);
+    cases.push_back({what, c});
+  };
+  with("version 2", [](hgp::rollout_batch_request_t& c) { c.version = 2; });
+  with("reply mode 0", [](hgp::rollout_batch_request_t& c) { c.reply_mode = 0; });
+  with("cost kind 3", [](hgp::rollout_batch_request_t& c) { c.cost_kind = 3; });
+  with("exact 2", [](hgp::rollout_batch_request_t& c) { c.exact = 2; });
+  with("NaN target", [](hgp::rollout_batch_request_t& c) { c.x_target[0][1] = std::nan(""); });
+  with("weight not PSD", [](hgp::rollout_batch_request_t& c) { c.x_weight[0][0] = -1; });
+  with("saturating with an action weight", [](hgp::rollout_batch_request_t& c) {
+    c.cost_kind = hgp::rollout_batch_request_t::COST_SATURATING;
+  });
+  with("targets neither 1 nor horizon + 1", [](hgp::rollout_batch_request_t& c) {
+    c.n_targets = 2;
+    c.x_target.assign(2, {0.0, 0.0});
+  });
+  with("initial mode -3", [](hgp::rollout_batch_request_t& c) { c.initial_mode = -3; });
+  for (const Case& c : cases) {
+    INFO(c.what);
+    const hgpd::BatchResponse reply = [&]() {
+      std::vector<uint8_t> bytes(size_t(c.request.getEncodedSize()));
+      c.request.encode(bytes.data(), 0, int(bytes.size()));
+      auto replies = server.submit(bytes);
+      REQUIRE(replies.size() == 1);
+      hgpd::BatchResponse out;
+      std::string error;
+      REQUIRE(hgpd::read_batch_response(replies[0].bytes.data(), replies[0].bytes.size(), &out, &error));
+      return out;
+    }();
+    INFO(reply.message);
+    CHECK((reply.status == ResponseStatus::kBadRequest || reply.status == ResponseStatus::kModelMismatch));
+  }
+  // Initial mode from the guard (-2) is served and reports the mode taken.
+  r.initial_mode = -2;
+  const hgpd::BatchResponse guard = server.one(r);
+  INFO(guard.message);
+  REQUIRE(guard.status == ResponseStatus::kOk);
+  CHECK(guard.initial_mode[0] >= 0);
+  // Today's request type beside it.
+  auto replies = server.submit(hgpd_test::encode(hgpd_test::good_request(2, 1, 10)));
+  REQUIRE(replies.size() == 1);
+  CHECK(hgpd_test::read(replies[0].bytes).status == ResponseStatus::kOk);
+}
