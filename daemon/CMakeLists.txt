@@ -1,7 +1,7 @@
 # hgpd (the LCM rollout daemon) and hgp-client. The pieces live in hgpd_core so tests
 # can drive the validator, queue, workers and intake in-process without LCM.
 set(HGPD_CORE_SOURCES
-  src/admission.cpp src/batch_response.cpp src/batch_values.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
+  src/admission.cpp src/batch_client.cpp src/batch_response.cpp src/batch_values.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
   src/daemon_stats.cpp src/lcm_url.cpp src/reject_reason.cpp
   src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
   src/request_values.cpp src/response_encoder.cpp src/response_reader.cpp

@@ -38,6 +38,17 @@ BatchValues::BatchValues(const RequestLimits& limits) {
   const size_t n = std::max(n_x, n_u);
   scratch_.resize(std::max<size_t>(1, n * n));
   policies_.resize(candidates);
+  expanded_K_.resize(std::max<size_t>(1, steps * n_u * n_x));
+}
+
+const hgp_policy* BatchValues::candidate(int c) {
+  hgp_policy& p = policies_[size_t(c)];
+  if (gain_steps_ == policy_steps_) return &p;
+  const size_t block = size_t(n_u_) * size_t(n_x_);
+  const double* gain = K_.data() + size_t(c) * block;
+  for (size_t t = 0; t < size_t(policy_steps_); ++t) std::copy(gain, gain + block, expanded_K_.data() + t * block);
+  p.K = expanded_K_.data();
+  return &p;
 }
 
 bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_request* request,
@@ -53,7 +64,7 @@ bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_re
   } arrays[] = {
       {"x0_mean", v.x0_mean_offset, n_x, &x0_mean_},
       {"x0_cov", v.x0_cov_offset, n_x * n_x, &x0_cov_},
-      {"policy K", v.K_offset, candidates * steps * n_u * n_x, &K_},
+      {"policy K", v.K_offset, candidates * size_t(v.gain_steps) * n_u * n_x, &K_},
       {"policy k", v.k_offset, candidates * steps * n_u, &k_},
       {"policy S", v.S_offset, steps * n_u * n_u, &S_},
       {"u_min", v.u_min_offset, size_t(v.n_u_bounds), &u_min_},
@@ -109,18 +120,21 @@ bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_re
   r.base.ut.beta = v.ut_beta;
   r.base.ut.kappa = v.ut_kappa;
   r.base.exact = v.exact ? 1 : 0;
+  gain_steps_ = v.gain_steps;
+  policy_steps_ = v.policy_steps;
+  n_x_ = v.n_x;
+  n_u_ = v.n_u;
   for (size_t c = 0; c < candidates; ++c) {
     hgp_policy& p = policies_[c];
     p.n_steps = v.policy_steps;
-    p.K = K_.data() + c * steps * n_u * n_x;
+    p.K = K_.data() + c * size_t(v.gain_steps) * n_u * n_x;  // candidate() expands one gain
     p.k = k_.data() + c * steps * n_u;
     p.S = S_.data();
     p.u_min = v.n_u_bounds ? u_min_.data() : nullptr;
     p.u_max = v.n_u_bounds ? u_max_.data() : nullptr;
   }
   r.n_candidates = v.n_candidates;
-  r.policies = policies_.data();
-  r.base.policy = policies_[0];
+  r.policies = v.gain_steps == v.policy_steps ? policies_.data() : nullptr;  // else candidate(c)
   if (cost) {
     cost_.kind = v.cost_kind;
     cost_.n_targets = v.n_targets;

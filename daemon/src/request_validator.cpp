@@ -176,6 +176,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   view->initial_mode = in.i32();
   view->n_candidates = in.i32();
   view->policy_steps = in.i32();
+  view->gain_steps = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
   if (!in_range(view->initial_mode, -2, limits.n_modes - 1))
     return reject(result, RejectReason::kDimensionMismatch,
@@ -188,8 +189,12 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
     return reject(result, RejectReason::kCountOverLimit,
                   "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)",
                   view->policy_steps, view->horizon, limits.max_horizon);
+  if (view->gain_steps != 1 && view->gain_steps != view->policy_steps)
+    return reject(result, RejectReason::kCountOverLimit, "gain_steps %d must be 1 or policy_steps = %d",
+                  view->gain_steps, view->policy_steps);
   const uint64_t steps = uint64_t(view->policy_steps), candidates = uint64_t(view->n_candidates);
-  if (!read_array(&in, candidates * steps * n_u * n_x, &view->K_offset, "policy K", result)) return false;
+  const uint64_t gains = uint64_t(view->gain_steps);
+  if (!read_array(&in, candidates * gains * n_u * n_x, &view->K_offset, "policy K", result)) return false;
   if (!read_array(&in, candidates * steps * n_u, &view->k_offset, "policy k", result)) return false;
   if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
   view->n_u_bounds = in.i32();
@@ -288,7 +293,7 @@ size_t max_queued_request_bytes(const RequestLimits& limits) {
   const size_t single = max_request_bytes(limits);
   const size_t candidates = size_t(kMaxCandidates);
   const size_t batch = 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 4 * 4 + 8 * (n_x + n_x * n_x) +
-                       3 * 4 + 8 * steps * (candidates * (n_u * n_x + n_u) + n_u * n_u) + 4 +
+                       4 * 4 + 8 * steps * (candidates * (n_u * n_x + n_u) + n_u * n_u) + 4 +
                        8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 4 + 4 + 8 * (steps + 1) * (n_x + n_u) +
                        8 * n_x * n_x + 4 + 4 + 8 * n_u * n_u;
   return std::max(single, std::min(batch, kMaxBatchRequestBytes));

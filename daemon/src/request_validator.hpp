@@ -59,7 +59,7 @@ struct RequestView {
   size_t u_max_offset = 0;    // (n_u_bounds)
   // A rollout_batch_request_t: K and k then hold n_candidates policies each.
   bool batch = false;
-  int32_t n_candidates = 1, reply_mode = 0, cost_kind = 0, n_targets = 0, n_u_target = 0,
+  int32_t n_candidates = 1, gain_steps = 0, reply_mode = 0, cost_kind = 0, n_targets = 0, n_u_target = 0,
           n_u_weight = 0;
   bool exact = false, cost_per_step = false;
   size_t x_target_offset = 0;  // (n_targets x n_x)

@@ -312,7 +312,7 @@ void Worker::serve_batch(const RequestSlot& slot, const ServingModel& model, int
   for (int32_t c = 0; c < view.n_candidates && status == HGP_OK; ++c) {
     hgp_batch_request one = request;
     one.n_candidates = 1;
-    one.policies = request.policies + c;
+    one.policies = batch_values_.candidate(c);
     status = hgp_rollout_batch(model.model(), model.workspace(options_.index), &one, nullptr,
                                moments ? &moments_[size_t(c)] : nullptr, moments ? nullptr : &costs_[size_t(c)],
                                &batch_stats_[size_t(c)]);

@@ -39,6 +39,7 @@
 
 namespace hgp_bench {
 int bench_daemon(int argc, char** argv);  // bench_daemon.cpp
+int bench_batch(int argc, char** argv);   // bench_batch.cpp
 int bench_samples(int argc, char** argv);  // bench_samples.cpp
 }
 
@@ -55,7 +56,7 @@ double seconds_since(Clock::time_point start) {
 
 void usage(FILE* out) {
   std::fprintf(out,
-               "usage: hgp-bench rollout|guard|gp|samples|daemon [options]\n"
+               "usage: hgp-bench rollout|guard|gp|samples|daemon|batch [options]\n"
                "  rollout  synthetic arm-size model (n_x 14, n_u 7, 8 modes, 12 transitions,\n"
                "           64 inducing points, 400 support vectors): per-rollout latency\n"
                "           --rollouts N (200) --horizon T (100) --samples N (210)\n"
@@ -72,6 +73,7 @@ void usage(FILE* out) {
                "  samples  standard normals and policy samples of a segment step, arm size\n"
                "           --repeats N (3000)\n"
                "  daemon   hgpd end to end over LCM (hgp-bench daemon --help)\n"
+               "  batch    a batch of candidates with a cost reply vs single requests (hgp-bench batch --help)\n"
                "  --help   this text\n");
 }
 
@@ -727,12 +729,13 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   for (int i = 2; i < argc; ++i)
-    if (!std::strcmp(argv[i], "--help") && std::strcmp(argv[1], "daemon") != 0) {
+    if (!std::strcmp(argv[i], "--help") && std::strcmp(argv[1], "daemon") != 0 && std::strcmp(argv[1], "batch") != 0) {
       usage(stdout);
       return 0;
     }
   const std::string command = argv[1];
   if (command == "daemon") return hgp_bench::bench_daemon(argc, argv);  // its own --help
+  if (command == "batch") return hgp_bench::bench_batch(argc, argv);    // its own --help
   std::printf("hgp-bench: build %s\n", hgp_build_info());
   pin_to_one_core();
   if (command == "rollout") return bench_rollout(argc, argv);

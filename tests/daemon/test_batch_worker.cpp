@@ -82,6 +82,7 @@ hgp::rollout_batch_request_t batch_request(int n, int horizon, int8_t mode) {
   r.initial_mode = 0;
   r.n_candidates = n;
   r.policy_steps = 1;
+  r.gain_steps = 1;
   r.K.assign(size_t(n), std::vector<std::vector<std::vector<double>>>(1, std::vector<std::vector<double>>(1, std::vector<double>(2))));
   r.k.assign(size_t(n), std::vector<std::vector<double>>(1, std::vector<double>(1)));
   for (int c = 0; c < n; ++c) {
@@ -305,6 +306,10 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
     c.x_target.assign(2, {0.0, 0.0});
   });
   with("initial mode -3", [](hgp::rollout_batch_request_t& c) { c.initial_mode = -3; });
+  with("gain steps 2 of 1", [](hgp::rollout_batch_request_t& c) {
+    c.gain_steps = 2;
+    for (auto& gains : c.K) gains.assign(2, gains[0]);
+  });
   for (const Case& c : cases) {
     INFO(c.what);
     const hgpd::BatchResponse reply = [&]() {
@@ -330,4 +335,26 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
   auto replies = server.submit(hgpd_test::encode(hgpd_test::good_request(2, 1, 10)));
   REQUIRE(replies.size() == 1);
   CHECK(hgpd_test::read(replies[0].bytes).status == ResponseStatus::kOk);
+}
+
+TEST_CASE("one gain per candidate serves as that gain repeated at every step", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  hgp::rollout_batch_request_t r = batch_request(4, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  r.policy_steps = 20;
+  r.S.assign(20, r.S[0]);
+  for (auto& offsets : r.k) {
+    const double base = offsets[0][0];
+    offsets.assign(20, {0.0});
+    for (int t = 0; t < 20; ++t) offsets[size_t(t)][0] = base + 0.002 * t;
+  }
+  hgp::rollout_batch_request_t expanded = r;
+  expanded.gain_steps = 20;
+  for (auto& gains : expanded.K) gains.assign(20, gains[0]);
+  const hgpd::BatchResponse one = server.one(r), full = server.one(expanded);
+  INFO(one.message << " / " << full.message);
+  REQUIRE(one.status == ResponseStatus::kOk);
+  REQUIRE(full.status == ResponseStatus::kOk);
+  REQUIRE(one.n_candidates == 4);
+  for (int c = 0; c < 4; ++c) CHECK(same_double(one.cost_mean[size_t(c)], full.cost_mean[size_t(c)]));
+  CHECK(one.cost_mean[0] != one.cost_mean[3]);
 }
