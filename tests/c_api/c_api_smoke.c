@@ -82,6 +82,36 @@ int main(int argc, char** argv) {
   }
   printf("rollout: %d steps, at most %d segments, %.3f ms: %s\n", stats.steps_completed, stats.segments_max,
          stats.elapsed_seconds * 1e3, ok ? "a proper mixture at every step" : "BAD RESULT");
+  /* A batch of two candidates with expected costs (C API 2), initial mode from the guard. */
+  double* K2 = calloc((size_t)(n_u * n_x), sizeof(double));
+  for (int i = 0; i < n_u && i < n_x; ++i) K2[i * n_x + i] = -0.2;
+  hgp_policy policies[2] = {request.policy, request.policy};
+  policies[1].K = K2;
+  double* target = calloc((size_t)n_x, sizeof(double));
+  double* weight = calloc((size_t)(n_x * n_x), sizeof(double));
+  for (int i = 0; i < n_x; ++i) weight[i * n_x + i] = 1.0;
+  hgp_cost cost = {HGP_COST_SATURATING, 1, target, weight, NULL, NULL};
+  hgp_batch_request batch;
+  memset(&batch, 0, sizeof(batch));
+  batch.base = request;
+  batch.base.initial_mode = -2;
+  batch.n_candidates = 2;
+  batch.policies = policies;
+  batch.cost = &cost;
+  const size_t cost_bytes = hgp_cost_summary_size(limits.max_horizon);
+  void* cost_memory = malloc(2 * cost_bytes);
+  hgp_cost_summary costs[2];
+  ok = ok && hgp_cost_summary_bind(&costs[0], limits.max_horizon, cost_memory, cost_bytes) == HGP_OK;
+  ok = ok && hgp_cost_summary_bind(&costs[1], limits.max_horizon, (char*)cost_memory + cost_bytes, cost_bytes) == HGP_OK;
+  if (!check(hgp_rollout_batch(model, workspace, &batch, NULL, NULL, costs, NULL), "batch")) return 1;
+  ok = ok && costs[0].steps_written == 21 && costs[0].total_mean > 0 && costs[0].total_mean < 21 &&
+       isfinite(costs[1].total_sd);
+  printf("batch: expected saturating cost %.4f and %.4f (HGP_API_VERSION %u)\n", costs[0].total_mean,
+         costs[1].total_mean, HGP_API_VERSION);
+  free(cost_memory);
+  free(target);
+  free(weight);
+  free(K2);
   /* Bad input is refused, not computed. */
   x0_mean[0] = NAN;
   ok = ok && hgp_rollout(model, workspace, &request, &result, &stats) == HGP_ERR_BAD_REQUEST;
