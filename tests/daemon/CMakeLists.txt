@@ -4,7 +4,7 @@
 set(TEST_DAEMON_SOURCES
   allocation_counter.cpp test_admission.cpp test_request_queue.cpp
   test_request_validator.cpp test_request_values.cpp test_response_encoder.cpp
-  test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp test_batch_worker.cpp)
+  test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp test_batch_worker.cpp test_batch_lcm.cpp)
 add_executable(test_daemon ${TEST_DAEMON_SOURCES})
 target_include_directories(test_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
 target_link_libraries(test_daemon PRIVATE hgp_catch_main hgpd_core)
