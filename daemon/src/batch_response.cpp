@@ -47,6 +47,12 @@ size_t batch_reply_capacity(const RequestLimits& limits) {
   return std::max(cost, max_response_bytes(limits.n_x, limits.max_horizon, limits.max_components));
 }
 
+int32_t max_moment_candidates(const RequestLimits& limits) {
+  const size_t one = reply_bytes(1, size_t(limits.max_horizon) + 1, size_t(limits.n_x), size_t(limits.n_modes),
+                                 kReplyMoments, false) - kFixedBytes;
+  return int32_t(std::max<size_t>(1, std::min<size_t>(size_t(kMaxCandidates), batch_reply_capacity(limits) / one)));
+}
+
 size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, const hgp_rollout_stats* stats,
                              const hgp_cost_summary* costs, const hgp_moments* moments, uint8_t* buffer,
                              size_t capacity) {

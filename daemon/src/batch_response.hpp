@@ -30,6 +30,9 @@ size_t batch_response_bytes(const RequestView& view, int32_t n_modes);
 // The largest batch reply a worker's buffer holds: a cost reply with per-step costs of
 // kMaxCandidates at --max-horizon, or a single full reply, whichever is larger.
 size_t batch_reply_capacity(const RequestLimits& limits);
+// Candidates a moments reply may carry: as many as fit that buffer at --max-horizon (a
+// worker holds their moments).
+int32_t max_moment_candidates(const RequestLimits& limits);
 
 // Encodes the first `answered` candidates (costs or moments per reply_mode; both may be
 // NULL for a refusal, answered 0). Returns the bytes written, 0 if capacity is too small.

@@ -262,6 +262,11 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   if (!read_array(&in, nw * nw, &view->u_weight_offset, "u_weight", result)) return false;
   if (in.remaining() != 0)
     return reject(result, RejectReason::kTrailingBytes, "%zu bytes after the last field", in.remaining());
+  if (view->reply_mode == kReplyMoments && view->n_candidates > max_moment_candidates(limits))
+    return reject(result, RejectReason::kCountOverLimit,
+                  "a moments reply carries at most %d candidates for this model and --max-horizon; "
+                  "ask for costs or fewer candidates",
+                  max_moment_candidates(limits));
   const size_t reply = batch_response_bytes(*view, limits.n_modes);
   const size_t capacity = batch_reply_capacity(limits);
   if (reply > capacity)

@@ -61,8 +61,7 @@ Worker::Worker(const WorkerOptions& options, const RequestLimits& limits,
     hgp_cost_summary_bind(&costs_[c], limits.max_horizon, cost_memory_.data() + c * cost_doubles,
                           cost_doubles * sizeof(double));
   const size_t moment_bytes = hgp_moments_size(limits.n_x, limits.n_modes, limits.max_horizon);
-  const size_t fit = moment_bytes > 0 ? reply_buffer_.size() / moment_bytes + 1 : 1;
-  moments_.resize(std::min(size_t(kMaxCandidates), fit));
+  moments_.resize(size_t(max_moment_candidates(limits)));
   const size_t moment_doubles = moment_bytes / sizeof(double);
   moment_memory_.resize(std::max<size_t>(1, moment_doubles * moments_.size()));
   for (size_t c = 0; c < moments_.size() && moment_bytes > 0; ++c)

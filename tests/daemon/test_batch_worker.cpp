@@ -306,6 +306,9 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
     c.x_target.assign(2, {0.0, 0.0});
   });
   with("initial mode -3", [](hgp::rollout_batch_request_t& c) { c.initial_mode = -3; });
+  with("64 candidates with moments", [](hgp::rollout_batch_request_t& c) {
+    c = batch_request(64, 10, hgp::rollout_batch_request_t::REPLY_MOMENTS);
+  });
   with("gain steps 2 of 1", [](hgp::rollout_batch_request_t& c) {
     c.gain_steps = 2;
     for (auto& gains : c.K) gains.assign(2, gains[0]);
