@@ -38,17 +38,16 @@ BatchValues::BatchValues(const RequestLimits& limits) {
   const size_t n = std::max(n_x, n_u);
   scratch_.resize(std::max<size_t>(1, n * n));
   policies_.resize(candidates);
-  expanded_K_.resize(std::max<size_t>(1, steps * n_u * n_x));
 }
 
-const hgp_policy* BatchValues::candidate(int c) {
-  hgp_policy& p = policies_[size_t(c)];
-  if (gain_steps_ == policy_steps_) return &p;
+hgp_policy BatchValues::candidate(int c, double* gains) const {
+  hgp_policy p = policies_[size_t(c)];
+  if (gain_steps_ == policy_steps_) return p;
   const size_t block = size_t(n_u_) * size_t(n_x_);
   const double* gain = K_.data() + size_t(c) * block;
-  for (size_t t = 0; t < size_t(policy_steps_); ++t) std::copy(gain, gain + block, expanded_K_.data() + t * block);
-  p.K = expanded_K_.data();
-  return &p;
+  for (size_t t = 0; t < size_t(policy_steps_); ++t) std::copy(gain, gain + block, gains + t * block);
+  p.K = gains;
+  return p;
 }
 
 bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_request* request,

@@ -19,13 +19,13 @@ class BatchValues {
   bool decode(const uint8_t* data, const RequestView& view, hgp_batch_request* request,
               Validation* result);
 
-  // Candidate c's policy (valid until the next call): with one gain per candidate and a
-  // time-varying policy, its gain repeated per step in memory of this object.
-  const hgp_policy* candidate(int c);
+  // Candidate c's policy: with one gain per candidate and a time-varying policy, its gain
+  // repeated per step in `gains` (max_horizon x n_u x n_x, the caller's: threads helping
+  // with one batch each use their own).
+  hgp_policy candidate(int c, double* gains) const;
 
  private:
   int32_t gain_steps_ = 1, policy_steps_ = 1, n_x_ = 0, n_u_ = 0;
-  std::vector<double> expanded_K_;  // (max_horizon x n_u x n_x)
   std::vector<double> x0_mean_, x0_cov_, K_, k_, S_, u_min_, u_max_;
   std::vector<double> x_target_, x_weight_, u_target_, u_weight_, scratch_;
   std::vector<hgp_policy> policies_;

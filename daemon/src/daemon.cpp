@@ -139,6 +139,7 @@ bool Daemon::start(std::string* error) {
   worker_options.default_deadline_us = int64_t(options_.deadline_ms) * 1000;
   worker_options.min_mc_samples = options_.min_mc_samples;
   worker_options.delivery_margin_us = int64_t(options_.delivery_margin_ms * 1000);
+  worker_options.batch_helpers = options_.workers - 1;  // a batch's candidates spread over the workers
   for (int i = 0; i < options_.workers; ++i) {
     worker_options.index = i;
     workers_.emplace_back(new Worker(worker_options, limits, &models_, sink_.get(), &stats_));

@@ -16,6 +16,7 @@ RequestSlot* RequestQueue::acquire() {
   if (closed_ || free_.empty()) return nullptr;
   const int i = free_.back();
   free_.pop_back();  // never reallocates: capacity reserved at start
+  slots_[size_t(i)].batch_share = nullptr;
   return &slots_[size_t(i)];
 }
 

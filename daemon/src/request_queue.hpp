@@ -18,6 +18,9 @@ struct RequestSlot {
   size_t size = 0;             // bytes of this request
   RequestView view;            // offsets into bytes, from validation
   int64_t received_ns = 0;     // CLOCK_MONOTONIC at receipt
+  // Not a request: a worker's call for help with a batch (worker.hpp, BatchShare).
+  void* batch_share = nullptr;
+  uint64_t batch_generation = 0;
 };
 
 class RequestQueue {

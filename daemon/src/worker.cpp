@@ -54,7 +54,9 @@ Worker::Worker(const WorkerOptions& options, const RequestLimits& limits,
                const ModelHolder* models, ReplySink* sink, DaemonStats* stats)
     : options_(options), limits_(limits), models_(models), sink_(sink), stats_(stats),
       values_(limits), batch_values_(limits), costs_(size_t(kMaxCandidates)),
-      batch_stats_(size_t(kMaxCandidates)), reply_buffer_(batch_reply_capacity(limits)) {
+      batch_stats_(size_t(kMaxCandidates)), batch_status_(size_t(kMaxCandidates), HGP_OK),
+      gains_(std::max<size_t>(1, size_t(limits.max_horizon) * size_t(limits.n_u) * size_t(limits.n_x))),
+      reply_buffer_(batch_reply_capacity(limits)) {
   const size_t cost_doubles = hgp_cost_summary_size(limits.max_horizon) / sizeof(double);
   cost_memory_.resize(cost_doubles * size_t(kMaxCandidates));
   for (size_t c = 0; c < costs_.size(); ++c)
@@ -70,6 +72,7 @@ Worker::Worker(const WorkerOptions& options, const RequestLimits& limits,
 }
 
 void Worker::run(RequestQueue* queue) {
+  queue_ = queue;
   while (RequestSlot* slot = queue->pop()) {
     serve(*slot);
     queue->recycle(slot);
@@ -97,6 +100,10 @@ void Worker::reply(const RequestSlot& slot, const ServingModel& model, ResponseS
 }
 
 void Worker::serve(const RequestSlot& slot) {
+  if (slot.batch_share) {
+    help(static_cast<BatchShare*>(slot.batch_share), slot.batch_generation);
+    return;
+  }
   const std::shared_ptr<ServingModel> model = models_->get();  // no allocation: refcount only
   const RequestView& view = slot.view;
   received_ns_ = slot.received_ns;
@@ -107,7 +114,7 @@ void Worker::serve(const RequestSlot& slot) {
   const RequestLimits& limits = model->request_limits();
   char message[512];  // the encoder cuts at kMaxMessageLength
   if (view.batch) {
-    serve_batch(slot, *model, start_ns, queue_us);
+    serve_batch(slot, model, start_ns, queue_us);
     return;
   }
 
@@ -258,8 +265,45 @@ void Worker::reply_batch(const RequestSlot& slot, const ServingModel& model, Res
   count_and_publish(sink_, stats_, channel, reply_buffer_.data(), size, status, received_ns_, deadline_ns_);
 }
 
-void Worker::serve_batch(const RequestSlot& slot, const ServingModel& model, int64_t start_ns,
-                         int64_t queue_us) {
+void Worker::compute_candidates(BatchShare& share) {
+  hgp_workspace* workspace = share.model->workspace(options_.index);
+  for (;;) {
+    int c = 0;
+    {
+      std::lock_guard<std::mutex> lock(share.mutex);
+      if (share.next >= share.request->n_candidates) return;
+      c = share.next++;
+    }
+    hgp_batch_request one = *share.request;
+    const hgp_policy policy = share.values->candidate(c, gains_.data());
+    one.n_candidates = 1;
+    one.policies = &policy;
+    share.status[c] = hgp_rollout_batch(share.model->model(), workspace, &one, nullptr,
+                                        share.moments ? &share.moment_outputs[c] : nullptr,
+                                        share.moments ? nullptr : &share.costs[c], &share.stats[c]);
+    if (share.status[c] != HGP_OK) {  // a deadline or an error: no point in the rest
+      std::lock_guard<std::mutex> lock(share.mutex);
+      share.next = share.request->n_candidates;
+    }
+  }
+}
+
+void Worker::help(BatchShare* share, uint64_t generation) {
+  {
+    std::lock_guard<std::mutex> lock(share->mutex);
+    if (!share->open || share->generation != generation) return;  // done already
+    ++share->active;
+    ++share->joined;
+  }
+  compute_candidates(*share);
+  std::lock_guard<std::mutex> lock(share->mutex);
+  --share->active;
+  share->idle.notify_all();
+}
+
+void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingModel>& model_ptr,
+                         int64_t start_ns, int64_t queue_us) {
+  const ServingModel& model = *model_ptr;
   const RequestView& view = slot.view;
   const RequestLimits& limits = model.request_limits();
   hgp_rung rung{0, 0, 0};
@@ -302,25 +346,59 @@ void Worker::serve_batch(const RequestSlot& slot, const ServingModel& model, int
   request.base.variance_at_centre = rung.variance_at_centre;
   request.base.deadline_ns = deadline_ns_ - int64_t(reserve_s * 1e9);
   request.base.pace_min_mc_samples = 0;  // one rung for all: common random numbers
-  // Candidate by candidate (the same seed each: exactly hgp_rollout_batch's numbers), so a
-  // deadline leaves the candidates done so far.
+  // Candidate by candidate (the same seed each: exactly hgp_rollout_batch's numbers), here
+  // and on the idle workers that answer a helper slot, so a deadline leaves the candidates
+  // done so far.
+  for (int32_t c = 0; c < view.n_candidates; ++c) {
+    batch_status_[size_t(c)] = HGP_ERR_DEADLINE;  // not reached unless computed
+    batch_stats_[size_t(c)] = hgp_rollout_stats();
+  }
+  {
+    std::lock_guard<std::mutex> lock(share_.mutex);
+    ++share_.generation;
+    share_.open = true;
+    share_.active = 0;
+    share_.joined = 0;
+    share_.next = 0;
+    share_.model = model_ptr;  // a refcount: no allocation
+    share_.request = &request;
+    share_.values = &batch_values_;
+    share_.moments = moments;
+    share_.costs = costs_.data();
+    share_.moment_outputs = moments_.data();
+    share_.stats = batch_stats_.data();
+    share_.status = batch_status_.data();
+  }
+  const int helpers = queue_ ? std::min(options_.batch_helpers, view.n_candidates - 1) : 0;
+  for (int h = 0; h < helpers; ++h) {
+    RequestSlot* call = queue_->acquire();
+    if (!call) break;  // a full queue: no help
+    call->batch_share = &share_;
+    call->batch_generation = share_.generation;
+    call->received_ns = slot.received_ns;
+    queue_->push(call);
+  }
+  compute_candidates(share_);
+  {
+    std::unique_lock<std::mutex> lock(share_.mutex);
+    share_.open = false;
+    share_.idle.wait(lock, [this] { return share_.active == 0; });
+    share_.model.reset();
+  }
+  const bool helped = share_.joined > 0;  // read after the helpers are done
   hgp_status status = HGP_OK;
   int32_t answered = 0;
   double segment_steps = 0;
   int steps_completed = 0;
-  for (int32_t c = 0; c < view.n_candidates && status == HGP_OK; ++c) {
-    hgp_batch_request one = request;
-    one.n_candidates = 1;
-    one.policies = batch_values_.candidate(c);
-    status = hgp_rollout_batch(model.model(), model.workspace(options_.index), &one, nullptr,
-                               moments ? &moments_[size_t(c)] : nullptr, moments ? nullptr : &costs_[size_t(c)],
-                               &batch_stats_[size_t(c)]);
+  for (int32_t c = 0; c < view.n_candidates; ++c) {
     segment_steps += double(batch_stats_[size_t(c)].segment_steps);
     steps_completed += batch_stats_[size_t(c)].steps_completed;
+    if (status == HGP_OK) status = batch_status_[size_t(c)];
     if (status == HGP_OK) answered = c + 1;
   }
   const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
-  if (status == HGP_OK || status == HGP_ERR_DEADLINE)
+  // Only a batch computed here alone says how fast this worker's core is.
+  if ((status == HGP_OK || status == HGP_ERR_DEADLINE) && !helped)
     model.tracker().record(rung.max_segments, steps_completed, segment_steps,
                            cost.work_s(segment_steps, rung.mc_samples, rung.variance_at_centre != 0),
                            double(compute_us) * 1e-6, monotonic_ns());

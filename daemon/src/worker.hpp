@@ -5,7 +5,10 @@
 // construction nothing here allocates (tests count it).
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "batch_values.hpp"
@@ -22,6 +25,29 @@ struct WorkerOptions {
   int64_t default_deadline_us = 1000000;
   int min_mc_samples = 32;
   int64_t delivery_margin_us = 1000;  // kept free after publishing: transit and the client's decode
+  int batch_helpers = 0;         // idle workers a batch may call on (queued helper slots)
+};
+
+// A batch being served, shared with the workers that help: candidates are claimed one at
+// a time from `next`; each is computed into the serving worker's arrays by whoever claimed
+// it (in its own workspace), with the same rung and seed, so the result does not depend on
+// who computed what.
+struct BatchShare {
+  std::mutex mutex;
+  std::condition_variable idle;
+  uint64_t generation = 0;  // a helper slot of another generation is stale
+  bool open = false;        // helpers may still join
+  int active = 0;           // helpers computing
+  int joined = 0;           // helpers that came while the batch was open
+  int next = 0;             // next candidate to claim (under mutex)
+  std::shared_ptr<ServingModel> model;
+  const hgp_batch_request* request = nullptr;
+  const class BatchValues* values = nullptr;
+  bool moments = false;
+  hgp_cost_summary* costs = nullptr;
+  hgp_moments* moment_outputs = nullptr;
+  hgp_rollout_stats* stats = nullptr;
+  hgp_status* status = nullptr;  // (candidates)
 };
 
 class Worker {
@@ -38,7 +64,11 @@ class Worker {
   void run(RequestQueue* queue);
 
  private:
-  void serve_batch(const RequestSlot& slot, const ServingModel& model, int64_t start_ns, int64_t queue_us);
+  void serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingModel>& model, int64_t start_ns,
+                   int64_t queue_us);
+  // Computes candidates of `share` until none is left; true if it computed any.
+  void compute_candidates(BatchShare& share);
+  void help(BatchShare* share, uint64_t generation);
   void reply_batch(const RequestSlot& slot, const ServingModel& model, ResponseStatus status,
                    const char* message, int32_t answered, int64_t queue_us, int64_t compute_us,
                    const hgp_rung& rung);
@@ -60,6 +90,10 @@ class Worker {
   std::vector<hgp_cost_summary> costs_;
   std::vector<hgp_moments> moments_;
   std::vector<hgp_rollout_stats> batch_stats_;
+  std::vector<hgp_status> batch_status_;
+  std::vector<double> gains_;       // a candidate's gain per step (BatchValues::candidate)
+  BatchShare share_;
+  RequestQueue* queue_ = nullptr;   // set by run(): where helper slots go
   std::vector<uint8_t> reply_buffer_;
   int64_t deadline_ns_ = 0;  // of the request being served
   int64_t received_ns_ = 0;

@@ -5,7 +5,9 @@
 // is refused with a reply; the single request type is still served beside it.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "batch_response.hpp"
 #include "clock.hpp"
@@ -19,12 +21,12 @@ using hgpd::ResponseStatus;
 namespace {
 
 struct BatchServer {
-  explicit BatchServer(const hgp::ModelSpec& spec) : file("batch_" + spec.name + ".hgp") {
+  explicit BatchServer(const hgp::ModelSpec& spec, int workers = 1) : file("batch_" + spec.name + ".hgp") {
     REQUIRE(hgpd_test::save(spec, file.path));
     limits.max_horizon = 30;
     limits.max_components = 4;
     limits.mc_samples = 64;
-    limits.workers = 1;
+    limits.workers = workers;
     std::string error;
     auto model = hgpd::ServingModel::load(file.path, limits, &error);
     INFO(error);
@@ -33,7 +35,12 @@ struct BatchServer {
     queue.reset(new hgpd::RequestQueue(4, hgpd::max_queued_request_bytes(model->request_limits())));
     hgpd::WorkerOptions options;
     options.min_mc_samples = 8;
+    options.batch_helpers = workers - 1;
     worker.reset(new hgpd::Worker(options, model->request_limits(), &holder, &capture, &stats));
+    for (int w = 1; w < workers; ++w) {
+      options.index = w;
+      helpers.emplace_back(new hgpd::Worker(options, model->request_limits(), &holder, &capture, &stats));
+    }
     intake.reset(new hgpd::RequestIntake(&holder, queue.get(), &capture, &stats));
   }
   std::vector<hgpd_test::CapturingSink::Reply> submit(const std::vector<uint8_t>& bytes) {
@@ -64,6 +71,7 @@ struct BatchServer {
   hgpd_test::CapturingSink capture;
   std::unique_ptr<hgpd::RequestQueue> queue;
   std::unique_ptr<hgpd::Worker> worker;
+  std::vector<std::unique_ptr<hgpd::Worker>> helpers;
   std::unique_ptr<hgpd::RequestIntake> intake;
 };
 
@@ -360,4 +368,44 @@ TEST_CASE("one gain per candidate serves as that gain repeated at every step", "
   REQUIRE(one.n_candidates == 4);
   for (int c = 0; c < 4; ++c) CHECK(same_double(one.cost_mean[size_t(c)], full.cost_mean[size_t(c)]));
   CHECK(one.cost_mean[0] != one.cost_mean[3]);
+}
+
+TEST_CASE("a batch spread over two workers gives the same bits as the library", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model(), 2);
+  std::vector<std::thread> threads;
+  threads.emplace_back([&]() { server.worker->run(server.queue.get()); });
+  threads.emplace_back([&]() { server.helpers[0]->run(server.queue.get()); });
+  hgp::rollout_batch_request_t r = batch_request(24, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  r.cost_per_step = 1;
+  std::vector<uint8_t> wire(size_t(r.getEncodedSize()));
+  r.encode(wire.data(), 0, int(wire.size()));
+  std::vector<hgpd_test::CapturingSink::Reply> replies;
+  for (int round = 0; round < 3; ++round) {  // the same batch three times: the same bits
+    server.intake->on_message(wire.data(), wire.size(), hgpd::monotonic_ns());
+    std::vector<hgpd_test::CapturingSink::Reply> got;
+    for (int i = 0; i < 60000 && got.empty(); ++i) {  // waits for the reply, up to a minute
+      got = server.capture.take();
+      if (got.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    REQUIRE(got.size() == 1);
+    replies.push_back(got[0]);
+  }
+  server.queue->close();
+  for (std::thread& t : threads) t.join();
+  LibraryBatch lib(server.file.path, r);
+  REQUIRE(lib.status == HGP_OK);
+  for (const auto& bytes : replies) {
+    hgpd::BatchResponse reply;
+    std::string error;
+    REQUIRE(hgpd::read_batch_response(bytes.bytes.data(), bytes.bytes.size(), &reply, &error));
+    INFO(reply.message);
+    REQUIRE(reply.status == ResponseStatus::kOk);
+    REQUIRE(reply.n_candidates == 24);
+    for (int c = 0; c < 24; ++c) {
+      CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
+      CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].mass_pruned));
+      for (int t = 0; t <= 30; ++t)
+        CHECK(same_double(reply.step_cost_mean[size_t(c) * 31 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
+    }
+  }
 }
