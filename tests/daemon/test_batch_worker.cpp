@@ -9,6 +9,7 @@
 #include <cstring>
 #include <thread>
 
+#include "allocation_counter.hpp"
 #include "batch_response.hpp"
 #include "clock.hpp"
 #include "daemon_test_support.hpp"
@@ -408,4 +409,50 @@ TEST_CASE("a batch spread over two workers gives the same bits as the library", 
         CHECK(same_double(reply.step_cost_mean[size_t(c) * 31 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
     }
   }
+}
+
+TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batch][alloc]") {
+  if (!hgpd_test::allocation_counting_supported()) {
+    WARN("allocation counting unavailable in a sanitizer build");
+    return;
+  }
+  BatchServer server(hgpd_test::small_model());
+  hgpd_test::CountingSink counting;
+  hgpd::WorkerOptions options;
+  hgpd::Worker worker(options, server.holder.get()->request_limits(), &server.holder, &counting, &server.stats);
+  hgpd::RequestIntake intake(&server.holder, server.queue.get(), &counting, &server.stats);
+  std::vector<std::vector<uint8_t>> requests;
+  for (int i = 0; i < 6; ++i) {
+    hgp::rollout_batch_request_t r = batch_request(8 + i, 10 + i,
+                                                   i % 2 ? hgp::rollout_batch_request_t::REPLY_MOMENTS
+                                                         : hgp::rollout_batch_request_t::REPLY_COST);
+    if (i == 2) {  // one gain per candidate, time-varying offsets
+      r.policy_steps = r.horizon;
+      r.S.assign(size_t(r.horizon), r.S[0]);
+      for (auto& offsets : r.k) offsets.assign(size_t(r.horizon), offsets[0]);
+    }
+    if (i == 3) r.x_weight[0][0] = -1;  // a refusal by the worker's value checks
+    if (i == 4) r.version = 9;          // and one by the intake
+    std::vector<uint8_t> bytes(size_t(r.getEncodedSize()));
+    r.encode(bytes.data(), 0, int(bytes.size()));
+    requests.push_back(bytes);
+  }
+  auto serve_all = [&] {
+    for (const auto& bytes : requests) {
+      intake.on_message(bytes.data(), bytes.size(), hgpd::monotonic_ns());
+      while (hgpd::RequestSlot* slot = server.queue->depth() > 0 ? server.queue->pop() : nullptr) {
+        worker.serve(*slot);
+        server.queue->recycle(slot);
+      }
+    }
+  };
+  serve_all();  // warm-up
+  long allocations = 0;
+  {
+    hgpd_test::CountAllocations counter;
+    serve_all();
+    allocations = counter.count();
+  }
+  CHECK(counting.count == 12);
+  CHECK(allocations == 0);
 }
