@@ -176,19 +176,15 @@ void Worker::serve(const RequestSlot& slot) {
   const int64_t compute_cpu_us = (thread_cpu_ns() - cpu_start_ns) / 1000;
   const bool paced = rollout_stats.paced_at_step > 0;
   if (status == HGP_OK || status == HGP_ERR_DEADLINE) {
-    // Step t ran the components alive at t (result->n_components[t]); paced steps are
-    // priced at the rung the rollout ended on (a lower bound of their work).
-    const int paced_from = paced ? rollout_stats.paced_at_step - 1 : rollout_stats.steps_completed;
-    double segment_steps = 0, paced_segment_steps = 0;
-    for (int t = 0; t < rollout_stats.steps_completed; ++t)
-      (t < paced_from ? segment_steps : paced_segment_steps) += result->n_components[t];
-    const double work_s =
-        cost.work_s(segment_steps, admission.mc_samples, admission.centre_variance) +
-        paced_segment_steps * (cost.step_s(rollout_stats.variance_at_centre_used != 0) +
-                               cost.per_sample_s * rollout_stats.mc_samples);
-    model->tracker().record(admission.components, rollout_stats.steps_completed,
-                            segment_steps + paced_segment_steps, work_s, double(compute_us) * 1e-6,
-                            monotonic_ns());
+    // Priced as it ran, whatever rungs pacing took: the components of each step, at the
+    // variance choice of that step, and the guard samples drawn.
+    const double segment_steps = double(rollout_stats.segment_steps);
+    const double centre_steps = double(rollout_stats.centre_segment_steps);
+    const double work_s = cost.fixed_s + (segment_steps - centre_steps) * cost.step_s(false) +
+                          centre_steps * cost.step_s(true) +
+                          cost.per_sample_s * double(rollout_stats.guard_samples);
+    model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps, work_s,
+                            double(compute_us) * 1e-6, monotonic_ns());
   }
   // What the reply was computed with: the admission's rung, or the one pacing ended on.
   const int used_samples = paced ? rollout_stats.mc_samples : admission.mc_samples;
@@ -388,10 +384,11 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   const bool helped = share_.joined > 0;  // read after the helpers are done
   hgp_status status = HGP_OK;
   int32_t answered = 0;
-  double segment_steps = 0;
+  double segment_steps = 0, guard_samples = 0;
   int steps_completed = 0;
   for (int32_t c = 0; c < view.n_candidates; ++c) {
     segment_steps += double(batch_stats_[size_t(c)].segment_steps);
+    guard_samples += double(batch_stats_[size_t(c)].guard_samples);
     steps_completed += batch_stats_[size_t(c)].steps_completed;
     if (status == HGP_OK) status = batch_status_[size_t(c)];
     if (status == HGP_OK) answered = c + 1;
@@ -400,7 +397,9 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   // Only a batch computed here alone says how fast this worker's core is.
   if ((status == HGP_OK || status == HGP_ERR_DEADLINE) && !helped)
     model.tracker().record(rung.max_segments, steps_completed, segment_steps,
-                           cost.work_s(segment_steps, rung.mc_samples, rung.variance_at_centre != 0),
+                           double(view.n_candidates) * cost.fixed_s +
+                               segment_steps * cost.step_s(rung.variance_at_centre != 0) +
+                               cost.per_sample_s * guard_samples,
                            double(compute_us) * 1e-6, monotonic_ns());
   ResponseStatus reply_status = ResponseStatus::kOk;
   const char* reply_message = "";

@@ -121,7 +121,8 @@ struct Rollout {
   double prune_weight = 0;      // of the step's mass; 0: prune nothing
   double step_mass_dropped = 0; // splits of this step not propagated
   int segments_max = 0;
-  int64_t segment_steps = 0;  // components summed over the steps run
+  int64_t segment_steps = 0;         // components summed over the steps run
+  int64_t centre_segment_steps = 0;  // of which at the centre-point variance
   long guard_samples = 0, guard_exact_samples = 0;
   int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
 
@@ -554,6 +555,7 @@ hgp_status Rollout::step(int t) {
     a.mode_total[j] = 0;
   }
   segment_steps += n_segments;
+  if (centre_variance) centre_segment_steps += n_segments;
   for (int s = 0; s < n_segments; ++s) {
     const hgp_status status = process_segment(t, policy, s);
     if (status != HGP_OK) return status;
@@ -674,6 +676,7 @@ hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const h
     stats->guard_exact_samples = rollout.guard_exact_samples;
     stats->initial_mode_used = rollout.initial_mode;
     stats->segment_steps = rollout.segment_steps;
+    stats->centre_segment_steps = rollout.centre_segment_steps;
   }
   return status;
 }

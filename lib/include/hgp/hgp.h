@@ -24,8 +24,8 @@ extern "C" {
 
 #define HGP_FORMAT_VERSION 1u
 /* Version of this C API. 2 added the degradation ladder (hgp_rung_next), the request's
- * `exact` flag, initial_mode -2, stats.initial_mode_used and stats.segment_steps (appended
- * to their structs),
+ * `exact` flag, initial_mode -2, stats.initial_mode_used, segment_steps and
+ * centre_segment_steps (appended to their structs),
  * and batches of candidate policies with moments and expected costs (hgp_rollout_batch). */
 #define HGP_API_VERSION 2u
 
@@ -230,6 +230,7 @@ typedef struct hgp_rollout_stats {
                                    the guard's own (libsvm-identical) path */
   int32_t initial_mode_used;    /* the request's initial_mode, or with -2 the mode taken */
   int64_t segment_steps;        /* components summed over the steps predicted (the work done) */
+  int64_t centre_segment_steps; /* of which with the GP variance at the centre point */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.
