@@ -431,3 +431,18 @@ TEST_CASE("exact requests are never paced: bit-identical under load", "[lib][rol
   r.request.exact = 2;
   CHECK(r.run() == HGP_ERR_BAD_REQUEST);
 }
+
+TEST_CASE("stats count the work as it ran (components per step, centre-variance steps and samples)", "[lib][rollout]") {
+  Fixture f;
+  hgp_test::RolloutRunner& r = f.runner;
+  for (int centre = 0; centre <= 1; ++centre) {
+    r.request.variance_at_centre = centre;
+    REQUIRE(r.run() == HGP_OK);
+    int64_t components = 0;
+    for (int t = 0; t < r.request.horizon; ++t) components += r.result.n_components[t];
+    CHECK(r.stats.segment_steps == components);
+    CHECK(r.stats.centre_segment_steps == (centre ? components : 0));
+    CHECK(r.stats.guard_samples == components * 64);
+    CHECK(components > r.request.horizon);  // the mixture split: more than one component somewhere
+  }
+}
