@@ -20,3 +20,7 @@ target_link_libraries(hgpd PRIVATE hgpd_core)
 
 add_executable(hgp-client hgp_client_main.cpp)
 target_link_libraries(hgp-client PRIVATE hgpd_client_io)
+
+# An example planner on top of batch cost requests (hgp_plan_main.cpp).
+add_executable(hgp-plan hgp_plan_main.cpp)
+target_link_libraries(hgp-plan PRIVATE hgpd_client_io)
