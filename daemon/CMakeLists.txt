@@ -23,4 +23,4 @@ target_link_libraries(hgp-client PRIVATE hgpd_client_io)
 
 # An example planner on top of batch cost requests (hgp_plan_main.cpp).
 add_executable(hgp-plan hgp_plan_main.cpp)
-target_link_libraries(hgp-plan PRIVATE hgpd_client_io)
+target_link_libraries(hgp-plan PRIVATE hgpd_client_io hgp_sim)  # hgp_sim: --simulate

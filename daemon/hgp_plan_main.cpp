@@ -9,6 +9,9 @@
 // toward 0) in one batch with one seed (common random numbers: the hand-tuned controller is
 // candidate 0 of every batch, so its cost is comparable with the others'), and refits the
 // Gaussian to the --elite best. Prints each iteration's best and the hand-tuned cost.
+// With --simulate N (the sliding mass only: 2 states, 1 action) both policies are then run
+// N times in the true dynamics (sim/src/sliding_mass.hpp) and their mean cost printed beside
+// the prediction.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,13 +26,14 @@
 #include "batch_client.hpp"
 #include "request_builder.hpp"
 #include "scenario.hpp"
+#include "sliding_mass.hpp"
 
 namespace {
 
 struct PlanOptions {
   std::string scenario, lcm_url, policy_out;
   std::vector<double> target;   // (n_x); default the scenario's mean x0
-  int candidates = 64, elite = 8, iterations = 6, mc_samples = 0, deadline_ms = 30000;
+  int candidates = 64, elite = 8, iterations = 6, mc_samples = 0, deadline_ms = 30000, simulate = 0;
   uint64_t seed = 1;
   double action_weight = 0.01;
 };
@@ -42,7 +46,8 @@ void usage() {
       "  --target X0,X1,..   state target (default: the scenario's x0_mean)\n"
       "  --candidates N (64)  --elite E (8)  --iterations I (6)  --seed S (1)\n"
       "  --mc-samples S (hgpd's)  --deadline-ms D (30000)  --action-weight R (0.01)\n"
-      "  --policy-out FILE    write the best policy as a scenario policy (JSON)\n");
+      "  --policy-out FILE    write the best policy as a scenario policy (JSON)\n"
+      "  --simulate N         sliding mass only: N trials of each policy in the true dynamics\n");
 }
 
 bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
@@ -93,6 +98,7 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
       else if (a == "--mc-samples") o->mc_samples = int(n);
       else if (a == "--deadline-ms") o->deadline_ms = int(n);
       else if (a == "--seed") o->seed = uint64_t(n);
+      else if (a == "--simulate") o->simulate = int(n);
       else {
         *error = "unknown option " + a;
         return false;
@@ -112,6 +118,40 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
     return false;
   }
   return true;
+}
+
+// Mean and standard error of the planner's cost over `trials` runs of the policy scaled by
+// `scale` and shifted by `shift` in the sliding mass's true dynamics, x_0 ~ p(x_0) of the
+// scenario, the policy's own noise: the same cost hgpd predicts.
+void simulate_cost(const hgp::rollout_request_t& base, double scale, double shift, const std::vector<double>& target,
+                   double action_weight, int trials, uint64_t seed, double* mean, double* se) {
+  hgp::SlidingMassParams params;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  const double c00 = base.x0_cov[0][0], c01 = base.x0_cov[0][1], c11 = base.x0_cov[1][1];
+  const double l00 = std::sqrt(c00), l10 = c01 / l00, l11 = std::sqrt(std::max(0.0, c11 - l10 * l10));
+  double sum = 0, sum2 = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    const double z0 = normal(rng), z1 = normal(rng);
+    hgp::SlidingMassState x;
+    x.position = base.x0_mean[0] + l00 * z0;
+    x.velocity = base.x0_mean[1] + l10 * z0 + l11 * z1;
+    double cost = 0;
+    for (int t = 0; t <= base.horizon; ++t) {
+      const double dp = x.position - target[0], dv = x.velocity - target[1];
+      cost += dp * dp + dv * dv;
+      if (t == base.horizon) break;
+      const size_t step = base.policy_steps == 1 ? 0 : size_t(t);
+      const double u = scale * (base.K[step][0][0] * x.position + base.K[step][0][1] * x.velocity) +
+                       base.k[step][0] + shift + std::sqrt(base.S[step][0][0]) * normal(rng);
+      cost += action_weight * u * u;
+      x = hgp::sliding_mass_step(params, x, u);
+    }
+    sum += cost;
+    sum2 += cost * cost;
+  }
+  *mean = sum / trials;
+  *se = std::sqrt(std::max(0.0, sum2 / trials - *mean * *mean) / trials);
 }
 
 }  // namespace
@@ -254,6 +294,18 @@ int main(int argc, char** argv) {
   std::printf("; expected cost %.3f (sd bound %.3f) against the hand-tuned controller's %.3f (%.3f) in "
               "the same batch (iteration %d)\n",
               best_cost, best_sd, hand_cost, hand_sd, best_iteration);
+  if (o.simulate > 0) {
+    if (n != 2 || m != 1) {
+      std::fprintf(stderr, "hgp-plan: --simulate is for the sliding mass (2 states, 1 action)\n");
+      return 2;
+    }
+    double hand_mean = 0, hand_se = 0, best_mean = 0, best_se = 0;
+    simulate_cost(base, 1.0, 0.0, o.target, o.action_weight, o.simulate, o.seed + 7, &hand_mean, &hand_se);
+    simulate_cost(base, best[0], best[1], o.target, o.action_weight, o.simulate, o.seed + 7, &best_mean, &best_se);
+    std::printf("simulated (%d trials, sliding mass): hand-tuned %.3f +- %.3f (predicted %.3f), planned %.3f +- "
+                "%.3f (predicted %.3f)\n",
+                o.simulate, hand_mean, hand_se, hand_cost, best_mean, best_se, best_cost);
+  }
   if (!o.policy_out.empty()) {
     std::ofstream out(o.policy_out);
     out.precision(17);
