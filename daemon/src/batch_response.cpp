@@ -53,7 +53,7 @@ int32_t max_moment_candidates(const RequestLimits& limits) {
   return int32_t(std::max<size_t>(1, std::min<size_t>(size_t(kMaxCandidates), batch_reply_capacity(limits) / one)));
 }
 
-size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, const hgp_rollout_stats* stats,
+size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, const hgp_batch_stats* stats,
                              const hgp_cost_summary* costs, const hgp_moments* moments, uint8_t* buffer,
                              size_t capacity) {
   const ResponseHeader& h = header.base;
@@ -76,8 +76,8 @@ size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, c
   out.i8(int8_t(header.reply_mode));
   out.i32(header.horizon);
   out.i32(answered);
-  for (int32_t c = 0; c < answered; ++c) out.f64(stats[c].mass_pruned);
-  for (int32_t c = 0; c < answered; ++c) out.f64(stats[c].mass_not_in_table);
+  for (int32_t c = 0; c < answered; ++c) out.f64(stats[c].rollout.mass_pruned);
+  for (int32_t c = 0; c < answered; ++c) out.f64(stats[c].rollout.mass_not_in_table);
   for (int32_t c = 0; c < answered; ++c) out.i32(stats[c].initial_mode_used);
 
   const int32_t n_cost = header.reply_mode == kReplyCost && costs ? answered : 0;

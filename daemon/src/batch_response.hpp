@@ -37,7 +37,7 @@ int32_t max_moment_candidates(const RequestLimits& limits);
 // Encodes the first `answered` candidates (costs or moments per reply_mode; both may be
 // NULL for a refusal, answered 0). Returns the bytes written, 0 if capacity is too small.
 size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered,
-                             const hgp_rollout_stats* stats, const hgp_cost_summary* costs,
+                             const hgp_batch_stats* stats, const hgp_cost_summary* costs,
                              const hgp_moments* moments, uint8_t* buffer, size_t capacity);
 
 int64_t batch_response_fingerprint();

@@ -166,10 +166,16 @@ void Worker::serve(const RequestSlot& slot) {
   request.deadline_ns = deadline_ns_ - int64_t(reserve_s * 1e9);
   request.pace_min_mc_samples = options_.min_mc_samples;
   hgp_rollout_result* result = model->result(options_.index);
-  hgp_rollout_stats rollout_stats;
+  // A batch of one: the same rollout as hgp_rollout, with the work counted as it ran.
+  hgp_batch_request one{};
+  one.base = request;
+  one.n_candidates = 1;
+  one.policies = &request.policy;
+  hgp_batch_stats batch_stats{};
+  const hgp_rollout_stats& rollout_stats = batch_stats.rollout;
   const int64_t cpu_start_ns = thread_cpu_ns();
-  const hgp_status status =
-      hgp_rollout(model->model(), model->workspace(options_.index), &request, result, &rollout_stats);
+  const hgp_status status = hgp_rollout_batch(model->model(), model->workspace(options_.index), &one, result,
+                                              nullptr, nullptr, &batch_stats);
   const int64_t compute_us = (monotonic_ns() - start_ns) / 1000;
   // On CPU vs wall: a truncated rollout that ran all along was slowed by the machine, one
   // with much less CPU than wall time was kept off its core.
@@ -178,8 +184,8 @@ void Worker::serve(const RequestSlot& slot) {
   if (status == HGP_OK || status == HGP_ERR_DEADLINE) {
     // Priced as it ran, whatever rungs pacing took: the components of each step, at the
     // variance choice of that step, and the guard samples drawn.
-    const double segment_steps = double(rollout_stats.segment_steps);
-    const double centre_steps = double(rollout_stats.centre_segment_steps);
+    const double segment_steps = double(batch_stats.segment_steps);
+    const double centre_steps = double(batch_stats.centre_segment_steps);
     const double work_s = cost.fixed_s + (segment_steps - centre_steps) * cost.step_s(false) +
                           centre_steps * cost.step_s(true) +
                           cost.per_sample_s * double(rollout_stats.guard_samples);
@@ -347,7 +353,7 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   // done so far.
   for (int32_t c = 0; c < view.n_candidates; ++c) {
     batch_status_[size_t(c)] = HGP_ERR_DEADLINE;  // not reached unless computed
-    batch_stats_[size_t(c)] = hgp_rollout_stats();
+    batch_stats_[size_t(c)] = hgp_batch_stats();
   }
   {
     std::lock_guard<std::mutex> lock(share_.mutex);
@@ -388,8 +394,8 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   int steps_completed = 0;
   for (int32_t c = 0; c < view.n_candidates; ++c) {
     segment_steps += double(batch_stats_[size_t(c)].segment_steps);
-    guard_samples += double(batch_stats_[size_t(c)].guard_samples);
-    steps_completed += batch_stats_[size_t(c)].steps_completed;
+    guard_samples += double(batch_stats_[size_t(c)].rollout.guard_samples);
+    steps_completed += batch_stats_[size_t(c)].rollout.steps_completed;
     if (status == HGP_OK) status = batch_status_[size_t(c)];
     if (status == HGP_OK) answered = c + 1;
   }

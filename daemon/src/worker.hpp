@@ -46,7 +46,7 @@ struct BatchShare {
   bool moments = false;
   hgp_cost_summary* costs = nullptr;
   hgp_moments* moment_outputs = nullptr;
-  hgp_rollout_stats* stats = nullptr;
+  hgp_batch_stats* stats = nullptr;
   hgp_status* status = nullptr;  // (candidates)
 };
 
@@ -89,7 +89,7 @@ class Worker {
   std::vector<double> cost_memory_, moment_memory_;
   std::vector<hgp_cost_summary> costs_;
   std::vector<hgp_moments> moments_;
-  std::vector<hgp_rollout_stats> batch_stats_;
+  std::vector<hgp_batch_stats> batch_stats_;
   std::vector<hgp_status> batch_status_;
   std::vector<double> gains_;       // a candidate's gain per step (BatchValues::candidate)
   BatchShare share_;

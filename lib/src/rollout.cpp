@@ -186,8 +186,7 @@ hgp_status Rollout::validate() {
   if (!r.x0_mean || !r.x0_cov) return HGP_ERR_NULL_ARGUMENT;
   if (!all_finite(r.x0_mean, n) || !all_finite(r.x0_cov, size_t(n) * n)) return HGP_ERR_BAD_REQUEST;
   if (!symmetric_psd(n, r.x0_cov, a.x_factor)) return HGP_ERR_BAD_REQUEST;
-  if (r.initial_mode < -2 || r.initial_mode >= model.n_modes || (r.exact != 0 && r.exact != 1))
-    return HGP_ERR_BAD_REQUEST;
+  if (r.initial_mode < -2 || r.initial_mode >= model.n_modes) return HGP_ERR_BAD_REQUEST;
   if (r.initial_mode == -1) {
     double total = 0;
     for (int i = 0; i < model.n_modes; ++i) total += model.initial_mode_prob[i];
@@ -616,9 +615,10 @@ namespace hgp {
 namespace {
 
 // One rollout into whichever outputs are given (validated by Rollout::validate).
+// exact: never paced. extra (may be NULL): the batch's statistics.
 hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const hgp_rollout_request* request,
-                       hgp_rollout_result* result, hgp_moments* moments, const hgp_cost* cost,
-                       hgp_cost_summary* cost_out, hgp_rollout_stats* stats) {
+                       bool exact, hgp_rollout_result* result, hgp_moments* moments, const hgp_cost* cost,
+                       hgp_cost_summary* cost_out, hgp_rollout_stats* stats, hgp_batch_stats* extra) {
   const int64_t start = monotonic_ns();
   if (stats) std::memset(stats, 0, sizeof(*stats));
   if (result) result->steps_written = 0;
@@ -637,7 +637,7 @@ hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const h
     if (status == HGP_OK) rollout.write_step(0);
     // Exact requests are never paced.
     rollout.pacer.start(monotonic_ns(), request->horizon, request->deadline_ns,
-                        request->exact ? 0 : request->pace_min_mc_samples);
+                        exact ? 0 : request->pace_min_mc_samples);
     for (int t = 0; t < request->horizon && status == HGP_OK; ++t) {
       status = rollout.step(t);
       if (status != HGP_OK) break;
@@ -674,9 +674,11 @@ hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const h
     stats->variance_at_centre_used = rollout.centre_variance ? 1 : 0;
     stats->guard_samples = rollout.guard_samples;
     stats->guard_exact_samples = rollout.guard_exact_samples;
-    stats->initial_mode_used = rollout.initial_mode;
-    stats->segment_steps = rollout.segment_steps;
-    stats->centre_segment_steps = rollout.centre_segment_steps;
+  }
+  if (extra) {
+    extra->initial_mode_used = rollout.initial_mode;
+    extra->segment_steps = rollout.segment_steps;
+    extra->centre_segment_steps = rollout.centre_segment_steps;
   }
   return status;
 }
@@ -690,13 +692,13 @@ extern "C" hgp_status hgp_rollout(const hgp_model* model, hgp_workspace* workspa
   if (stats) std::memset(stats, 0, sizeof(*stats));
   if (!model || !workspace || !request || !result) return HGP_ERR_NULL_ARGUMENT;
   if (!hgp::workspace_matches(*workspace, model)) return HGP_ERR_MODEL_MISMATCH;
-  return hgp::run_rollout(model, workspace, request, result, nullptr, nullptr, nullptr, stats);
+  return hgp::run_rollout(model, workspace, request, false, result, nullptr, nullptr, nullptr, stats, nullptr);
 }
 
 extern "C" hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* workspace,
                                         const hgp_batch_request* request, hgp_rollout_result* results,
                                         hgp_moments* moments, hgp_cost_summary* costs,
-                                        hgp_rollout_stats* stats) {
+                                        hgp_batch_stats* stats) {
   if (!model || !workspace || !request) return HGP_ERR_NULL_ARGUMENT;
   if (!hgp::workspace_matches(*workspace, model)) return HGP_ERR_MODEL_MISMATCH;
   const int32_t count = request->n_candidates;
@@ -704,7 +706,8 @@ extern "C" hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* w
   if (!request->policies) return HGP_ERR_NULL_ARGUMENT;
   if (costs && !request->cost) return HGP_ERR_NULL_ARGUMENT;
   // One rung for every candidate, or their random numbers would not be common.
-  if (request->base.pace_min_mc_samples != 0) return HGP_ERR_BAD_REQUEST;
+  if (request->base.pace_min_mc_samples != 0 && count > 1) return HGP_ERR_BAD_REQUEST;
+  if (request->exact != 0 && request->exact != 1) return HGP_ERR_BAD_REQUEST;
   for (int32_t c = 0; c < count; ++c) {
     if (results) results[c].steps_written = 0;
     if (moments) moments[c].steps_written = 0;
@@ -715,8 +718,9 @@ extern "C" hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* w
   for (int32_t c = 0; c < count; ++c) {
     one.policy = request->policies[c];  // same seed: common random numbers
     const hgp_status status =
-        hgp::run_rollout(model, workspace, &one, results ? results + c : nullptr, moments ? moments + c : nullptr,
-                         request->cost, costs ? costs + c : nullptr, stats ? stats + c : nullptr);
+        hgp::run_rollout(model, workspace, &one, request->exact != 0, results ? results + c : nullptr,
+                         moments ? moments + c : nullptr, request->cost, costs ? costs + c : nullptr,
+                         stats ? &stats[c].rollout : nullptr, stats ? stats + c : nullptr);
     if (status != HGP_OK) return status;
   }
   return HGP_OK;

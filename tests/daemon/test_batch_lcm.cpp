@@ -119,7 +119,7 @@ TEST_CASE("over LCM a 64-candidate cost batch is answered in one small reply", "
   batch.base.x0_cov = x0_cov;
   batch.base.initial_mode = -2;
   batch.base.seed = 3;
-  batch.base.exact = 1;
+  batch.exact = 1;
   batch.n_candidates = 64;
   batch.policies = policies.data();
   batch.cost = &cost;

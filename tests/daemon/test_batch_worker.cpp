@@ -172,7 +172,7 @@ struct LibraryBatch {
   hgp_cost cost{};
   std::vector<hgp_cost_summary> costs;
   std::vector<hgp_moments> moments;
-  std::vector<hgp_rollout_stats> stats;
+  std::vector<hgp_batch_stats> stats;
 };
 
 bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
@@ -198,8 +198,8 @@ TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon]
   for (int c = 0; c < 5; ++c) {
     CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
     CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
-    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].mass_pruned));
-    CHECK(same_double(reply.mass_not_in_table[size_t(c)], lib.stats[size_t(c)].mass_not_in_table));
+    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
+    CHECK(same_double(reply.mass_not_in_table[size_t(c)], lib.stats[size_t(c)].rollout.mass_not_in_table));
     CHECK(reply.initial_mode[size_t(c)] == 0);
     for (int t = 0; t <= 20; ++t)
       CHECK(same_double(reply.step_cost_mean[size_t(c) * 21 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
@@ -404,7 +404,7 @@ TEST_CASE("a batch spread over two workers gives the same bits as the library", 
     REQUIRE(reply.n_candidates == 24);
     for (int c = 0; c < 24; ++c) {
       CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
-      CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].mass_pruned));
+      CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
       for (int t = 0; t <= 30; ++t)
         CHECK(same_double(reply.step_cost_mean[size_t(c) * 31 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
     }

@@ -94,7 +94,7 @@ struct BatchOutputs {
   std::vector<hgp_rollout_result> results;
   std::vector<hgp_moments> moments;
   std::vector<hgp_cost_summary> costs;
-  std::vector<hgp_rollout_stats> stats;
+  std::vector<hgp_batch_stats> stats;
 };
 
 struct Fixture {
@@ -160,6 +160,25 @@ void joint_cost(const Fixture& f, const Candidate& cand, const double* mean, con
   hgp::quadratic_cost_moments(d, zm.data(), zc.data(), target.data(), w.data(), scratch.data(), first, second);
 }
 
+// The runner's request as a batch of one (exact or not), into the runner's result; the
+// batch's stats into *stats and the rollout's into r.stats.
+hgp_status run_batch_of_one(hgp_test::RolloutRunner& r, int exact, hgp_batch_stats* stats) {
+  r.request.x0_mean = r.x0_mean.data();
+  r.request.x0_cov = r.x0_cov.data();
+  r.request.policy.n_steps = int32_t(r.K.size() / (size_t(r.n_u) * r.n_x));
+  r.request.policy.K = r.K.data();
+  r.request.policy.k = r.k.data();
+  r.request.policy.S = r.S.data();
+  hgp_batch_request b{};
+  b.base = r.request;
+  b.n_candidates = 1;
+  b.policies = &r.request.policy;
+  b.exact = exact;
+  const hgp_status status = hgp_rollout_batch(r.model, r.workspace, &b, &r.result, nullptr, nullptr, stats);
+  r.stats = stats->rollout;
+  return status;
+}
+
 }  // namespace
 
 TEST_CASE("a batch gives each candidate the single rollout's result, bit for bit", "[lib][batch]") {
@@ -181,7 +200,7 @@ TEST_CASE("a batch gives each candidate the single rollout's result, bit for bit
     one.policy = policies[c];
     REQUIRE(hgp_rollout(f.loaded.model, f.runner.workspace, &one, &f.runner.result, &f.runner.stats) == HGP_OK);
     CHECK(same_bits(result_values(out.results[size_t(c)], 6), result_values(f.runner.result, 6)));
-    CHECK(out.stats[size_t(c)].guard_samples == f.runner.stats.guard_samples);
+    CHECK(out.stats[size_t(c)].rollout.guard_samples == f.runner.stats.guard_samples);
 
     // Moments: the mixture's mean, covariance and mode probabilities.
     const hgp_rollout_result& res = out.results[size_t(c)];
@@ -294,10 +313,17 @@ TEST_CASE("a batch refuses bad requests with a status, not a crash", "[lib][batc
   REQUIRE(run() == HGP_OK);
   batch.n_candidates = 0;
   CHECK(run() == HGP_ERR_BAD_REQUEST);
-  batch.n_candidates = 1;
-  batch.base.pace_min_mc_samples = 8;
+  const hgp_policy two[2] = {a.policy, a.policy};
+  batch.policies = two;
+  batch.n_candidates = 2;
+  batch.base.pace_min_mc_samples = 8;  // pacing would part the candidates' rungs
   CHECK(run() == HGP_ERR_BAD_REQUEST);
+  batch.n_candidates = 1;
+  CHECK(run() == HGP_OK);  // one candidate may pace
   batch.base.pace_min_mc_samples = 0;
+  batch.exact = 3;
+  CHECK(run() == HGP_ERR_BAD_REQUEST);
+  batch.exact = 0;
   batch.cost = nullptr;
   CHECK(run() == HGP_ERR_NULL_ARGUMENT);
   batch.cost = &f.cost;
@@ -373,7 +399,11 @@ TEST_CASE("initial_mode -2 takes the guard's mode at the initial mean and first 
     const std::vector<double> explicit_mode = result_values(r.result, 6);
     r.request.initial_mode = -2;
     REQUIRE(r.run() == HGP_OK);
-    CHECK(r.stats.initial_mode_used == guard_mode);
+    CHECK(r.result.mode[0] == guard_mode);
+    CHECK(same_bits(result_values(r.result, 6), explicit_mode));
+    hgp_batch_stats stats{};
+    REQUIRE(run_batch_of_one(r, 0, &stats) == HGP_OK);
+    CHECK(stats.initial_mode_used == guard_mode);
     CHECK(r.result.mode[0] == guard_mode);
     CHECK(same_bits(result_values(r.result, 6), explicit_mode));
   }
@@ -402,10 +432,10 @@ TEST_CASE("exact requests are never paced: bit-identical under load", "[lib][rol
   for (int rep = 0; rep < 5; ++rep) {
     // Asked to pace against a deadline a quarter of the quiet time away: an exact request
     // ignores that and keeps the requested rung; it may stop at the deadline, never degrade.
-    r.request.exact = 1;
+    hgp_batch_stats stats{};
     r.request.pace_min_mc_samples = 8;
     r.request.deadline_ns = hgp::monotonic_ns() + int64_t(0.25 * full_s * 1e9);
-    const hgp_status status = r.run();
+    const hgp_status status = run_batch_of_one(r, 1, &stats);
     CHECK((status == HGP_OK || status == HGP_ERR_DEADLINE));
     CHECK(r.stats.paced_at_step == 0);
     CHECK(r.stats.mc_samples == 64);
@@ -415,12 +445,11 @@ TEST_CASE("exact requests are never paced: bit-identical under load", "[lib][rol
     CHECK(std::memcmp(got.data(), quiet.data(), got.size() * sizeof(double)) == 0);
     // Without a deadline, under the same load: the whole result, bit for bit.
     r.request.deadline_ns = 0;
-    REQUIRE(r.run() == HGP_OK);
+    REQUIRE(run_batch_of_one(r, 1, &stats) == HGP_OK);
     CHECK(same_bits(result_values(r.result, 6), quiet));
     // The same request without the flag may pace (not asserted: it depends on timing).
-    r.request.exact = 0;
     r.request.deadline_ns = hgp::monotonic_ns() + int64_t(0.25 * full_s * 1e9);
-    r.run();
+    run_batch_of_one(r, 0, &stats);
     paced_plain += r.stats.paced_at_step > 0;
     r.request.deadline_ns = 0;
     r.request.pace_min_mc_samples = 0;
@@ -428,8 +457,8 @@ TEST_CASE("exact requests are never paced: bit-identical under load", "[lib][rol
   stop = true;
   for (std::thread& t : load) t.join();
   INFO("plain requests paced: " << paced_plain << " of 5");
-  r.request.exact = 2;
-  CHECK(r.run() == HGP_ERR_BAD_REQUEST);
+  hgp_batch_stats stats{};
+  CHECK(run_batch_of_one(r, 2, &stats) == HGP_ERR_BAD_REQUEST);
 }
 
 TEST_CASE("stats count the work as it ran (components per step, centre-variance steps and samples)", "[lib][rollout]") {
@@ -437,12 +466,13 @@ TEST_CASE("stats count the work as it ran (components per step, centre-variance 
   hgp_test::RolloutRunner& r = f.runner;
   for (int centre = 0; centre <= 1; ++centre) {
     r.request.variance_at_centre = centre;
-    REQUIRE(r.run() == HGP_OK);
+    hgp_batch_stats stats{};
+    REQUIRE(run_batch_of_one(r, 0, &stats) == HGP_OK);
     int64_t components = 0;
     for (int t = 0; t < r.request.horizon; ++t) components += r.result.n_components[t];
-    CHECK(r.stats.segment_steps == components);
-    CHECK(r.stats.centre_segment_steps == (centre ? components : 0));
-    CHECK(r.stats.guard_samples == components * 64);
+    CHECK(stats.segment_steps == components);
+    CHECK(stats.centre_segment_steps == (centre ? components : 0));
+    CHECK(stats.rollout.guard_samples == components * 64);
     CHECK(components > r.request.horizon);  // the mixture split: more than one component somewhere
   }
 }

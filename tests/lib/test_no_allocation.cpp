@@ -192,7 +192,7 @@ TEST_CASE("a batch of candidates with moments and costs allocates nothing", "[li
   std::vector<double> memory(kCandidates * (mb + cb) / 8 + 2);
   std::vector<hgp_moments> moments(kCandidates);
   std::vector<hgp_cost_summary> costs(kCandidates);
-  std::vector<hgp_rollout_stats> stats(kCandidates);
+  std::vector<hgp_batch_stats> stats(kCandidates);
   for (int c = 0; c < kCandidates; ++c) {
     REQUIRE(hgp_moments_bind(&moments[size_t(c)], 6, 4, 15, memory.data() + c * (mb / 8), mb) == HGP_OK);
     REQUIRE(hgp_cost_summary_bind(&costs[size_t(c)], 15, memory.data() + kCandidates * (mb / 8) + c * (cb / 8),

@@ -23,10 +23,9 @@ extern "C" {
 #endif
 
 #define HGP_FORMAT_VERSION 1u
-/* Version of this C API. 2 added the degradation ladder (hgp_rung_next), the request's
- * `exact` flag, initial_mode -2, stats.initial_mode_used, segment_steps and
- * centre_segment_steps (appended to their structs),
- * and batches of candidate policies with moments and expected costs (hgp_rollout_batch). */
+/* Version of this C API. 2 added, without changing any existing struct: the degradation
+ * ladder (hgp_rung_next), initial_mode -2, and batches of candidate policies with moments,
+ * expected costs, exact-or-refuse and their own stats (hgp_rollout_batch). */
 #define HGP_API_VERSION 2u
 
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
@@ -151,7 +150,7 @@ typedef struct hgp_rollout_request {
                                action without noise, u = clip(K_0 x0_mean + k_0) (one
                                deterministic mode: no sampling, so the same request gives
                                the same mode; a label that is not a mode is
-                               HGP_ERR_BAD_REQUEST) */
+                               HGP_ERR_BAD_REQUEST; hgp_batch_stats says which it was) */
   hgp_policy policy;
   int32_t mc_samples;       /* guard samples per segment and step; 0 = workspace limit */
   int32_t max_segments;     /* 0 = workspace limit */
@@ -173,10 +172,6 @@ typedef struct hgp_rollout_request {
                                segment keeps its heaviest split, a step its heaviest
                                component): 0 selects HGP_DEFAULT_PRUNE_WEIGHT, a negative
                                value keeps every component (the paper's setting); < 1 */
-  int32_t exact;            /* 1: exact-or-refuse, never cheaper than asked: no pacing
-                               whatever pace_min_mc_samples says (the deadline still stops
-                               the rollout, HGP_ERR_DEADLINE), so the same request and seed
-                               give bit-identical results on any load. 0 (default): off */
 } hgp_rollout_request;
 
 /* Components lighter than this carry nothing a likelihood or a plot can see, but cost as
@@ -228,9 +223,6 @@ typedef struct hgp_rollout_stats {
   int64_t guard_samples;        /* Monte Carlo samples the guard classified */
   int64_t guard_exact_samples;  /* of which the linearised guard could not certify: they took
                                    the guard's own (libsvm-identical) path */
-  int32_t initial_mode_used;    /* the request's initial_mode, or with -2 the mode taken */
-  int64_t segment_steps;        /* components summed over the steps predicted (the work done) */
-  int64_t centre_segment_steps; /* of which with the GP variance at the centre point */
 } hgp_rollout_stats;
 
 /* Runs Algorithm 2 (probabilistic switching) into result. Allocates nothing.
@@ -293,12 +285,25 @@ hgp_status hgp_cost_summary_bind(hgp_cost_summary* summary, int32_t max_horizon,
 
 typedef struct hgp_batch_request {
   hgp_rollout_request base;   /* the initial distribution, horizon, rung, seed, deadline; its
-                                 policy is not used; pace_min_mc_samples must be 0 (pacing
-                                 would give candidates different rungs) */
+                                 policy is not used; pace_min_mc_samples must be 0 unless
+                                 n_candidates is 1 (pacing would give candidates different
+                                 rungs) */
   int32_t n_candidates;       /* >= 1 */
   const hgp_policy* policies; /* (n_candidates) */
   const hgp_cost* cost;       /* required when costs are asked for, else may be NULL */
+  int32_t exact;              /* 1: exact-or-refuse, never cheaper than asked: no pacing
+                                 whatever base.pace_min_mc_samples says (the deadline still
+                                 stops a rollout, HGP_ERR_DEADLINE), so the same request and
+                                 seed give bit-identical results on any load. 0: off */
 } hgp_batch_request;
+
+/* A candidate's rollout statistics and what a batch adds to them. */
+typedef struct hgp_batch_stats {
+  hgp_rollout_stats rollout;
+  int32_t initial_mode_used;    /* base.initial_mode, or with -2 the mode taken */
+  int64_t segment_steps;        /* components summed over the steps predicted (the work done) */
+  int64_t centre_segment_steps; /* of which with the GP variance at the centre point */
+} hgp_batch_stats;
 
 /* Rolls out each candidate policy from the same p(x0) with common random numbers: every
  * candidate uses base.seed, so the guard draws of step t in mode i are the same standard
@@ -311,7 +316,7 @@ typedef struct hgp_batch_request {
 hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* workspace,
                              const hgp_batch_request* request, hgp_rollout_result* results,
                              hgp_moments* moments, hgp_cost_summary* costs,
-                             hgp_rollout_stats* stats);
+                             hgp_batch_stats* stats);
 
 /* ---- Degradation ladder ---------------------------------------------------- */
 
