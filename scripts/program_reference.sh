@@ -27,6 +27,7 @@ one-line error and a non-zero exit. This page is their `--help` output, generate
 | `hgp-client` | asks hgpd for one rollout of a scenario, prints or writes the mixture |
 | `hgp-sim` | the two experiments' simulators: data sets, LCM playback, arm plots |
 | `hgp-bench` | latency and throughput figures of the runtime and the daemon |
+| `hgp-plan` | an example planner: cross-entropy search scored by hgpd's batch cost replies |
 HEAD
 section "hgp-train" hgp-train --help
 for command in fit inspect eval; do section "hgp-train $command" hgp-train "$command" --help; done
@@ -36,3 +37,5 @@ section "hgpd" hgpd --help
 section "hgp-client" hgp-client --help
 section "hgp-sim" hgp-sim --help
 section "hgp-bench" hgp-bench --help
+section "hgp-bench batch" hgp-bench batch --help
+section "hgp-plan" hgp-plan --help

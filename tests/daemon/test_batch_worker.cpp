@@ -412,10 +412,6 @@ TEST_CASE("a batch spread over two workers gives the same bits as the library", 
 }
 
 TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batch][alloc]") {
-  if (!hgpd_test::allocation_counting_supported()) {
-    WARN("allocation counting unavailable in a sanitizer build");
-    return;
-  }
   BatchServer server(hgpd_test::small_model());
   hgpd_test::CountingSink counting;
   hgpd::WorkerOptions options;
@@ -449,7 +445,7 @@ TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batc
   serve_all();  // warm-up
   long allocations = 0;
   {
-    hgpd_test::CountAllocations counter;
+    hgp_test::CountAllocations counter;
     serve_all();
     allocations = counter.count();
   }

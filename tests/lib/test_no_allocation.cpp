@@ -159,20 +159,22 @@ TEST_CASE("a batch of candidates with moments and costs allocates nothing", "[li
     REQUIRE(hgp_cost_summary_bind(&costs[size_t(c)], 15, memory.data() + kCandidates * (mb / 8) + c * (cb / 8),
                                   cb) == HGP_OK);
   }
-  g_allocations = 0;
-  g_counting = true;
-  Eigen::internal::set_is_malloc_allowed(false);
+  long allocations = 0;
   int ok = 0;
-  for (int i = 0; i < 5; ++i) {
-    batch.base.seed = uint64_t(i + 1);
-    cost.kind = i % 2 == 0 ? HGP_COST_QUADRATIC : HGP_COST_SATURATING;
-    cost.u_weight = i % 2 == 0 ? rw.data() : nullptr;
-    ok += hgp_rollout_batch(loaded.model, r.workspace, &batch, nullptr, moments.data(), costs.data(),
-                            stats.data()) == HGP_OK;
+  {
+    hgp_test::CountAllocations counter(hgp_test::CountAllocations::Scope::kAllThreads);
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int i = 0; i < 5; ++i) {
+      batch.base.seed = uint64_t(i + 1);
+      cost.kind = i % 2 == 0 ? HGP_COST_QUADRATIC : HGP_COST_SATURATING;
+      cost.u_weight = i % 2 == 0 ? rw.data() : nullptr;
+      ok += hgp_rollout_batch(loaded.model, r.workspace, &batch, nullptr, moments.data(), costs.data(),
+                              stats.data()) == HGP_OK;
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    allocations = counter.count();
   }
-  Eigen::internal::set_is_malloc_allowed(true);
-  g_counting = false;
   CHECK(ok == 5);
   CHECK(costs[kCandidates - 1].steps_written == 16);
-  CHECK(g_allocations.load() == 0);
+  CHECK(allocations == 0);
 }
