@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   }
   printf("rollout: %d steps, at most %d segments, %.3f ms: %s\n", stats.steps_completed, stats.segments_max,
          stats.elapsed_seconds * 1e3, ok ? "a proper mixture at every step" : "BAD RESULT");
-  /* A batch of two candidates with expected costs (C API 2), initial mode from the guard. */
+  /* A batch of two candidates with expected costs (C API 1.1), initial mode from the guard. */
   double* K2 = calloc((size_t)(n_u * n_x), sizeof(double));
   for (int i = 0; i < n_u && i < n_x; ++i) K2[i * n_x + i] = -0.2;
   hgp_policy policies[2] = {request.policy, request.policy};
@@ -106,8 +106,8 @@ int main(int argc, char** argv) {
   if (!check(hgp_rollout_batch(model, workspace, &batch, NULL, NULL, costs, NULL), "batch")) return 1;
   ok = ok && costs[0].steps_written == 21 && costs[0].total_mean > 0 && costs[0].total_mean < 21 &&
        isfinite(costs[1].total_sd);
-  printf("batch: expected saturating cost %.4f and %.4f (HGP_API_VERSION %u)\n", costs[0].total_mean,
-         costs[1].total_mean, HGP_API_VERSION);
+  printf("batch: expected saturating cost %.4f and %.4f (C API %u.%u)\n", costs[0].total_mean,
+         costs[1].total_mean, (unsigned)HGP_API_VERSION_MAJOR, (unsigned)HGP_API_VERSION_MINOR);
   free(cost_memory);
   free(target);
   free(weight);
