@@ -1,6 +1,8 @@
 # hgp::protocol: what hgpd and its clients agree on: the LCM types, the URL checks, the
-# reply's wire layout (status codes, header, sizes) and the channels.
-add_library(hgp_protocol STATIC protocol/lcm_url.cpp protocol/response_encoder.cpp)
+# reply's wire layout (status codes, header, sizes), the channels, the status reader and
+# the group's daemon ids and rendezvous weight.
+add_library(hgp_protocol STATIC protocol/group_protocol.cpp protocol/lcm_url.cpp
+                                protocol/response_encoder.cpp protocol/status_reader.cpp)
 add_library(hgp::protocol ALIAS hgp_protocol)
 target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol)
 target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::LCM)
@@ -10,7 +12,7 @@ target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::L
 set(HGPD_SERVER_SOURCES
   src/admission.cpp src/batch_client.cpp src/batch_response.cpp src/batch_values.cpp
   src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
-  src/daemon_stats.cpp src/reject_reason.cpp
+  src/daemon_stats.cpp src/group_membership.cpp src/reject_reason.cpp
   src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
   src/request_values.cpp src/serving_model.cpp src/status_report.cpp
   src/thread_placement.cpp src/udpm_receiver.cpp src/worker.cpp)

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "channels.hpp"
 #include "reject_reason.hpp"
 
 namespace hgpd {
@@ -23,7 +24,6 @@ struct RequestLimits {
   int32_t max_mc_samples = 0;  // --mc-samples
 };
 
-constexpr size_t kMaxChannelLength = 63;  // LCM_MAX_CHANNEL_NAME_LENGTH
 constexpr int32_t kMaxCandidates = 64;     // candidates of one batch request
 constexpr size_t kMaxBatchRequestBytes = size_t(1) << 20;  // a queue slot holds one
 
