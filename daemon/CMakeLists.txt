@@ -10,7 +10,8 @@ target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::L
 # hgp::daemon_server: hgpd's pieces (validator, admission, queue, workers, intake, status) in
 # a library so tests can drive them in-process without LCM. No client code, no JSON.
 set(HGPD_SERVER_SOURCES
-  src/admission.cpp src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
+  src/admission.cpp src/batch_client.cpp src/batch_response.cpp src/batch_values.cpp
+  src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
   src/daemon_stats.cpp src/group_membership.cpp src/reject_reason.cpp
   src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
   src/request_values.cpp src/serving_model.cpp src/status_report.cpp
@@ -33,3 +34,7 @@ target_link_libraries(hgpd PRIVATE hgpd_server)
 
 add_executable(hgp-client hgp_client_main.cpp)
 target_link_libraries(hgp-client PRIVATE hgp_client)
+
+# An example planner on top of batch cost requests (hgp_plan_main.cpp).
+add_executable(hgp-plan hgp_plan_main.cpp)
+target_link_libraries(hgp-plan PRIVATE hgp_client hgpd_server hgp_sim)  # hgp_sim: --simulate

@@ -155,7 +155,7 @@ bool Daemon::start(std::string* error) {
   group_->set_model(int64_t(model->info().checksum));
   const RequestLimits& limits = model->request_limits();
   const hgp_model_info& info = model->info();
-  const size_t request_bytes = max_request_bytes(limits);
+  const size_t request_bytes = max_queued_request_bytes(limits);  // batch requests too
   const size_t reply_bytes =
       max_response_bytes(limits.n_x, limits.max_horizon, limits.max_components);
   if (!options_.quiet) {
@@ -195,6 +195,7 @@ bool Daemon::start(std::string* error) {
   worker_options.default_deadline_us = int64_t(options_.deadline_ms) * 1000;
   worker_options.min_mc_samples = options_.min_mc_samples;
   worker_options.delivery_margin_us = int64_t(options_.delivery_margin_ms * 1000);
+  worker_options.batch_helpers = options_.workers - 1;  // a batch's candidates spread over the workers
   for (int i = 0; i < options_.workers; ++i) {
     worker_options.index = i;
     workers_.emplace_back(new Worker(worker_options, limits, &models_, sink_.get(), &stats_));
