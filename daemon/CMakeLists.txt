@@ -1,7 +1,7 @@
 # hgp::protocol: what hgpd and its clients agree on: the LCM types, the URL checks, the
-# reply's wire layout (status codes, header, sizes), the channels, the status reader and
-# the group's daemon ids and rendezvous weight.
-add_library(hgp_protocol STATIC protocol/group_protocol.cpp protocol/lcm_url.cpp
+# replies' wire layout (status codes, headers, sizes, the batch reply), the channels, the
+# status reader and the group's daemon ids and rendezvous weight.
+add_library(hgp_protocol STATIC protocol/batch_response.cpp protocol/group_protocol.cpp protocol/lcm_url.cpp
                                 protocol/response_encoder.cpp protocol/status_reader.cpp)
 add_library(hgp::protocol ALIAS hgp_protocol)
 target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol)
@@ -10,7 +10,7 @@ target_link_libraries(hgp_protocol PUBLIC hgp_lcm_types hgp_runtime PkgConfig::L
 # hgp::daemon_server: hgpd's pieces (validator, admission, queue, workers, intake, status) in
 # a library so tests can drive them in-process without LCM. No client code, no JSON.
 set(HGPD_SERVER_SOURCES
-  src/admission.cpp src/batch_client.cpp src/batch_response.cpp src/batch_values.cpp
+  src/admission.cpp src/batch_reply_size.cpp src/batch_values.cpp
   src/cost_model.cpp src/cost_tracker.cpp src/daemon.cpp src/daemon_options.cpp
   src/daemon_stats.cpp src/group_membership.cpp src/reject_reason.cpp
   src/request_intake.cpp src/request_queue.cpp src/request_validator.cpp
@@ -23,7 +23,7 @@ target_link_libraries(hgpd_server PUBLIC hgp_runtime hgp_protocol hgp_support Th
 
 # hgp::client: building requests from scenario JSON, sending them, reading replies, writing
 # mixtures out (hgp-client, hgp-sim arm --play, hgp-bench daemon). hgpd does not link it.
-add_library(hgp_client STATIC client/request_builder.cpp client/mixture_output.cpp
+add_library(hgp_client STATIC client/batch_client.cpp client/request_builder.cpp client/mixture_output.cpp
                               client/response_reader.cpp client/rollout_client.cpp)
 add_library(hgp::client ALIAS hgp_client)
 target_include_directories(hgp_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
@@ -37,4 +37,4 @@ target_link_libraries(hgp-client PRIVATE hgp_client)
 
 # An example planner on top of batch cost requests (hgp_plan_main.cpp).
 add_executable(hgp-plan hgp_plan_main.cpp)
-target_link_libraries(hgp-plan PRIVATE hgp_client hgpd_server hgp_sim)  # hgp_sim: --simulate
+target_link_libraries(hgp-plan PRIVATE hgp_client hgp_sim)  # hgp_sim: --simulate

@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "channels.hpp"
-#include "batch_response.hpp"
+#include "batch_reply_size.hpp"
 #include "hgp/rollout_batch_request_t.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "wire.hpp"

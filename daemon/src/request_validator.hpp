@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "batch_response.hpp"  // kMaxCandidates and the reply modes
 #include "channels.hpp"
 #include "reject_reason.hpp"
 
@@ -24,11 +25,7 @@ struct RequestLimits {
   int32_t max_mc_samples = 0;  // --mc-samples
 };
 
-constexpr int32_t kMaxCandidates = 64;     // candidates of one batch request
 constexpr size_t kMaxBatchRequestBytes = size_t(1) << 20;  // a queue slot holds one
-
-// The batch request's reply modes and cost kinds (rollout_batch_request_t's constants).
-constexpr int32_t kReplyMoments = 1, kReplyCost = 2;
 
 // Largest well-formed rollout_request_t for these limits, bytes: one larger is refused
 // as oversized.

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "admission.hpp"
+#include "batch_reply_size.hpp"
 #include "batch_response.hpp"
 #include "clock.hpp"
 #include "response_encoder.hpp"

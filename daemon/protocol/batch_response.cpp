@@ -25,32 +25,15 @@ constexpr size_t kFixedBytes = 8 + 3 * 8 + 2 + wire_string_bytes(kMaxMessageLeng
                                4 + 4 + 4 + 4 + 5 * 4;
 constexpr size_t kPerCandidateBytes = 8 + 8 + 4;
 
-size_t reply_bytes(size_t candidates, size_t steps, size_t n_x, size_t n_modes, int32_t mode, bool per_step) {
-  size_t bytes = kFixedBytes + candidates * kPerCandidateBytes;
-  if (mode == kReplyCost) bytes += candidates * 16 + (per_step ? candidates * steps * 16 : 0);
-  if (mode == kReplyMoments) bytes += candidates * steps * 8 * (n_x + n_x * (n_x + 1) / 2 + n_modes);
-  return bytes;
-}
-
 }  // namespace
 
 int64_t batch_response_fingerprint() { return hgp::rollout_batch_response_t::getHash(); }
 
-size_t batch_response_bytes(const RequestView& view, int32_t n_modes) {
-  return reply_bytes(size_t(view.n_candidates), size_t(view.horizon) + 1, size_t(view.n_x), size_t(n_modes),
-                     view.reply_mode, view.cost_per_step);
-}
-
-size_t batch_reply_capacity(const RequestLimits& limits) {
-  const size_t cost = reply_bytes(size_t(kMaxCandidates), size_t(limits.max_horizon) + 1, size_t(limits.n_x),
-                                  size_t(limits.n_modes), kReplyCost, true);
-  return std::max(cost, max_response_bytes(limits.n_x, limits.max_horizon, limits.max_components));
-}
-
-int32_t max_moment_candidates(const RequestLimits& limits) {
-  const size_t one = reply_bytes(1, size_t(limits.max_horizon) + 1, size_t(limits.n_x), size_t(limits.n_modes),
-                                 kReplyMoments, false) - kFixedBytes;
-  return int32_t(std::max<size_t>(1, std::min<size_t>(size_t(kMaxCandidates), batch_reply_capacity(limits) / one)));
+size_t batch_reply_bytes(size_t candidates, size_t steps, size_t n_x, size_t n_modes, int32_t mode, bool per_step) {
+  size_t bytes = kFixedBytes + candidates * kPerCandidateBytes;
+  if (mode == kReplyCost) bytes += candidates * 16 + (per_step ? candidates * steps * 16 : 0);
+  if (mode == kReplyMoments) bytes += candidates * steps * 8 * (n_x + n_x * (n_x + 1) / 2 + n_modes);
+  return bytes;
 }
 
 size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, const hgp_batch_stats* stats,

@@ -10,10 +10,14 @@
 #include <vector>
 
 #include "hgp/hgp.h"
-#include "request_validator.hpp"
 #include "response_encoder.hpp"
 
 namespace hgpd {
+
+constexpr int32_t kMaxCandidates = 64;  // candidates of one batch request
+
+// The batch request's reply modes and cost kinds (rollout_batch_request_t's constants).
+constexpr int32_t kReplyMoments = 1, kReplyCost = 2;
 
 // What served the batch and what each candidate's rollout reported.
 struct BatchReplyHeader {
@@ -25,14 +29,10 @@ struct BatchReplyHeader {
   bool cost_per_step = false;
 };
 
-// Bytes of the reply the validated batch `view` asks for, for a model with n_modes.
-size_t batch_response_bytes(const RequestView& view, int32_t n_modes);
-// The largest batch reply a worker's buffer holds: a cost reply with per-step costs of
-// kMaxCandidates at --max-horizon, or a single full reply, whichever is larger.
-size_t batch_reply_capacity(const RequestLimits& limits);
-// Candidates a moments reply may carry: as many as fit that buffer at --max-horizon (a
-// worker holds their moments).
-int32_t max_moment_candidates(const RequestLimits& limits);
+// Bytes of a batch reply: `candidates` in reply_mode over `steps` (horizon + 1) steps; without
+// candidates (refusals) the fixed part.
+size_t batch_reply_bytes(size_t candidates, size_t steps, size_t n_x, size_t n_modes, int32_t reply_mode,
+                         bool cost_per_step);
 
 // Encodes the first `answered` candidates (costs or moments per reply_mode; both may be
 // NULL for a refusal, answered 0). Returns the bytes written, 0 if capacity is too small.
