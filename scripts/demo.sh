@@ -2,7 +2,7 @@
 # The main job end to end on a fresh Debian 12 machine: install what is missing, build,
 # then the paper's sliding-mass experiment (simulate, fit, evaluate against the GP baseline,
 # plot, print Table I's rows) and a rollout served by hgpd over LCM in a private network
-# namespace, then the 7-DOF arm experiment (D15 fit, Fig. 6, a real-time --play against
+# namespace, the cross-entropy planner example on batch requests, then the 7-DOF arm experiment (D15 fit, Fig. 6, a real-time --play against
 # hgpd). Outputs go to ${OUT:-out/demo}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,6 +29,8 @@ head -n 16 "$OUT/inspect_D15.txt"
 
 echo "== hgpd: one rollout over LCM (private network namespace)"
 BUILD_DIR="${BUILD_DIR:-build}" scripts/demo_daemon.sh "$DATA/D15.hgp" "$DATA/scenario.json" "$OUT/daemon"
+echo "== planner: cross-entropy search with batch cost requests to hgpd (private network namespace)"
+BUILD_DIR="${BUILD_DIR:-build}" OUT="$OUT/planner" scripts/cem_plan.sh "$DATA/D40.hgp" "$DATA/scenario.json"
 echo "== arm: simulate, fit, eval, Fig. 6 and a real-time --play against hgpd"
 BUILD_DIR="${BUILD_DIR:-build}" scripts/demo_arm.sh "$OUT/arm"
 echo "demo finished in ${SECONDS} s after the build; outputs in $OUT"
