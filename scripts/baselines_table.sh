@@ -10,7 +10,8 @@
 # (docs/BASELINES.md). A run whose JSON exists is skipped, so an interrupted table resumes; a
 # run that fails leaves SET_METHOD.failed (its last log line) and is retried next time. Times
 # are the programs' own (timings.train / train_cpu / predict in the JSON). Prints the Markdown
-# tables of docs/BASELINES.md (over seeds, then per run) and writes them to table.md and the
+# tables of docs/BASELINES.md (over seeds, per run, then the covariance floor's effect and the
+# calibration: coverage of the 1/2/3-sigma intervals, CRPS) and writes them to table.md and the
 # per-run numbers to table.json in the work directory. Exits 1 if a run failed (it is listed in
 # the "failed seeds" column), 2 on bad arguments or missing binaries.
 #
@@ -93,7 +94,7 @@ def spread(v):
     return "%.3g" % v[0] if len(v) == 1 else "%.3g ± %.2g" % (st.mean(v), st.stdev(v))
 def med(v, fmt):
     return fmt % st.median(v) if v else "-"
-agg, per, dump = [], [], {}
+agg, per, cal_rows, dump = [], [], [], {}
 for system in (s for s in names if s in systems):
     for data in sets:
         for method, label in methods.items():
@@ -106,7 +107,13 @@ for system in (s for s in names if s in systems):
                     if method.startswith("uann"):
                         assert r["details"]["uann"]["propagation"] == method[5:], base
                     t = r["timings"]
+                    floor = r["details"].get("dpgmm", {}).get("covariance_floor")
+                    cal = r.get("calibration")
                     runs.append(dict(seed=seed, nll_mean=r["nll_mean"], nll_std=r["nll_std"],
+                                     nll_median=r.get("nll_median"),
+                                     nll_mean_without_floor=floor["nll_mean_without_floor"] if floor else None,
+                                     coverage=cal["coverage"] if cal else None,
+                                     crps_mean=cal["crps_mean"] if cal else None,
                                      nll_diag_mean=r["nll_diag_mean"], rmse=r["rmse"],
                                      train_seconds=t["train"], train_cpu_seconds=t.get("train_cpu"),
                                      predict_seconds=t["predict"], predict_cpu_seconds=t.get("predict_cpu")))
@@ -126,6 +133,13 @@ for system in (s for s in names if s in systems):
                 st.mean([x["nll_std"] for x in runs]), spread([x["rmse"] for x in runs]),
                 med([x["train_seconds"] for x in runs], "%.1f"), med(cpu, "%.1f"),
                 med([x["predict_seconds"] for x in runs], "%.2f"), note))
+            if all(x["coverage"] is not None for x in runs):
+                unfloored = [x["nll_mean_without_floor"] for x in runs if x["nll_mean_without_floor"] is not None]
+                cal_rows.append("| %s | %s | %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                    names[system], data, label, len(runs), spread(nll), "%.3g" % st.median(nll),
+                    spread(unfloored) if unfloored else "-", "%.3g" % st.median(unfloored) if unfloored else "-",
+                    " / ".join("%.1f" % (100 * st.mean([x["coverage"][l] for x in runs])) for l in range(3)),
+                    spread([100 * x["coverage"][1] for x in runs]), spread([x["crps_mean"] for x in runs])))
             for x in runs:
                 c = x["train_cpu_seconds"]
                 per.append("| %s | %s | %s | %d | %.3f ± %.3f | %.3f | %.4f | %.1f / %s | %.2f |" % (
@@ -138,6 +152,11 @@ print()
 print("| system | data | method | seed | NLL mean ± std (steps, trials) | NLL diag | RMSE | train s (wall / CPU) | predict s (wall) |")
 print("|---|---|---|---|---|---|---|---|---|")
 print("\n".join(per))
+if cal_rows:
+    print()
+    print("| system | data | method | seeds | NLL mean ± spread (floored) | NLL median over seeds | NLL mean without the floor | its median | coverage 1 / 2 / 3 sigma % (mean over seeds) | 2-sigma coverage % ± spread | CRPS ± spread |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(cal_rows))
 json.dump(dump, open("%s/table.json" % work, "w"), indent=1)
 sys.exit(1 if any(m["failed"] for d in dump.values() for s in d.values() for m in s.values()) else 0)
 PY

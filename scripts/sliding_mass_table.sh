@@ -2,7 +2,8 @@
 # sliding_mass_table.sh [N_SEEDS] - the sliding-mass rows of the paper's Table I, reproduced.
 #
 # For seeds 1..N (default 3): hgp-sim sliding-mass, then for D15 and D40: hgp-train fit + eval
-# (ours) and hgp-train baseline gp (GP), each writing its metrics JSON. Prints a Markdown table
+# (ours) and hgp-train baseline gp (GP), each writing its metrics JSON. Data, or a JSON, already
+# in the work directory is kept (an interrupted table resumes; delete WORK_DIR to start over). Prints a Markdown table
 # of mean +- std over seeds (min..max in brackets) next to the paper's numbers, and writes the
 # per-seed numbers as table.json in the work directory.
 #
@@ -17,7 +18,8 @@
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 # Metrics: NLL = mean over test trials and steps of -log p_t(x_t) under the predicted mixture
 # (full covariances; the diagonal variant in its own column), RMSE of the highest-weight
-# component's mean; see hgp-train eval --help.
+# component's mean, and the calibration table: coverage of the 1-, 2- and 3-sigma central
+# intervals of each dimension's marginal, CRPS; see hgp-train eval --help.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 seeds="${1:-3}"
@@ -33,18 +35,21 @@ log="$work/run.log"
 
 for seed in $(seq 1 "$seeds"); do
   dir="$work/seed$seed"
-  "$bin/hgp-sim" sliding-mass --out "$dir" --seed "$seed" >>"$log"
+  [[ -f "$dir/D40_test.csv" && -f "$dir/scenario.json" ]] || "$bin/hgp-sim" sliding-mass --out "$dir" --seed "$seed" >>"$log"
   for set in D15 D40; do
     echo "seed $seed $set: fit, eval, baseline gp" >&2
     # shellcheck disable=SC2086
-    "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet ${FIT_OPTS:-} >>"$log"
-    # shellcheck disable=SC2086
-    "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" --scenario "$dir/scenario.json" \
-      --seed "$seed" --json "$dir/${set}_ours.json" ${EVAL_OPTS:-} >>"$log"
+    [[ -f "$dir/${set}_ours.json" ]] || {
+      "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet ${FIT_OPTS:-} >>"$log"
+      "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" --scenario "$dir/scenario.json" \
+        --seed "$seed" --json "$dir/${set}_ours.json.part" ${EVAL_OPTS:-} >>"$log"
+      mv "$dir/${set}_ours.json.part" "$dir/${set}_ours.json"; }
     [[ " ${METHODS:-gp ours} " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
-    "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
-      --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_gp.json" ${GP_OPTS:-} >>"$log"
+    [[ -f "$dir/${set}_gp.json" ]] || {
+      "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
+        --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_gp.json.part" ${GP_OPTS:-} >>"$log"
+      mv "$dir/${set}_gp.json.part" "$dir/${set}_gp.json"; }
   done
 done
 
@@ -58,19 +63,42 @@ def stat(values):
     m = sum(values) / len(values)
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (len(values) - 1)) if len(values) > 1 else 0.0
     return "%.2f ± %.2f [%.2f..%.2f]" % (m, sd, min(values), max(values))
-rows, dump = [], {}
+def median(values):
+    v = sorted(values)
+    return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+rows, cal_rows, dump = [], [], {}
+keys = ("nll_mean", "nll_std", "nll_median", "nll_diag_mean", "rmse", "coverage_2sigma", "crps_mean")
 for data in ("D15", "D40"):
     for method in [m for m in ("gp", "ours") if m in methods]:
         runs = [json.load(open("%s/seed%d/%s_%s.json" % (work, s, data, method))) for s in range(1, seeds + 1)]
         key = "%s_%s" % (data, method)
-        dump[key] = [{k: r[k] for k in ("nll_mean", "nll_std", "nll_diag_mean", "rmse")} for r in runs]
-        rows.append("| %s | %s | %s | %s | %s | %s | %s / %s |" % (
-            data, names[method], stat([r["nll_mean"] for r in runs]), stat([r["nll_std"] for r in runs]),
+        dump[key] = [{k: r[k] for k in keys} for r in runs]
+        for d, r in zip(dump[key], runs):
+            d["coverage"] = r["calibration"]["coverage"]
+            d["coverage_per_dim"] = r["calibration"]["coverage_per_dim"]
+            d["crps_per_dim"] = r["calibration"]["crps_per_dim"]
+            floor = r.get("details", {}).get("dpgmm", {}).get("covariance_floor")
+            if floor:
+                d["nll_mean_without_floor"] = floor["nll_mean_without_floor"]
+        rows.append("| %s | %s | %s | %.2f | %s | %s | %s | %s / %s |" % (
+            data, names[method], stat([r["nll_mean"] for r in runs]), median([r["nll_mean"] for r in runs]),
+            stat([r["nll_std"] for r in runs]),
             stat([r["nll_diag_mean"] for r in runs]), stat([r["rmse"] for r in runs]), *paper[(data, method)]))
+        pct = lambda l: stat([100 * r["calibration"]["coverage"][l] for r in runs])
+        dim2 = lambda d: "%.1f" % (100 * sum(r["calibration"]["coverage_per_dim"][1][d] for r in runs) / len(runs))
+        cal_rows.append("| %s | %s | %s | %s | %s | %s / %s | %s | %s |" % (
+            data, names[method], pct(0), pct(1), pct(2), dim2(0), dim2(1),
+            stat([r["crps_mean"] for r in runs]), "%.2f" % median([r["nll_median"] for r in runs])))
 print("Sliding mass, %d seeds (mean ± std over seeds [min..max]); NLL with full covariances is the headline." % seeds)
 print()
-print("| data | method | NLL mean | NLL std (over steps, trials) | NLL (diag cov) | RMSE | paper NLL / RMSE |")
-print("|---|---|---|---|---|---|---|")
+print("| data | method | NLL mean | NLL mean, median over seeds | NLL std (over steps, trials) | NLL (diag cov) | RMSE | paper NLL / RMSE |")
+print("|---|---|---|---|---|---|---|---|")
 print("\n".join(rows))
+print()
+print("Calibration (per state dim on the mixture's marginal, pooled over dims; coverage in %, nominal 68.3 / 95.4 / 99.7):")
+print()
+print("| data | method | 1-sigma coverage | 2-sigma coverage | 3-sigma coverage | 2-sigma x0 / x1 (mean) | CRPS | within-run NLL median (median over seeds) |")
+print("|---|---|---|---|---|---|---|---|")
+print("\n".join(cal_rows))
 json.dump(dump, open("%s/table.json" % work, "w"), indent=1)
 EOF

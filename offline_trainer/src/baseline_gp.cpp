@@ -58,6 +58,7 @@ bool run_gp_baseline(const GpBaselineOptions& options, GpBaselineResult* result,
   prediction.seed = options.seed;
   prediction.seeds = options.seeds;
   prediction.mixture = options.mixture;
+  prediction.covariance_floor = options.covariance_floor;
   if (options.inducing < 0) {
     *error = "--inducing must be >= 0";
     return false;

@@ -39,6 +39,7 @@ struct GpBaselineOptions {
   int seeds = 1;                // predictions with seeds seed .. seed + seeds - 1 (one trained GP)
   int threads = 2;              // GP training threads (one per output)
   ParticleMixtureOptions mixture;  // per-step DPGMM: kmax 5, alpha 0.1, reg_covar 1e-6
+  bool covariance_floor = true;    // BaselinePredictionOptions::covariance_floor
 };
 
 // The baseline's prediction: the report (same shape as eval's) and the first seed's particles.

@@ -53,7 +53,8 @@ Eigen::MatrixXd psd_sqrt(const Eigen::MatrixXd& cov) {
 }
 
 std::vector<Eigen::MatrixXd> propagate_particles(const OneStepModel& model, const Scenario& scenario,
-                                                 int n_particles, std::uint64_t seed) {
+                                                 int n_particles, std::uint64_t seed,
+                                                 Eigen::MatrixXd* variance_median) {
   const int n_x = scenario.n_x, n_u = scenario.n_u, H = scenario.horizon, P = n_particles;
   std::vector<std::mt19937_64> rng;
   rng.reserve(P);
@@ -70,6 +71,7 @@ std::vector<Eigen::MatrixXd> propagate_particles(const OneStepModel& model, cons
   for (int t = 0; t < scenario.policy_steps; ++t) noise_root[t] = psd_sqrt(scenario.noise_cov(t));
 
   std::vector<Eigen::MatrixXd> particles(P, Eigen::MatrixXd(H + 1, n_x));
+  if (variance_median) *variance_median = Eigen::MatrixXd::Zero(n_x, H + 1);
   Eigen::MatrixXd x(n_x, P), xu(n_x + n_u, P), mean, variance;
   for (int p = 0; p < P; ++p) {
     x.col(p) = scenario.mean() + x0_root * draw(p, n_x);
@@ -86,6 +88,13 @@ std::vector<Eigen::MatrixXd> propagate_particles(const OneStepModel& model, cons
       xu.col(p) << x.col(p), u;
     }
     model(t, xu, &mean, &variance);
+    if (variance_median)
+      for (int d = 0; d < n_x; ++d) {
+        Eigen::RowVectorXd v = variance.row(d).cwiseMax(0.0);
+        std::vector<double> values(v.data(), v.data() + P);
+        std::nth_element(values.begin(), values.begin() + P / 2, values.end());
+        (*variance_median)(d, t + 1) = values[P / 2];
+      }
     for (int p = 0; p < P; ++p) {
       x.col(p) += mean.col(p) + (variance.col(p).array().max(0.0).sqrt() * draw(p, n_x).array()).matrix();
       particles[p].row(t + 1) = x.col(p).transpose();
@@ -164,15 +173,18 @@ bool predict_and_score(const OneStepModel& model, const BaselineInputs& inputs,
   r.dt = scenario.dt;
   r.runs.clear();
   double predict_total = 0, score_total = 0, predict_cpu = 0;
-  int fallbacks = 0, dpgmm_repairs = 0;
+  int fallbacks = 0, dpgmm_repairs = 0, floored_components = 0, components = 0;
+  std::vector<PredictionScores> unfloored_scores;
   nlohmann::json fallback_reasons = nlohmann::json::array();
   for (int i = 0; i < options.seeds; ++i) {
     PredictionRun run;
     run.seed = options.seed + static_cast<std::uint64_t>(i);
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = process_cpu_seconds();
+    Eigen::MatrixXd variance_median;
     std::vector<Eigen::MatrixXd> particles =
-        propagate_particles(model, scenario, options.particles, run.seed);
+        propagate_particles(model, scenario, options.particles, run.seed, &variance_median);
+    std::vector<GaussianMixture> unfloored;
     Eigen::MatrixXd cloud(options.particles, scenario.n_x);
     for (int t = 0; t <= scenario.horizon; ++t) {
       for (int p = 0; p < options.particles; ++p) cloud.row(p) = particles[p].row(t);
@@ -196,6 +208,11 @@ bool predict_and_score(const OneStepModel& model, const BaselineInputs& inputs,
           fallback_reasons.push_back("seed " + std::to_string(run.seed) + " step " + std::to_string(t) +
                                      ": " + mix_report.fallback_reason);
       }
+      if (options.covariance_floor && t > 0) {
+        unfloored.push_back(mixture);
+        floored_components += floor_covariances(variance_median.col(t), &mixture);
+        components += mixture.size();
+      }
       run.steps.push_back(std::move(mixture));
     }
     run.predict_seconds = seconds_since(t0);
@@ -203,6 +220,13 @@ bool predict_and_score(const OneStepModel& model, const BaselineInputs& inputs,
     predict_cpu += process_cpu_seconds() - cpu0;
     const auto t1 = std::chrono::steady_clock::now();
     if (!score_prediction(run.steps, inputs.test, &run.scores, error)) return false;
+    if (!score_calibration(run.steps, inputs.test, &run.calibration, error)) return false;
+    if (options.covariance_floor) {
+      unfloored.insert(unfloored.begin(), run.steps[0]);
+      PredictionScores without;
+      if (!score_prediction(unfloored, inputs.test, &without, error)) return false;
+      unfloored_scores.push_back(std::move(without));
+    }
     score_total += seconds_since(t1);
     if (i == 0) result->particles = std::move(particles);
     r.runs.push_back(std::move(run));
@@ -215,6 +239,25 @@ bool predict_and_score(const OneStepModel& model, const BaselineInputs& inputs,
                         {"single_gaussian_fallbacks", fallbacks},
                         {"fallback_examples", fallback_reasons},
                         {"covariance_repairs", dpgmm_repairs}};
+  if (options.covariance_floor) {
+    PredictionReport without;  // pools the unfloored scores as the report pools the floored
+    for (PredictionScores& s : unfloored_scores) {
+      PredictionRun run;
+      run.scores = std::move(s);
+      without.runs.push_back(std::move(run));
+    }
+    const PredictionScores pooled = without.pooled();
+    r.details["dpgmm"]["covariance_floor"] = {
+        {"rule", "each component raised to >= diag(f) (Loewner order), f_d = median over particles of "
+                 "the one-step predictive variance of dim d the step's particles were sampled with"},
+        {"components_floored", floored_components},
+        {"components", components},
+        {"nll_mean_without_floor", pooled.nll_mean()},
+        {"nll_median_without_floor", pooled.nll_median()},
+        {"nll_diag_mean_without_floor", pooled.nll_diag_mean()}};
+  } else {
+    r.details["dpgmm"]["covariance_floor"] = nullptr;
+  }
   r.timings["predict"] = predict_total;
   r.timings["predict_cpu"] = predict_cpu;
   r.timings["score"] = score_total;

@@ -10,7 +10,10 @@
 //      Each particle is one sampled trajectory. All particles of a step are predicted in one
 //      batch (one call), so matrix models (a GP's kernel solves) do one BLAS-3 call per step.
 //   3. Density: per step, a DPGMM (kmax 5) fitted to the particles, as a Gaussian mixture
-//      (particle_mixture.hpp); steps 1..H scored with mixture_metrics.hpp, the same code as eval.
+//      (particle_mixture.hpp), each component's covariance floored at the median one-step
+//      predictive variance of the step (floor_covariances; the unfloored NLL is in the JSON's
+//      details.dpgmm.covariance_floor); steps 1..H scored with mixture_metrics.hpp and
+//      calibration_metrics.hpp, the same code as eval.
 // Randomness: particle p of prediction seed s draws from its own std::mt19937_64 seeded with
 // mix(s, p), in a fixed order (x_0, then per step the policy noise and the model noise), so the
 // particles do not depend on batching; the DPGMM of step t is seeded with mix(s, t).
@@ -55,8 +58,11 @@ using OneStepModel = std::function<void(int t, const Eigen::MatrixXd& xu, Eigen:
 
 // P sampled trajectories (each (H + 1 x n_x)) of the model under the scenario (step 2 above).
 // A particle that becomes non-finite stays so (the caller's density fit reports it).
+// variance_median (optional): (n_x x H + 1), column t = the median over particles of the one-step
+// predictive variance the step-t particles were sampled with (column 0 = 0: p(x_0)).
 std::vector<Eigen::MatrixXd> propagate_particles(const OneStepModel& model, const Scenario& scenario,
-                                                 int n_particles, std::uint64_t seed);
+                                                 int n_particles, std::uint64_t seed,
+                                                 Eigen::MatrixXd* variance_median = nullptr);
 
 // A different, reproducible seed per (seed, index): splitmix64 of both.
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t index);
@@ -83,6 +89,7 @@ struct BaselinePredictionOptions {
   std::uint64_t seed = 1;        // first prediction seed
   int seeds = 1;                 // predictions with seeds seed .. seed + seeds - 1
   ParticleMixtureOptions mixture;  // per-step DPGMM (its seed is set per step)
+  bool covariance_floor = true;    // floor_covariances at the median one-step variance
 };
 // Checks the options (particles >= 2 and >= kmax, seeds >= 1); false with a one-line *error.
 bool check_prediction_options(const BaselinePredictionOptions& options, std::string* error);

@@ -45,10 +45,11 @@ nlohmann::json mixture_json(const GaussianMixture& mix) {
   return components;
 }
 
-nlohmann::json scores_json(const PredictionScores& s) {
+nlohmann::json scores_json(const PredictionScores& s, const CalibrationScores& c) {
   return {{"nll_mean", s.nll_mean()},         {"nll_std", s.nll_std()},
-          {"nll_diag_mean", s.nll_diag_mean()}, {"nll_diag_std", s.nll_diag_std()},
-          {"rmse", s.rmse()}};
+          {"nll_median", s.nll_median()},     {"nll_diag_mean", s.nll_diag_mean()},
+          {"nll_diag_std", s.nll_diag_std()}, {"rmse", s.rmse()},
+          {"coverage_2sigma", c.coverage(1)}, {"crps_mean", c.crps_mean()}};
 }
 
 struct ModelCloser {
@@ -82,8 +83,15 @@ PredictionScores PredictionReport::pooled() const {
   return p;
 }
 
+CalibrationScores PredictionReport::pooled_calibration() const {
+  std::vector<const CalibrationScores*> parts;
+  for (const PredictionRun& run : runs) parts.push_back(&run.calibration);
+  return pool_calibration(parts);
+}
+
 nlohmann::json prediction_report_json(const PredictionReport& report) {
   const PredictionScores all = report.pooled();
+  const CalibrationScores calibration = report.pooled_calibration();
   nlohmann::json doc;
   doc["method"] = report.method;
   doc["model"] = {{"path", report.model_path}, {"checksum", report.model_checksum}};
@@ -101,15 +109,18 @@ nlohmann::json prediction_report_json(const PredictionReport& report) {
                "mu_t* the mean of the highest-weight component"},
       {"prediction", "one prediction from the scenario's p(x0), policy and horizon, scored against "
                      "every test trial"}};
-  const nlohmann::json pooled = scores_json(all);
+  doc["metric_definitions"]["nll_median"] = "median of the same -log p_t(x_t) values";
+  doc["metric_definitions"]["calibration"] = "see calibration.definitions";
+  const nlohmann::json pooled = scores_json(all, calibration);
   for (auto it = pooled.begin(); it != pooled.end(); ++it) doc[it.key()] = it.value();
+  doc["calibration"] = calibration_json(calibration);
   doc["density_floor"] = nullptr;  // no density is floored
   doc["floored_densities"] = all.floored_densities;
   doc["covariance_repairs"] = all.covariance_repairs;
   nlohmann::json seeds = nlohmann::json::array(), per_seed = nlohmann::json::array();
   for (const PredictionRun& run : report.runs) {
     seeds.push_back(run.seed);
-    nlohmann::json s = scores_json(run.scores);
+    nlohmann::json s = scores_json(run.scores, run.calibration);
     s["seed"] = run.seed;
     s["predict_seconds"] = run.predict_seconds;
     per_seed.push_back(s);
@@ -165,6 +176,26 @@ std::string format_prediction_table(const PredictionReport& report) {
                 "  headline: NLL with full covariances; densities floored: %d; covariance repairs: %d\n",
                 all.floored_densities, all.covariance_repairs);
   out += line;
+  const CalibrationScores cal = report.pooled_calibration();
+  std::snprintf(line, sizeof line,
+                "  NLL median %.3f; coverage of the 1/2/3-sigma intervals %.1f / %.1f / %.1f %% "
+                "(nominal 68.3 / 95.4 / 99.7); CRPS %.4g\n",
+                all.nll_median(), 100 * cal.coverage(0), 100 * cal.coverage(1), 100 * cal.coverage(2),
+                cal.crps_mean());
+  out += line;
+  if (report.n_x <= 4)
+    for (int d = 0; d < report.n_x; ++d) {
+      std::snprintf(line, sizeof line, "    x%d: coverage %.1f / %.1f / %.1f %%, CRPS %.4g\n", d,
+                    100 * cal.coverage(0, d), 100 * cal.coverage(1, d), 100 * cal.coverage(2, d),
+                    cal.crps_mean(d));
+      out += line;
+    }
+  out += "  PIT histogram (10 bins, %):";
+  for (double f : cal.pit_histogram(10)) {
+    std::snprintf(line, sizeof line, " %.1f", 100 * f);
+    out += line;
+  }
+  out += "\n";
   return out;
 }
 
@@ -228,6 +259,24 @@ bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
   if (!write_json_file(data_path, data, error)) return false;
 
   return run_plot_script(python, "plot_rollout.py", data_path, png_path, error);
+}
+
+bool draw_calibration_plot(const PredictionReport& report, const std::string& png_path,
+                           const std::string& python, std::string* error) {
+  if (report.runs.empty()) {
+    *error = "nothing to plot";
+    return false;
+  }
+  const size_t slash = report.test_path.find_last_of('/');
+  nlohmann::json data = {
+      {"method", report.method},
+      {"test", {{"path", slash == std::string::npos ? report.test_path : report.test_path.substr(slash + 1)},
+                {"n_trials", report.n_trials}}},
+      {"seeds", report.runs.size()},
+      {"calibration", calibration_json(report.pooled_calibration())}};
+  const std::string data_path = png_path + ".json";
+  if (!write_json_file(data_path, data, error)) return false;
+  return run_plot_script(python, "plot_calibration.py", data_path, png_path, error);
 }
 
 std::vector<GaussianMixture> mixtures_from_rollout(const hgp_rollout_result& result) {
@@ -361,6 +410,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
     run.steps = mixtures_from_rollout(result);
     const auto t1 = std::chrono::steady_clock::now();
     if (!score_prediction(run.steps, *test, &run.scores, error)) return false;
+    if (!score_calibration(run.steps, *test, &run.calibration, error)) return false;
     score_total += seconds_since(t1);
     rollout_stats.push_back({{"seed", run.seed},
                              {"segments_max", stats.segments_max},

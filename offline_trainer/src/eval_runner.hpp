@@ -11,8 +11,11 @@
 // shows how much the metrics depend on the sampling.
 //
 // Metrics (mixture_metrics.hpp): NLL with full covariances is the headline; NLL with diagonal
-// covariances is reported next to it; RMSE = sqrt(mean over seeds, trials, steps 1..H and state
-// dims of the squared error of the most likely component's mean).
+// covariances is reported next to it, and the median NLL beside the mean (one test point far
+// outside a tight component can dominate a mean); RMSE = sqrt(mean over seeds, trials, steps
+// 1..H and state dims of the squared error of the most likely component's mean). Calibration
+// (calibration_metrics.hpp): coverage of the 1-, 2- and 3-sigma central intervals of each
+// dimension's marginal, the PIT histogram and the CRPS.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calibration_metrics.hpp"
 #include "mixture_metrics.hpp"
 #include "scenario.hpp"
 #include "trial_csv.hpp"
@@ -32,6 +36,7 @@ struct PredictionRun {
   std::uint64_t seed = 0;
   std::vector<GaussianMixture> steps;  // (H + 1) step 0 = p(x_0)
   PredictionScores scores;
+  CalibrationScores calibration;       // coverage, PIT, CRPS (calibration_metrics.hpp)
   double predict_seconds = 0;          // wall time of the prediction itself
 };
 
@@ -52,15 +57,18 @@ struct PredictionReport {
 
   // Scores pooled over runs (trials x (H * runs)).
   PredictionScores pooled() const;
+  CalibrationScores pooled_calibration() const;
 };
 
 // The JSON document, the same for every method:
 //   method, model {path, checksum}, test {path, n_trials}, scenario {path, horizon, dt, n_x},
 //   metric_definitions {...},                         (the definitions above, as text)
-//   nll_mean, nll_std, nll_diag_mean, nll_diag_std, rmse   (pooled over seeds, trials, steps)
+//   nll_mean, nll_std, nll_median, nll_diag_mean, nll_diag_std, rmse   (pooled over seeds,
+//   trials, steps), coverage_2sigma, crps_mean (the same pooling, also over state dims),
+//   calibration {...} (calibration_json: coverage, PIT histogram, CRPS, per dim, the curve),
 //   density_floor: null, floored_densities: 0, covariance_repairs,
-//   seeds [..], per_seed [{seed, nll_mean, nll_std, nll_diag_mean, nll_diag_std, rmse,
-//                          predict_seconds}],
+//   seeds [..], per_seed [{seed, nll_mean, nll_std, nll_median, nll_diag_mean, nll_diag_std,
+//                          rmse, coverage_2sigma, crps_mean, predict_seconds}],
 //   per_step {t [1..H], nll_mean [H], nll_diag_mean [H], rmse [H] (pooled over seeds and trials),
 //             mixture_seed, mixture [H+1] of [{mode, weight, mean [n_x], cov [n_x][n_x]}]},
 //   timings {load, train (baselines), predict, score, total} (seconds),
@@ -80,6 +88,14 @@ bool write_json_file(const std::string& path, const nlohmann::json& doc, std::st
 // Plot of Fig. 4a: writes the plot data next to png_path (png_path with ".json" appended) and runs
 // `python3 plot_rollout.py DATA.json OUT.png` (data_file.hpp finds the script). `particles` (optional, baselines):
 // (P) trajectories of (H + 1 x n_x) drawn as thin lines. False with a one-line *error.
+// Calibration plot: observed against nominal coverage of the central intervals (one curve, this
+// report's method, pooled over dims; plus its per-dim 1/2/3-sigma points): writes the report's
+// method and calibration block to png_path + ".json" and runs `python3 plot_calibration.py
+// DATA.json OUT.png` (plot_script.hpp; the script takes several such files, or --json reports,
+// for one curve each).
+bool draw_calibration_plot(const PredictionReport& report, const std::string& png_path,
+                           const std::string& python, std::string* error);
+
 bool draw_prediction_plot(const PredictionReport& report, const TrialSet& test,
                           const std::vector<Eigen::MatrixXd>& particles,
                           const std::string& png_path, const std::string& python, std::string* error);

@@ -144,6 +144,16 @@ double matrix_mean(const Eigen::MatrixXd& values) {
   return values.size() ? values.mean() : std::numeric_limits<double>::quiet_NaN();
 }
 
+double matrix_median(const Eigen::MatrixXd& values) {
+  if (!values.size()) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> v(values.data(), values.data() + values.size());
+  const size_t half = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + half, v.end());
+  const double upper = v[half];
+  if (v.size() % 2) return upper;
+  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + half));
+}
+
 double matrix_std(const Eigen::MatrixXd& values) {
   if (!values.size()) return std::numeric_limits<double>::quiet_NaN();
   const double m = values.mean();
@@ -152,6 +162,7 @@ double matrix_std(const Eigen::MatrixXd& values) {
 
 double PredictionScores::nll_mean() const { return matrix_mean(nll_full); }
 double PredictionScores::nll_std() const { return matrix_std(nll_full); }
+double PredictionScores::nll_median() const { return matrix_median(nll_full); }
 double PredictionScores::nll_diag_mean() const { return matrix_mean(nll_diag); }
 double PredictionScores::nll_diag_std() const { return matrix_std(nll_diag); }
 

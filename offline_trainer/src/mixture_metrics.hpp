@@ -89,6 +89,7 @@ struct PredictionScores {
 
   double nll_mean() const;        // over trials and steps
   double nll_std() const;         // population std over trials and steps
+  double nll_median() const;      // over trials and steps (mean of the middle two for an even count)
   double nll_diag_mean() const;
   double nll_diag_std() const;
   double rmse() const;            // sqrt(sum squared_error / (n_trials H n_x))
@@ -103,8 +104,9 @@ struct PredictionScores {
 bool score_prediction(const std::vector<GaussianMixture>& steps, const TrialSet& test,
                       PredictionScores* scores, std::string* error);
 
-// Mean and population std of all entries.
+// Mean, median and population std of all entries.
 double matrix_mean(const Eigen::MatrixXd& values);
+double matrix_median(const Eigen::MatrixXd& values);
 double matrix_std(const Eigen::MatrixXd& values);
 
 }  // namespace hgp

@@ -1,6 +1,8 @@
 // particle_mixture.cpp - one step's particles -> DPGMM -> Gaussian mixture.
 #include "particle_mixture.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include "dpgmm.hpp"
 
 namespace hgp {
@@ -26,6 +28,24 @@ GaussianMixture mixture_from_responsibilities(const Eigen::MatrixXd& particles,
     mixture.add(mass[k] / total, -1, mu, cov);
   }
   return mixture;
+}
+
+int floor_covariances(const Eigen::VectorXd& floor, GaussianMixture* mixture) {
+  if (floor.size() != mixture->dim || !(floor.array() > 0).all() || !floor.allFinite()) return 0;
+  const Eigen::ArrayXd scale = floor.array().sqrt();
+  int changed = 0;
+  for (Eigen::MatrixXd& cov : mixture->cov) {
+    Eigen::MatrixXd w = (cov.array().colwise() / scale).rowwise() / scale.transpose();
+    w = 0.5 * (w + w.transpose());
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(w);
+    if (eig.info() != Eigen::Success || eig.eigenvalues().minCoeff() >= 1.0) continue;
+    const Eigen::VectorXd raised = eig.eigenvalues().cwiseMax(1.0);
+    w = eig.eigenvectors() * raised.asDiagonal() * eig.eigenvectors().transpose();
+    cov = (w.array().colwise() * scale).rowwise() * scale.transpose();
+    cov = 0.5 * (cov + cov.transpose());
+    ++changed;
+  }
+  return changed;
 }
 
 bool fit_particle_mixture(const Eigen::MatrixXd& particles, const ParticleMixtureOptions& options,

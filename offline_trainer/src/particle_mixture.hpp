@@ -10,6 +10,17 @@
 // Clusters with N_k below min_cluster_mass are dropped. If the DPGMM cannot be fitted (every
 // particle identical in every dimension, too few particles), the mixture is the single Gaussian
 // of the particles' sample mean and (population) covariance + reg_covar I, and the report says so.
+//
+// Covariance floor (floor_covariances, applied by the baselines' particle loop). A cluster of a
+// few particles, or of particles that landed close together, has a covariance far narrower than
+// anything the model predicts, and one test point outside it scores an NLL of 1e3-1e4 (issue 19:
+// D15 NLL 6,499 +- 19,736 from 50 particles). Every component is therefore raised to at least
+// diag(f) in the Loewner order, f_d = the median over the particles of the one-step predictive
+// variance (noise included) the model sampled this step's particles with: each particle is one
+// draw from N(x_t-1 + m, v), so a cluster narrower than v is an artefact of few particles, not a
+// prediction the model makes. Raising is in whitened coordinates, W = F^-1/2 Sigma F^-1/2:
+// eigenvalues of W below 1 are set to 1, so Sigma' >= Sigma, Sigma' >= diag(f), and a component
+// already >= diag(f) is left exactly as it was.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,6 +51,10 @@ struct ParticleMixtureReport {
 bool fit_particle_mixture(const Eigen::MatrixXd& particles, const ParticleMixtureOptions& options,
                           GaussianMixture* mixture, ParticleMixtureReport* report,
                           std::string* error);
+
+// Raises every component's covariance of *mixture to at least diag(floor) as described above;
+// returns the number of components changed. floor (dim): a no-op unless every entry is > 0.
+int floor_covariances(const Eigen::VectorXd& floor, GaussianMixture* mixture);
 
 // The plug-in mixture of responsibilities (N x K, rows = particles) over particles (N x dim),
 // as defined at the top of this file. Exposed for tests.

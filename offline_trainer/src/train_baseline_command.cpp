@@ -34,8 +34,9 @@ constexpr const char* kGpUsage =
     "inducing points when there are more than M pairs, the exact GP with --inducing 0. P particles\n"
     "from the scenario's p(x0), each propagated with the policy (sampled noise) and a sampled GP\n"
     "prediction (mean + sqrt(variance incl. noise) * N(0,1)); per step a DPGMM (kmax 5) fitted to\n"
-    "the particles is the density. NLL (full covariances, the headline; also diagonal) and the RMSE\n"
-    "of the highest-weight component's mean, as in hgp-train eval.\n"
+    "the particles is the density (each component's covariance floored, below). NLL (full\n"
+    "covariances, the headline; also diagonal; mean and median), the RMSE of the highest-weight\n"
+    "component's mean and the calibration (coverage, PIT, CRPS), as in hgp-train eval.\n"
     "\n"
     "options:\n"
     "  --data PATH        training trials CSV (required)\n"
@@ -43,10 +44,15 @@ constexpr const char* kGpUsage =
     "  --scenario PATH    scenario JSON (required)\n"
     "  --json PATH        write the metrics, per-step arrays and mixtures as JSON\n"
     "  --plot PATH.png    draw the prediction (particles, DPGMM components, test trials)\n"
+    "  --plot-calibration PATH.png  observed against nominal coverage of the central intervals\n"
+    "                     (as hgp-train eval --plot-calibration)\n"
     "  --particles P      particles (default 50, the paper's)\n"
     "  --inducing M       sparse VFE above M training pairs; 0 = exact GP (default 256)\n"
     "  --gp-iterations N  LBFGS iterations per start (default 100)\n"
     "  --kmax K           DPGMM truncation per step (default 5)\n"
+    "  --no-covariance-floor  score the DPGMM components as fitted; by default each is raised to\n"
+    "                     at least the median one-step predictive variance of its step (a cluster\n"
+    "                     of a few particles cannot collapse; the unfloored NLL is in the JSON)\n"
     "  --seed S           prediction seed; also the GP training seed (default 1)\n"
     "  --seeds R          R predictions with seeds S..S+R-1 from one trained GP (default 1)\n"
     "  --threads N        GP training threads (default: cores)\n";
@@ -67,7 +73,8 @@ constexpr const char* kMgpUsage =
     "and metrics as hgp-train baseline gp.\n"
     "\n"
     "options:\n"
-    "  --data, --test, --scenario, --json, --plot, --particles, --kmax, --seed, --seeds\n"
+    "  --data, --test, --scenario, --json, --plot, --plot-calibration, --particles, --kmax,\n"
+    "  --no-covariance-floor, --seed, --seeds\n"
     "                     as hgp-train baseline gp (--seed also seeds the training)\n"
     "  --arch W1,...,q    hidden widths and feature count (default 32,32,2 or 32,32,3)\n"
     "  --activation A     tanh (default) or sigmoid hidden units (Calandra et al.'s choice)\n"
@@ -88,7 +95,8 @@ constexpr const char* kUannUsage =
     "Per-step DPGMM and metrics as hgp-train baseline gp; the JSON states the propagation.\n"
     "\n"
     "options:\n"
-    "  --data, --test, --scenario, --json, --plot, --particles, --kmax, --seed, --seeds\n"
+    "  --data, --test, --scenario, --json, --plot, --plot-calibration, --particles, --kmax,\n"
+    "  --no-covariance-floor, --seed, --seeds\n"
     "                     as hgp-train baseline gp (--seed also seeds the training)\n"
     "  --propagation P    ts-inf (default) or average\n"
     "  --arch W1,W2,...   hidden widths (default 16,16,16 or 64,64,64)\n"
@@ -100,14 +108,17 @@ constexpr const char* kUannUsage =
 
 // Flags every baseline shares; false with flags.error() set.
 struct CommonBaselineFlags {
-  std::string train_path, test_path, scenario_path, json_path, plot_path;
+  std::string train_path, test_path, scenario_path, json_path, plot_path, calibration_path;
   BaselinePredictionOptions prediction;
   int32_t threads = int32_t(available_cores());
 };
 
 bool parse_common_flags(FlagParser* flags, CommonBaselineFlags* common, std::string* error) {
   int32_t particles = common->prediction.particles, kmax = common->prediction.mixture.kmax, seeds = 1;
-  if (!flags->get_string("data", &common->train_path) || !flags->get_string("test", &common->test_path) ||
+  bool no_floor = false;
+  if (!flags->get_string("data", &common->train_path) ||
+      !flags->get_string("plot-calibration", &common->calibration_path) ||
+      !flags->get_switch("no-covariance-floor", &no_floor) || !flags->get_string("test", &common->test_path) ||
       !flags->get_string("scenario", &common->scenario_path) || !flags->get_string("json", &common->json_path) ||
       !flags->get_string("plot", &common->plot_path) || !flags->get_int("particles", 2, 1 << 20, &particles) ||
       !flags->get_int("kmax", 1, 100, &kmax) || !flags->get_uint64("seed", &common->prediction.seed) ||
@@ -118,12 +129,14 @@ bool parse_common_flags(FlagParser* flags, CommonBaselineFlags* common, std::str
   common->prediction.particles = particles;
   common->prediction.mixture.kmax = kmax;
   common->prediction.seeds = seeds;
+  common->prediction.covariance_floor = !no_floor;
   return true;
 }
 
-// A bad --json or --plot is refused before any training.
-bool check_outputs(const std::string& json_path, const std::string& plot_path, std::string* error) {
-  for (const std::string* path : {&json_path, &plot_path})
+// A bad --json, --plot or --plot-calibration is refused before any training.
+bool check_outputs(const std::string& json_path, const std::string& plot_path,
+                   const std::string& calibration_path, std::string* error) {
+  for (const std::string* path : {&json_path, &plot_path, &calibration_path})
     if (!path->empty() && !check_output_path(*path, error)) return false;
   return true;
 }
@@ -132,13 +145,14 @@ bool check_required(const CommonBaselineFlags& common, std::string* error) {
   if (common.train_path.empty()) *error = "--data TRAIN.csv is required";
   else if (common.test_path.empty()) *error = "--test TEST.csv is required";
   else if (common.scenario_path.empty()) *error = "--scenario S.json is required";
-  else return check_outputs(common.json_path, common.plot_path, error);
+  else return check_outputs(common.json_path, common.plot_path, common.calibration_path, error);
   return false;
 }
 
 // Prints the table, writes the JSON and the plot a baseline was asked for.
 int write_outputs(const char* what, const BaselineResult& result, const TrialSet& test,
-                  const std::string& json_path, const std::string& plot_path) {
+                  const std::string& json_path, const std::string& plot_path,
+                  const std::string& calibration_path) {
   std::string error;
   if (!check_report_finite(result.report, &error)) return fail(what, error);
   std::fputs(format_prediction_table(result.report).c_str(), stdout);
@@ -151,11 +165,15 @@ int write_outputs(const char* what, const BaselineResult& result, const TrialSet
       return fail(what, error);
     std::printf("wrote %s\n", plot_path.c_str());
   }
+  if (!calibration_path.empty()) {
+    if (!draw_calibration_plot(result.report, calibration_path, HGP_PYTHON3, &error)) return fail(what, error);
+    std::printf("wrote %s\n", calibration_path.c_str());
+  }
   return 0;
 }
 
 int run_mgp(int argc, char** argv) {
-  FlagParser flags(argc, argv);
+  FlagParser flags(argc, argv, {"no-covariance-floor"});
   if (flags.help_requested()) {
     std::fputs(kMgpUsage, stdout);
     return 0;
@@ -196,11 +214,11 @@ int run_mgp(int argc, char** argv) {
   BaselineResult result;
   TrialSet test;
   if (!run_mgp_baseline(options, &result, &test, &error)) return fail("mgp", error);
-  return write_outputs("mgp", result, test, common.json_path, common.plot_path);
+  return write_outputs("mgp", result, test, common.json_path, common.plot_path, common.calibration_path);
 }
 
 int run_uann(int argc, char** argv) {
-  FlagParser flags(argc, argv);
+  FlagParser flags(argc, argv, {"no-covariance-floor"});
   if (flags.help_requested()) {
     std::fputs(kUannUsage, stdout);
     return 0;
@@ -234,24 +252,26 @@ int run_uann(int argc, char** argv) {
   BaselineResult result;
   TrialSet test;
   if (!run_uann_baseline(options, &result, &test, &error)) return fail("uann", error);
-  return write_outputs("uann", result, test, common.json_path, common.plot_path);
+  return write_outputs("uann", result, test, common.json_path, common.plot_path, common.calibration_path);
 }
 
 int run_gp(int argc, char** argv) {
-  FlagParser flags(argc, argv);
+  FlagParser flags(argc, argv, {"no-covariance-floor"});
   if (flags.help_requested()) {
     std::fputs(kGpUsage, stdout);
     return 0;
   }
   GpBaselineOptions options;
-  std::string json_path, plot_path;
+  std::string json_path, plot_path, calibration_path;
+  bool no_floor = false;
   int32_t particles = options.particles, inducing = options.inducing, iterations = options.gp_iterations,
           kmax = options.mixture.kmax, seeds = 1;
   int32_t threads = int32_t(available_cores());
   if (!flags.get_string("data", &options.train_path) || !flags.get_string("test", &options.test_path) ||
       !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
-      !flags.get_string("plot", &plot_path) || !flags.get_int("particles", 2, 1 << 20, &particles) ||
-      !flags.get_int("inducing", 0, 1 << 16, &inducing) ||
+      !flags.get_string("plot", &plot_path) || !flags.get_string("plot-calibration", &calibration_path) ||
+      !flags.get_switch("no-covariance-floor", &no_floor) ||
+      !flags.get_int("particles", 2, 1 << 20, &particles) || !flags.get_int("inducing", 0, 1 << 16, &inducing) ||
       !flags.get_int("gp-iterations", 1, 100000, &iterations) || !flags.get_int("kmax", 1, 100, &kmax) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
       !flags.get_int("threads", 1, 256, &threads) || !flags.finish())
@@ -260,7 +280,8 @@ int run_gp(int argc, char** argv) {
   if (options.test_path.empty()) return fail("gp", "--test TEST.csv is required");
   if (options.scenario_path.empty()) return fail("gp", "--scenario S.json is required");
   std::string output_error;
-  if (!check_outputs(json_path, plot_path, &output_error)) return fail("gp", output_error);
+  if (!check_outputs(json_path, plot_path, calibration_path, &output_error)) return fail("gp", output_error);
+  options.covariance_floor = !no_floor;
   options.particles = particles;
   options.inducing = inducing;
   options.gp_iterations = iterations;
@@ -272,7 +293,7 @@ int run_gp(int argc, char** argv) {
   TrialSet test;
   std::string error;
   if (!run_gp_baseline(options, &result, &test, &error)) return fail("gp", error);
-  return write_outputs("gp", result, test, json_path, plot_path);
+  return write_outputs("gp", result, test, json_path, plot_path, calibration_path);
 }
 
 }  // namespace

@@ -18,9 +18,12 @@ constexpr const char* kEvalUsage =
     "Predicts the scenario's rollout (p(x0), policy, horizon; the same prediction for every test\n"
     "trial, as in the paper) with the model and scores every test state x_t, t = 1..horizon:\n"
     "  NLL   -log p_t(x_t) under the predicted Gaussian mixture, full covariances (the headline);\n"
-    "        also with diagonal covariances (the authors' code); mean and std over trials and steps\n"
+    "        also with diagonal covariances (the authors' code); mean, std and median over trials\n"
+    "        and steps\n"
     "  RMSE  sqrt(mean over trials, steps and state dims of the squared error of the mean of the\n"
     "        highest-weight component)\n"
+    "  calibration, per state dim on the mixture's marginal: coverage of its 1-, 2- and 3-sigma\n"
+    "        central intervals (by the mixture CDF), the PIT histogram, the CRPS\n"
     "No density is floored; covariance repairs are counted and reported.\n"
     "\n"
     "options:\n"
@@ -30,6 +33,9 @@ constexpr const char* kEvalUsage =
     "  --json PATH           write the metrics, per-step arrays and the mixture as JSON\n"
     "  --plot PATH.png       draw Fig. 4a (components' means and 2-sigma bands, test trials,\n"
     "                        mode weights); the plot data go to PATH.png.json\n"
+    "  --plot-calibration PATH.png  observed against nominal coverage of the central intervals\n"
+    "                        (this method; the data go to PATH.png.json). For several methods:\n"
+    "                        scripts/plot_calibration.py A.json B.json ... OUT.png on --json files\n"
     "  --mc-samples N        guard Monte Carlo samples per segment and step (default 2000)\n"
     "  --max-components K    mixture components kept per step (default: one per mode)\n"
     "  --prune-weight W      drop components lighter than W of their step's mass (0 < W < 1;\n"
@@ -59,12 +65,13 @@ int run_eval_command(int argc, char** argv) {
     return 0;
   }
   EvalOptions options;
-  std::string json_path, plot_path;
+  std::string json_path, plot_path, calibration_path;
   int32_t mc_samples = options.mc_samples, max_components = 0, seeds = 1;
   bool no_pruning = false;
   if (!flags.get_string("model", &options.model_path) || !flags.get_string("test", &options.test_path) ||
       !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
-      !flags.get_string("plot", &plot_path) || !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
+      !flags.get_string("plot", &plot_path) || !flags.get_string("plot-calibration", &calibration_path) ||
+      !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
       !flags.get_switch("centre-variance", &options.variance_at_centre) ||
       !flags.get_double("prune-weight", 1e-12, 0.999, &options.prune_weight) ||
@@ -88,7 +95,7 @@ int run_eval_command(int argc, char** argv) {
   PredictionReport report;
   TrialSet test;
   std::string error;
-  for (const std::string* path : {&json_path, &plot_path})
+  for (const std::string* path : {&json_path, &plot_path, &calibration_path})
     if (!path->empty() && !check_output_path(*path, &error)) return fail(error);
   if (!run_eval(options, &report, &test, &error)) return fail(error);
   if (!check_report_finite(report, &error)) return fail(error);
@@ -101,6 +108,10 @@ int run_eval_command(int argc, char** argv) {
     if (!draw_prediction_plot(report, test, {}, plot_path, HGP_PYTHON3, &error))
       return fail(error);
     std::printf("wrote %s\n", plot_path.c_str());
+  }
+  if (!calibration_path.empty()) {
+    if (!draw_calibration_plot(report, calibration_path, HGP_PYTHON3, &error)) return fail(error);
+    std::printf("wrote %s\n", calibration_path.c_str());
   }
   return 0;
 }

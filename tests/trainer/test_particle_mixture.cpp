@@ -1,10 +1,13 @@
 // Tests of particle_mixture: the plug-in mixture from responsibilities (hard ones give the sample
 // moments), two separated particle blobs become two components, degenerate particles fall back
-// to one Gaussian and still give a finite density.
+// to one Gaussian and still give a finite density; the covariance floor bounds a collapsed
+// component exactly at diag(f) and leaves wide ones alone.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 #include <string>
+
+#include <Eigen/Eigenvalues>
 
 #include "particle_mixture.hpp"
 
@@ -109,4 +112,64 @@ TEST_CASE("non-finite particles are an error, not a density", "[trainer][particl
   std::string error;
   CHECK_FALSE(hgp::fit_particle_mixture(p, hgp::ParticleMixtureOptions(), &m, nullptr, &error));
   CHECK(error.find("not finite") != std::string::npos);
+}
+
+TEST_CASE("the covariance floor raises a collapsed component to exactly diag(f)", "[trainer][particles]") {
+  // 45 particles around the origin and one cluster of 5 identical ones at (5, 5) (hard
+  // responsibilities: the plug-in estimate of a cluster the DPGMM isolates): that component has
+  // covariance reg_covar I, and a point 0.05 away scores an NLL above 1000.
+  Eigen::MatrixXd p(50, 2), r = Eigen::MatrixXd::Zero(50, 2);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 0.1);
+  for (int i = 0; i < 45; ++i) p.row(i) << normal(rng), normal(rng);
+  for (int i = 45; i < 50; ++i) p.row(i) << 5.0, 5.0;
+  r.col(0).head(45).setOnes();
+  r.col(1).tail(5).setOnes();
+  hgp::GaussianMixture m = hgp::mixture_from_responsibilities(p, r, 1e-6, 1e-6);
+  REQUIRE(m.size() == 2);
+  Eigen::VectorXd x(2);
+  x << 5.0, 5.05;
+  const double nll_before = -hgp::MixtureDensity(m, hgp::CovarianceForm::kFull).log_density(x);
+  CHECK(nll_before > 1000);
+  const Eigen::VectorXd f = Eigen::VectorXd::Constant(2, 1e-3);
+  const hgp::GaussianMixture before = m;
+  CHECK(hgp::floor_covariances(f, &m) == 1);  // the blob (variance 0.01) is already wider
+  CHECK((m.cov[0].array() == before.cov[0].array()).all());
+  CHECK_THAT(m.weight[1], WithinAbs(0.1, 1e-15));
+  CHECK((m.cov[1] - Eigen::Matrix2d::Identity() * 1e-3).cwiseAbs().maxCoeff() < 1e-15);
+  // Bounded: the NLL of a point 0.05 = 1.58 sd away under N(mu, 1e-3 I) of weight 0.1.
+  const double bound = -std::log(0.1) + std::log(2 * M_PI) + 0.5 * std::log(1e-6) + 0.5 * 2.5;
+  const double nll_after = -hgp::MixtureDensity(m, hgp::CovarianceForm::kFull).log_density(x);
+  CHECK(nll_after <= bound + 1e-9);
+  CHECK(nll_after < 0);
+  // Every component is now >= diag(f) and >= what it was (Loewner order).
+  for (int k = 0; k < m.size(); ++k) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> above_f(m.cov[k] - Eigen::MatrixXd(f.asDiagonal()));
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> above_old(m.cov[k] - before.cov[k]);
+    CHECK(above_f.eigenvalues().minCoeff() > -1e-15);
+    CHECK(above_old.eigenvalues().minCoeff() > -1e-15);
+  }
+}
+
+TEST_CASE("the covariance floor leaves wide components exactly, raises a thin direction only", "[trainer][particles]") {
+  hgp::GaussianMixture m;
+  Eigen::MatrixXd wide(2, 2), thin(2, 2);
+  wide << 0.5, 0.1, 0.1, 0.3;
+  thin << 1.0, 1.0, 1.0, 1.0;  // rank 1: zero variance along (1, -1)
+  m.add(0.5, -1, Eigen::Vector2d(0, 0), wide);
+  m.add(0.5, -1, Eigen::Vector2d(1, 1), thin);
+  const Eigen::Vector2d f(0.01, 0.04);
+  CHECK(hgp::floor_covariances(f, &m) == 1);
+  CHECK((m.cov[0].array() == wide.array()).all());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> above_f(m.cov[1] - Eigen::MatrixXd(f.asDiagonal()));
+  CHECK(above_f.eigenvalues().minCoeff() > -1e-14);
+  CHECK(above_f.eigenvalues().minCoeff() < 1e-12);  // raised just to the floor, not beyond
+  // In whitened coordinates the large direction keeps its variance: the sum along (1, 1) grows
+  // only by what the floor adds.
+  CHECK(m.cov[1](0, 0) >= 1.0);
+  // A floor with a zero entry is no floor at all.
+  hgp::GaussianMixture n;
+  n.add(1.0, -1, Eigen::Vector2d(0, 0), thin);
+  CHECK(hgp::floor_covariances(Eigen::Vector2d(0.0, 0.04), &n) == 0);
+  CHECK((n.cov[0].array() == thin.array()).all());
 }

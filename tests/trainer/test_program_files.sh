@@ -39,12 +39,12 @@ refuses any "D15_train.csv: is a FIFO; refusing to replace it" "$BIN/hgp-sim" sl
 pass "hgp-sim --out DIR with a FIFO in it refused"
 
 "$BIN/hgp-sim" sliding-mass --out "$T/data" >/dev/null
-for flag in --json --plot; do
+for flag in --json --plot --plot-calibration; do
   refuses any "fifo: is a FIFO; refusing to replace it" "$BIN/hgp-train" eval --model "$T/model.hgp" \
     --test "$T/data/D15_test.csv" --scenario "$T/scenario.json" $flag "$T/fifo"
   [ -p "$T/fifo" ] || fail "eval $flag replaced the FIFO"
 done
-pass "eval --json FIFO and --plot FIFO refused"
+pass "eval --json, --plot and --plot-calibration FIFO refused"
 
 refuses 2 "fifo: is a FIFO; refusing to replace it" "$BIN/hgp-client" --scenario "$T/scenario.json" --out "$T/fifo"
 [ -p "$T/fifo" ] || fail "hgp-client replaced the FIFO"
