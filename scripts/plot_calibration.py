@@ -28,7 +28,11 @@ def load(path):
     cal = doc.get("calibration")
     if not isinstance(cal, dict) or "curve" not in cal or "coverage_per_dim" not in cal:
         fail("%s: no calibration block (write it with hgp-train eval|baseline --json)" % path)
-    return doc.get("method", path), cal
+    name = doc.get("method", path)
+    propagation = (doc.get("details") or {}).get("uann", {}).get("propagation")
+    if propagation:  # the two uANN propagations share a method name
+        name += " (%s)" % propagation
+    return name, cal
 
 
 def main(argv):
