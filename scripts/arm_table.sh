@@ -78,7 +78,7 @@ def cpu(path):
         return float(open(path).read().split()[0])
     except Exception:
         return float("nan")
-rows, dump = [], {}
+rows, cal_rows, dump = [], [], {}
 for data in sets:
     for method in [m for m in ("gp", "ours") if m in methods]:
         runs, fit_wall, fit_cpu, pred_wall, modes = [], [], [], [], []
@@ -97,7 +97,8 @@ for data in sets:
                 fit_wall.append(t.get("train", float("nan")))
                 fit_cpu.append(cpu("%s/%s_gp.cpu" % (d, data)))  # train + predict
         key = "%s_%s" % (data, method)
-        dump[key] = [dict({k: r[k] for k in ("nll_mean", "nll_std", "nll_diag_mean", "rmse")},
+        dump[key] = [dict({k: r.get(k) for k in ("nll_mean", "nll_std", "nll_median", "nll_diag_mean", "rmse",
+                                                 "coverage_2sigma", "crps_mean")},
                           fit_seconds=fw, fit_cpu_seconds=fc, predict_seconds=pw)
                      for r, fw, fc, pw in zip(runs, fit_wall, fit_cpu, pred_wall)]
         cpu_note = "" if method == "ours" else " (train+predict)"
@@ -105,10 +106,23 @@ for data in sets:
             data, names[method], stat([r["nll_mean"] for r in runs]), stat([r["nll_std"] for r in runs]),
             stat([r["nll_diag_mean"] for r in runs]), stat([r["rmse"] for r in runs], "%.3f"),
             mean(fit_wall), mean(fit_cpu), cpu_note, mean(pred_wall), *paper[(data, method)]))
+        if all("calibration" in r for r in runs):
+            cal_rows.append("| %s | %s | %s | %s | %s | %s | %s |" % (
+                data, names[method], stat([100 * r["calibration"]["coverage"][0] for r in runs], "%.1f"),
+                stat([100 * r["calibration"]["coverage"][1] for r in runs], "%.1f"),
+                stat([100 * r["calibration"]["coverage"][2] for r in runs], "%.1f"),
+                stat([r["crps_mean"] for r in runs], "%.4f"), "%.2f" % sorted(r["nll_mean"] for r in runs)[len(runs) // 2]))
 print("Arm (7-DOF, 14-D state), %d seed%s (mean ± std over seeds [min..max]); NLL with full covariances is the headline." % (seeds, "" if seeds == 1 else "s"))
 print()
 print("| data | method | NLL mean | NLL std (over steps, trials) | NLL (diag cov) | RMSE | fit time (wall / CPU) | predict (wall) | paper NLL / RMSE |")
 print("|---|---|---|---|---|---|---|---|---|")
 print("\n".join(rows))
+if cal_rows:
+    print()
+    print("Calibration (per state dim on the mixture's marginal, pooled over the 14 dims; coverage in %, nominal 68.3 / 95.4 / 99.7):")
+    print()
+    print("| data | method | 1-sigma coverage | 2-sigma coverage | 3-sigma coverage | CRPS (mean over dims) | NLL mean, upper median over seeds |")
+    print("|---|---|---|---|---|---|---|")
+    print("\n".join(cal_rows))
 json.dump(dump, open("%s/table.json" % work, "w"), indent=1)
 PY
