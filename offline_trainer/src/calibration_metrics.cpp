@@ -124,27 +124,8 @@ double CalibrationScores::coverage_from_pit(double p) const {
 
 bool score_calibration(const std::vector<GaussianMixture>& steps, const TrialSet& test,
                        CalibrationScores* scores, std::string* error) {
+  if (!check_prediction_shape(steps, test, error)) return false;
   const int horizon = static_cast<int>(steps.size()) - 1;
-  if (horizon < 1) {
-    *error = "a prediction needs p(x0) and at least one predicted step";
-    return false;
-  }
-  for (int t = 1; t <= horizon; ++t)
-    if (steps[t].size() == 0 || steps[t].dim != test.n_x) {
-      *error = "predicted step " + std::to_string(t) + " is empty or has dimension " +
-               std::to_string(steps[t].dim) + ", the test trials have n_x = " + std::to_string(test.n_x);
-      return false;
-    }
-  if (test.trials.empty()) {
-    *error = "no test trials";
-    return false;
-  }
-  for (const Trial& trial : test.trials)
-    if (trial.steps() < horizon + 1) {
-      *error = "test trial " + std::to_string(trial.id) + " has " + std::to_string(trial.steps()) +
-               " rows, the horizon needs " + std::to_string(horizon + 1);
-      return false;
-    }
   CalibrationScores s;
   s.n_trials = static_cast<int>(test.trials.size());
   s.horizon = horizon;

@@ -181,8 +181,8 @@ Eigen::VectorXd PredictionScores::rmse_per_step() const {
   return (squared_error.colwise().mean().transpose() / double(n_x)).array().sqrt();
 }
 
-bool score_prediction(const std::vector<GaussianMixture>& steps, const TrialSet& test,
-                      PredictionScores* scores, std::string* error) {
+bool check_prediction_shape(const std::vector<GaussianMixture>& steps, const TrialSet& test,
+                            std::string* error) {
   const int horizon = static_cast<int>(steps.size()) - 1;
   if (horizon < 1) {
     *error = "a prediction needs p(x0) and at least one predicted step";
@@ -205,6 +205,13 @@ bool score_prediction(const std::vector<GaussianMixture>& steps, const TrialSet&
                " rows, the horizon needs " + std::to_string(horizon + 1);
       return false;
     }
+  return true;
+}
+
+bool score_prediction(const std::vector<GaussianMixture>& steps, const TrialSet& test,
+                      PredictionScores* scores, std::string* error) {
+  if (!check_prediction_shape(steps, test, error)) return false;
+  const int horizon = static_cast<int>(steps.size()) - 1;
   PredictionScores s;
   s.n_trials = static_cast<int>(test.trials.size());
   s.horizon = horizon;

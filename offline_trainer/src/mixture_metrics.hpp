@@ -98,6 +98,11 @@ struct PredictionScores {
   Eigen::VectorXd rmse_per_step() const;           // (H) sqrt(mean over trials and dims)
 };
 
+// The checks score_prediction and score_calibration share: H >= 1, every step non-empty with
+// dim = n_x, at least one test trial, each of at least H + 1 rows. False with a one-line *error.
+bool check_prediction_shape(const std::vector<GaussianMixture>& steps, const TrialSet& test,
+                            std::string* error);
+
 // Scores `steps` (H + 1 mixtures, steps[0] = p(x_0), not scored) against every trial of `test`.
 // Each trial needs at least H + 1 rows (rows beyond H are ignored) and n_x = dim. False with a
 // one-line *error otherwise.

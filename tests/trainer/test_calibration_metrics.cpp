@@ -12,26 +12,17 @@
 #include <Eigen/Cholesky>
 
 #include "calibration_metrics.hpp"
+#include "small_matrices.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 using hgp::GaussianMixture;
 using hgp::MarginalMixture;
 
+using hgp_test::mat2;
+using hgp_test::vec;
+
 namespace {
-
-Eigen::VectorXd vec(std::initializer_list<double> values) {
-  Eigen::VectorXd v(values.size());
-  int i = 0;
-  for (double x : values) v[i++] = x;
-  return v;
-}
-
-Eigen::MatrixXd mat2(double a, double b, double c, double d) {
-  Eigen::MatrixXd m(2, 2);
-  m << a, b, c, d;
-  return m;
-}
 
 MarginalMixture one_d(std::vector<double> w, std::vector<double> mu, std::vector<double> sd) {
   MarginalMixture m;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mixture_metrics.hpp"
+#include "small_matrices.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -14,22 +15,12 @@ using hgp::CovarianceForm;
 using hgp::GaussianMixture;
 using hgp::MixtureDensity;
 
+using hgp_test::mat2;
+using hgp_test::vec;
+
 namespace {
 
 const double kLog2Pi = std::log(2 * M_PI);
-
-Eigen::VectorXd vec(std::initializer_list<double> values) {
-  Eigen::VectorXd v(values.size());
-  int i = 0;
-  for (double x : values) v[i++] = x;
-  return v;
-}
-
-Eigen::MatrixXd mat2(double a, double b, double c, double d) {
-  Eigen::MatrixXd m(2, 2);
-  m << a, b, c, d;
-  return m;
-}
 
 Eigen::MatrixXd one_by_one(double v) { return Eigen::MatrixXd::Constant(1, 1, v); }
 
