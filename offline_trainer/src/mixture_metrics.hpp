@@ -8,7 +8,8 @@
 //               so it is finite however far x_t is from every component (no density underflow);
 //   full      = Sigma_tk as predicted (the headline metric);
 //   diagonal  = diag(Sigma_tk) only (what the authors' code used; it ignores correlations);
-//   NLL mean/std = mean and population std (ddof 0) over all (trial, step) pairs;
+//   NLL mean/std = mean and population std (ddof 0) over all (trial, step) pairs; the median
+//               beside them (one test point far outside a tight component can rule a mean);
 //   RMSE      = sqrt(mean over trials, steps t = 1..H and state dims i of (mu_t*,i - x_t,i)^2),
 //               mu_t* the mean of the most likely component: highest weight, ties to the lower index.
 // No density is ever floored. A component covariance that is not positive definite (a
