@@ -8,7 +8,8 @@
 //               so it is finite however far x_t is from every component (no density underflow);
 //   full      = Sigma_tk as predicted (the headline metric);
 //   diagonal  = diag(Sigma_tk) only (what the authors' code used; it ignores correlations);
-//   NLL mean/std = mean and population std (ddof 0) over all (trial, step) pairs;
+//   NLL mean/std = mean and population std (ddof 0) over all (trial, step) pairs; the median
+//               beside them (one test point far outside a tight component can rule a mean);
 //   RMSE      = sqrt(mean over trials, steps t = 1..H and state dims i of (mu_t*,i - x_t,i)^2),
 //               mu_t* the mean of the most likely component: highest weight, ties to the lower index.
 // No density is ever floored. A component covariance that is not positive definite (a
@@ -89,6 +90,7 @@ struct PredictionScores {
 
   double nll_mean() const;        // over trials and steps
   double nll_std() const;         // population std over trials and steps
+  double nll_median() const;      // over trials and steps (mean of the middle two for an even count)
   double nll_diag_mean() const;
   double nll_diag_std() const;
   double rmse() const;            // sqrt(sum squared_error / (n_trials H n_x))
@@ -97,14 +99,20 @@ struct PredictionScores {
   Eigen::VectorXd rmse_per_step() const;           // (H) sqrt(mean over trials and dims)
 };
 
+// The checks score_prediction and score_calibration share: H >= 1, every step non-empty with
+// dim = n_x, at least one test trial, each of at least H + 1 rows. False with a one-line *error.
+bool check_prediction_shape(const std::vector<GaussianMixture>& steps, const TrialSet& test,
+                            std::string* error);
+
 // Scores `steps` (H + 1 mixtures, steps[0] = p(x_0), not scored) against every trial of `test`.
 // Each trial needs at least H + 1 rows (rows beyond H are ignored) and n_x = dim. False with a
 // one-line *error otherwise.
 bool score_prediction(const std::vector<GaussianMixture>& steps, const TrialSet& test,
                       PredictionScores* scores, std::string* error);
 
-// Mean and population std of all entries.
+// Mean, median and population std of all entries.
 double matrix_mean(const Eigen::MatrixXd& values);
+double matrix_median(const Eigen::MatrixXd& values);
 double matrix_std(const Eigen::MatrixXd& values);
 
 }  // namespace hgp
