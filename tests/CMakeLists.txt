@@ -3,13 +3,15 @@ include(Catch)
 add_library(hgp_catch_main OBJECT catch_main.cpp)
 target_link_libraries(hgp_catch_main PUBLIC Catch2::Catch2)
 
-foreach(area common support lib c_api trainer sim daemon docs)
+foreach(area common support lib c_api trainer sim daemon)
   add_subdirectory(${area})
 endforeach()
-# Installing and building against the install is the release build's test: an instrumented
-# libhgp.so cannot be loaded by the uninstrumented examples.
+# The release build's checks: installing and building against the install (an instrumented
+# libhgp.so cannot be loaded by the uninstrumented examples), and the program reference
+# (every program, hgp-bench among them, which the sanitizer build leaves out).
 if(NOT HGP_SANITIZE)
   add_subdirectory(packaging)
+  add_subdirectory(docs)
 endif()
 option(HGP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; see scripts/fuzz.sh)" OFF)
 if(HGP_FUZZ)

@@ -82,6 +82,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     CHECK(seen.count() == 1);
   }
   delete static_cast<double*>(escaped);
+  escaped = nullptr;
   if (hgp_test::counts_c_allocations()) {
     hgp_test::CountAllocations seen(hgp_test::CountAllocations::Scope::kAllThreads);
     escaped = std::malloc(16);
