@@ -48,6 +48,32 @@ bool read_array(WireReader* in, uint64_t count, size_t* offset, const char* name
 
 bool in_range(int32_t value, int32_t low, int32_t high) { return value >= low && value <= high; }
 
+// n_x, n_u and horizon against the model and the limits, then p(x0)'s arrays: the start of
+// both request types.
+bool read_sizes_and_x0(WireReader* in, const RequestLimits& limits, RequestView* view, Validation* result) {
+  view->n_x = in->i32();
+  view->n_u = in->i32();
+  view->horizon = in->i32();
+  if (in->failed()) return reject(result, RejectReason::kTruncated, "message ends in its sizes");
+  if (view->n_x != limits.n_x || view->n_u != limits.n_u)
+    return reject(result, RejectReason::kDimensionMismatch,
+                  "request has n_x = %d, n_u = %d; the model has n_x = %d, n_u = %d", view->n_x,
+                  view->n_u, limits.n_x, limits.n_u);
+  if (!in_range(view->horizon, 1, limits.max_horizon))
+    return reject(result, RejectReason::kHorizon, "horizon %d outside 1..%d (--max-horizon)",
+                  view->horizon, limits.max_horizon);
+  const uint64_t n_x = uint64_t(view->n_x);
+  return read_array(in, n_x, &view->x0_mean_offset, "x0_mean", result) &&
+         read_array(in, n_x * n_x, &view->x0_cov_offset, "x0_cov", result);
+}
+
+// -2: the runtime takes the mode from the guard at the initial mean (hgp.h).
+bool check_initial_mode(const RequestView& view, const RequestLimits& limits, Validation* result) {
+  if (in_range(view.initial_mode, -2, limits.n_modes - 1)) return true;
+  return reject(result, RejectReason::kDimensionMismatch, "initial_mode %d outside -2..%d (the model's modes)",
+                view.initial_mode, limits.n_modes - 1);
+}
+
 bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
                     RequestView* view, Validation* result);
 
@@ -72,29 +98,13 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   }
   if (!read_header(&in, data, view, result)) return false;
 
-  view->n_x = in.i32();
-  view->n_u = in.i32();
-  view->horizon = in.i32();
-  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its sizes");
-  if (view->n_x != limits.n_x || view->n_u != limits.n_u)
-    return reject(result, RejectReason::kDimensionMismatch,
-                  "request has n_x = %d, n_u = %d; the model has n_x = %d, n_u = %d", view->n_x,
-                  view->n_u, limits.n_x, limits.n_u);
-  if (!in_range(view->horizon, 1, limits.max_horizon))
-    return reject(result, RejectReason::kHorizon, "horizon %d outside 1..%d (--max-horizon)",
-                  view->horizon, limits.max_horizon);
+  if (!read_sizes_and_x0(&in, limits, view, result)) return false;
   const uint64_t n_x = uint64_t(view->n_x), n_u = uint64_t(view->n_u);
-  if (!read_array(&in, n_x, &view->x0_mean_offset, "x0_mean", result)) return false;
-  if (!read_array(&in, n_x * n_x, &view->x0_cov_offset, "x0_cov", result)) return false;
 
   view->initial_mode = in.i32();
   view->policy_steps = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
-  // -2: the runtime takes the mode from the guard at the initial mean (hgp.h).
-  if (!in_range(view->initial_mode, -2, limits.n_modes - 1))
-    return reject(result, RejectReason::kDimensionMismatch,
-                  "initial_mode %d outside -2..%d (the model's modes)", view->initial_mode,
-                  limits.n_modes - 1);
+  if (!check_initial_mode(*view, limits, result)) return false;
   if (view->policy_steps != 1 && !in_range(view->policy_steps, view->horizon, limits.max_horizon))
     return reject(result, RejectReason::kCountOverLimit,
                   "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)",
@@ -148,31 +158,17 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
     return reject(result, RejectReason::kOversized, "batch request of %zu bytes exceeds %zu", size,
                   kMaxBatchRequestBytes);
   const int32_t version = in.i32();
-  view->n_x = in.i32();
-  view->n_u = in.i32();
-  view->horizon = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its sizes");
   if (version != 1)
     return reject(result, RejectReason::kBadValue, "batch request version %d; this hgpd reads 1", version);
-  if (view->n_x != limits.n_x || view->n_u != limits.n_u)
-    return reject(result, RejectReason::kDimensionMismatch,
-                  "request has n_x = %d, n_u = %d; the model has n_x = %d, n_u = %d", view->n_x,
-                  view->n_u, limits.n_x, limits.n_u);
-  if (!in_range(view->horizon, 1, limits.max_horizon))
-    return reject(result, RejectReason::kHorizon, "horizon %d outside 1..%d (--max-horizon)",
-                  view->horizon, limits.max_horizon);
+  if (!read_sizes_and_x0(&in, limits, view, result)) return false;
   const uint64_t n_x = uint64_t(view->n_x), n_u = uint64_t(view->n_u);
-  if (!read_array(&in, n_x, &view->x0_mean_offset, "x0_mean", result)) return false;
-  if (!read_array(&in, n_x * n_x, &view->x0_cov_offset, "x0_cov", result)) return false;
   view->initial_mode = in.i32();
   view->n_candidates = in.i32();
   view->policy_steps = in.i32();
   view->gain_steps = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
-  if (!in_range(view->initial_mode, -2, limits.n_modes - 1))
-    return reject(result, RejectReason::kDimensionMismatch,
-                  "initial_mode %d outside -2..%d (the model's modes)", view->initial_mode,
-                  limits.n_modes - 1);
+  if (!check_initial_mode(*view, limits, result)) return false;
   if (!in_range(view->n_candidates, 1, kMaxCandidates))
     return reject(result, RejectReason::kCountOverLimit, "n_candidates %d outside 1..%d",
                   view->n_candidates, kMaxCandidates);
