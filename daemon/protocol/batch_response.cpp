@@ -1,24 +1,12 @@
 #include "batch_response.hpp"
 
 #include <algorithm>
-#include <chrono>
 
 #include "hgp/rollout_batch_response_t.hpp"
 #include "wire.hpp"
 
 namespace hgpd {
 namespace {
-
-int64_t unix_time_us() {
-  using namespace std::chrono;
-  return duration_cast<microseconds>(system_clock::now().time_since_epoch()).count();
-}
-
-size_t bounded_length(const char* s, size_t max_length) {
-  size_t n = 0;
-  while (s && n < max_length && s[n]) ++n;
-  return n;
-}
 
 constexpr size_t kFixedBytes = 8 + 3 * 8 + 2 + wire_string_bytes(kMaxMessageLength) + 8 +
                                wire_string_bytes(kMaxModelNameLength) + 2 * 8 + 4 + 1 + 4 + 4 + 1 +
@@ -42,17 +30,7 @@ size_t encode_batch_response(const BatchReplyHeader& header, int32_t answered, c
   const ResponseHeader& h = header.base;
   if (!stats) answered = 0;
   WireWriter out(buffer, capacity);
-  out.i64(batch_response_fingerprint());
-  out.i64(unix_time_us());
-  out.i64(h.request_id);
-  out.i64(h.sequence);
-  out.i16(int16_t(h.status));
-  out.string(h.message, bounded_length(h.message, kMaxMessageLength));
-  out.i64(h.model_checksum);
-  out.string(h.model_name, bounded_length(h.model_name, kMaxModelNameLength));
-  out.i64(h.queue_us);
-  out.i64(h.compute_us);
-  out.i32(h.mc_samples);
+  write_response_preamble(&out, batch_response_fingerprint(), h);
   out.i8(int8_t(header.variance_at_centre));
   out.i32(h.max_components);
   out.i32(header.paced_from_step);

@@ -16,11 +16,25 @@ int64_t unix_time_us() {
 
 size_t bounded_length(const char* s, size_t max_length) {
   size_t n = 0;
-  while (n < max_length && s[n]) ++n;
+  while (s && n < max_length && s[n]) ++n;
   return n;
 }
 
 }  // namespace
+
+void write_response_preamble(WireWriter* out, int64_t fingerprint, const ResponseHeader& h) {
+  out->i64(fingerprint);
+  out->i64(unix_time_us());
+  out->i64(h.request_id);
+  out->i64(h.sequence);
+  out->i16(int16_t(h.status));
+  out->string(h.message, bounded_length(h.message, kMaxMessageLength));
+  out->i64(h.model_checksum);
+  out->string(h.model_name, bounded_length(h.model_name, kMaxModelNameLength));
+  out->i64(h.queue_us);
+  out->i64(h.compute_us);
+  out->i32(h.mc_samples);
+}
 
 const char* response_status_name(ResponseStatus status) {
   switch (status) {
@@ -48,17 +62,7 @@ size_t max_response_bytes(int32_t n_x, int32_t max_horizon, int32_t max_componen
 size_t encode_response(const ResponseHeader& h, const hgp_rollout_result* result,
                        uint8_t* buffer, size_t capacity) {
   WireWriter out(buffer, capacity);
-  out.i64(response_fingerprint());
-  out.i64(unix_time_us());
-  out.i64(h.request_id);
-  out.i64(h.sequence);
-  out.i16(int16_t(h.status));
-  out.string(h.message, bounded_length(h.message, kMaxMessageLength));
-  out.i64(h.model_checksum);
-  out.string(h.model_name, bounded_length(h.model_name, kMaxModelNameLength));
-  out.i64(h.queue_us);
-  out.i64(h.compute_us);
-  out.i32(h.mc_samples);
+  write_response_preamble(&out, response_fingerprint(), h);
   out.i32(h.max_components);
   out.f64(h.mass_pruned);
   out.f64(h.mass_not_in_table);

@@ -41,6 +41,11 @@ struct ResponseHeader {
 constexpr size_t kMaxMessageLength = 255;     // longer messages are cut
 constexpr size_t kMaxModelNameLength = 63;
 
+class WireWriter;  // wire.hpp
+
+// The fields both reply types begin with, fingerprint first (the send time is taken now).
+void write_response_preamble(WireWriter* out, int64_t fingerprint, const ResponseHeader& h);
+
 // Bytes of the largest response: steps = max_horizon + 1, every step at max_components.
 size_t max_response_bytes(int32_t n_x, int32_t max_horizon, int32_t max_components);
 
