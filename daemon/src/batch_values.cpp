@@ -8,17 +8,6 @@
 #include "request_values.hpp"
 
 namespace hgpd {
-namespace {
-
-template <typename... Args>
-bool reject(Validation* result, RejectReason reason, const char* format, Args... args) {
-  result->reason = reason;
-  std::snprintf(result->message, sizeof(result->message), format, args...);
-  return false;
-}
-
-}  // namespace
-
 BatchValues::BatchValues(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
   const size_t steps = size_t(limits.max_horizon), candidates = size_t(kMaxCandidates);

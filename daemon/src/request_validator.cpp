@@ -12,14 +12,6 @@
 namespace hgpd {
 namespace {
 
-// Fills the result and returns false, so checks read `if (...) return reject(...)`.
-template <typename... Args>
-bool reject(Validation* result, RejectReason reason, const char* format, Args... args) {
-  result->reason = reason;
-  std::snprintf(result->message, sizeof(result->message), format, args...);
-  return false;
-}
-
 // Reads the id and reply channel that every answer needs.
 bool read_header(WireReader* in, const uint8_t* data, RequestView* view, Validation* result) {
   view->utime = in->i64();

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdio>
 #include <cstdint>
 
 #include "batch_response.hpp"  // kMaxCandidates and the reply modes
@@ -73,6 +74,15 @@ struct Validation {
   char message[192] = {0};
   bool ok() const { return reason == RejectReason::kNone; }
 };
+
+// Records the reason and a printf-formatted message in *result; returns false (the caller's
+// "refused").
+template <typename... Args>
+bool reject(Validation* result, RejectReason reason, const char* format, Args... args) {
+  result->reason = reason;
+  std::snprintf(result->message, sizeof(result->message), format, args...);
+  return false;
+}
 
 // Checks `data` (size bytes) and fills *view. Allocates nothing.
 void validate_request(const uint8_t* data, size_t size, const RequestLimits& limits,

@@ -8,17 +8,6 @@
 #include "wire.hpp"
 
 namespace hgpd {
-namespace {
-
-template <typename... Args>
-bool reject(Validation* result, RejectReason reason, const char* format, Args... args) {
-  result->reason = reason;
-  std::snprintf(result->message, sizeof(result->message), format, args...);
-  return false;
-}
-
-}  // namespace
-
 bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_index) {
   for (size_t i = 0; i < count; ++i) {
     const double v = load_be_double(source + 8 * i);
