@@ -59,6 +59,20 @@ bool read_sizes_and_x0(WireReader* in, const RequestLimits& limits, RequestView*
          read_array(in, n_x * n_x, &view->x0_cov_offset, "x0_cov", result);
 }
 
+// Samples, component cap and deadline of either request type against the daemon's limits.
+bool check_options(const RequestView& view, const RequestLimits& limits, Validation* result) {
+  if (!in_range(view.mc_samples, 0, limits.max_mc_samples))
+    return reject(result, RejectReason::kCountOverLimit, "mc_samples %d outside 0..%d (--mc-samples)",
+                  view.mc_samples, limits.max_mc_samples);
+  if (!in_range(view.max_components, 0, limits.max_components))
+    return reject(result, RejectReason::kCountOverLimit,
+                  "max_components %d outside 0..%d (--max-components)", view.max_components,
+                  limits.max_components);
+  if (view.deadline_us < 0)
+    return reject(result, RejectReason::kBadValue, "deadline_us %d is negative", view.deadline_us);
+  return true;
+}
+
 // -2: the runtime takes the mode from the guard at the initial mean (hgp.h).
 bool check_initial_mode(const RequestView& view, const RequestLimits& limits, Validation* result) {
   if (in_range(view.initial_mode, -2, limits.n_modes - 1)) return true;
@@ -124,15 +138,7 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   view->ut_beta = in.f64();
   view->ut_kappa = in.f64();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its options");
-  if (!in_range(view->mc_samples, 0, limits.max_mc_samples))
-    return reject(result, RejectReason::kCountOverLimit, "mc_samples %d outside 0..%d (--mc-samples)",
-                  view->mc_samples, limits.max_mc_samples);
-  if (!in_range(view->max_components, 0, limits.max_components))
-    return reject(result, RejectReason::kCountOverLimit,
-                  "max_components %d outside 0..%d (--max-components)", view->max_components,
-                  limits.max_components);
-  if (view->deadline_us < 0)
-    return reject(result, RejectReason::kBadValue, "deadline_us %d is negative", view->deadline_us);
+  if (!check_options(*view, limits, result)) return false;
   if (in.remaining() != 0)
     return reject(result, RejectReason::kTrailingBytes, "%zu bytes after the last field",
                   in.remaining());
@@ -196,15 +202,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   const int8_t per_step = in.i8();
   view->n_targets = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its options");
-  if (!in_range(view->mc_samples, 0, limits.max_mc_samples))
-    return reject(result, RejectReason::kCountOverLimit, "mc_samples %d outside 0..%d (--mc-samples)",
-                  view->mc_samples, limits.max_mc_samples);
-  if (!in_range(view->max_components, 0, limits.max_components))
-    return reject(result, RejectReason::kCountOverLimit,
-                  "max_components %d outside 0..%d (--max-components)", view->max_components,
-                  limits.max_components);
-  if (view->deadline_us < 0)
-    return reject(result, RejectReason::kBadValue, "deadline_us %d is negative", view->deadline_us);
+  if (!check_options(*view, limits, result)) return false;
   if (exact != 0 && exact != 1) return reject(result, RejectReason::kBadValue, "exact %d is not 0 or 1", exact);
   if (per_step != 0 && per_step != 1)
     return reject(result, RejectReason::kBadValue, "cost_per_step %d is not 0 or 1", per_step);
