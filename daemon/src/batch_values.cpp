@@ -1,10 +1,7 @@
 #include "batch_values.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <cstdio>
 
-#include "hgp/ut_params.h"
 #include "request_values.hpp"
 
 namespace hgpd {
@@ -70,25 +67,9 @@ bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_re
     if (!copy_finite(data + a.offset, a.count, a.out->data(), &bad))
       return reject(result, RejectReason::kNonFinite, "%s[%zu] is NaN, Inf or beyond 1e100", a.name, bad);
   }
-  const struct {
-    const char* name;
-    double value;
-  } options[] = {{"ut_alpha", v.ut_alpha}, {"ut_beta", v.ut_beta}, {"ut_kappa", v.ut_kappa}};
-  for (const auto& o : options)
-    if (!(std::fabs(o.value) <= kMaxMagnitude))
-      return reject(result, RejectReason::kNonFinite, "%s is NaN, Inf or beyond 1e100", o.name);
-  const hgp_ut_params ut = {v.ut_alpha, v.ut_beta, v.ut_kappa};
-  char ut_problem[160];
-  if (hgp_ut_params_check(v.n_x + v.n_u, &ut, ut_problem, sizeof(ut_problem)) != HGP_OK)
-    return reject(result, RejectReason::kBadValue, "%s", ut_problem);
   double* scratch = scratch_.data();
-  if (!check_symmetric_psd(x0_cov_.data(), v.n_x, "x0_cov", 0, scratch, result)) return false;
-  for (int t = 0; t < v.policy_steps; ++t)
-    if (!check_symmetric_psd(S_.data() + size_t(t) * n_u * n_u, v.n_u, "policy S", t, scratch, result))
-      return false;
-  for (int i = 0; i < v.n_u_bounds; ++i)
-    if (u_min_[size_t(i)] > u_max_[size_t(i)])
-      return reject(result, RejectReason::kBadValue, "u_min[%d] > u_max[%d]", i, i);
+  if (!check_shared_values(v, x0_cov_.data(), S_.data(), u_min_.data(), u_max_.data(), scratch, result))
+    return false;
   if (cost && !check_symmetric_psd(x_weight_.data(), v.n_x, "x_weight", 0, scratch, result)) return false;
   if (cost && v.n_u_weight > 0 &&
       !check_symmetric_psd(u_weight_.data(), v.n_u_weight, "u_weight", 0, scratch, result))

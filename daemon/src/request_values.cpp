@@ -37,11 +37,6 @@ RequestValues::RequestValues(const RequestLimits& limits) {
 // Symmetric (to 1e-9 relative) and PSD: a Cholesky factorisation of A + eps I with a
 // tiny eps succeeds, so exactly singular matrices (a zero policy noise) pass and
 // indefinite ones do not.
-bool RequestValues::check_psd(const double* a, int n, const char* name, int step,
-                              Validation* result) {
-  return check_symmetric_psd(a, n, name, step, cholesky_scratch_.data(), result);
-}
-
 bool check_symmetric_psd(const double* a, int n, const char* name, int step, double* l,
                          Validation* result) {
   double max_diag = 0;
@@ -74,6 +69,32 @@ bool check_symmetric_psd(const double* a, int n, const char* name, int step, dou
   return true;
 }
 
+bool check_shared_values(const RequestView& v, const double* x0_cov, const double* S,
+                         const double* u_min, const double* u_max, double* scratch,
+                         Validation* result) {
+  const size_t n_u = size_t(v.n_u);
+  const struct {
+    const char* name;
+    double value;
+  } options[] = {{"ut_alpha", v.ut_alpha}, {"ut_beta", v.ut_beta}, {"ut_kappa", v.ut_kappa}};
+  for (const auto& o : options)
+    if (!(std::fabs(o.value) <= kMaxMagnitude))
+      return reject(result, RejectReason::kNonFinite, "%s is NaN, Inf or beyond 1e100", o.name);
+  const hgp_ut_params ut = {v.ut_alpha, v.ut_beta, v.ut_kappa};
+  char ut_problem[160];
+  if (hgp_ut_params_check(v.n_x + v.n_u, &ut, ut_problem, sizeof(ut_problem)) != HGP_OK)
+    return reject(result, RejectReason::kBadValue, "%s", ut_problem);
+
+  if (!check_symmetric_psd(x0_cov, v.n_x, "x0_cov", 0, scratch, result)) return false;
+  for (int t = 0; t < v.policy_steps; ++t)
+    if (!check_symmetric_psd(S + size_t(t) * n_u * n_u, v.n_u, "policy S", t, scratch, result))
+      return false;
+  for (int i = 0; i < v.n_u_bounds; ++i)
+    if (u_min[i] > u_max[i])
+      return reject(result, RejectReason::kBadValue, "u_min[%d] > u_max[%d]", i, i);
+  return true;
+}
+
 bool RequestValues::decode(const uint8_t* data, const RequestView& v,
                            hgp_rollout_request* request, Validation* result) {
   const size_t n_x = size_t(v.n_x), n_u = size_t(v.n_u), steps = size_t(v.policy_steps);
@@ -97,24 +118,9 @@ bool RequestValues::decode(const uint8_t* data, const RequestView& v,
       return reject(result, RejectReason::kNonFinite, "%s[%zu] is NaN, Inf or beyond 1e100",
                     a.name, bad);
   }
-  const struct {
-    const char* name;
-    double value;
-  } options[] = {{"ut_alpha", v.ut_alpha}, {"ut_beta", v.ut_beta}, {"ut_kappa", v.ut_kappa}};
-  for (const auto& o : options)
-    if (!(std::fabs(o.value) <= kMaxMagnitude))
-      return reject(result, RejectReason::kNonFinite, "%s is NaN, Inf or beyond 1e100", o.name);
-  const hgp_ut_params ut = {v.ut_alpha, v.ut_beta, v.ut_kappa};
-  char ut_problem[160];
-  if (hgp_ut_params_check(v.n_x + v.n_u, &ut, ut_problem, sizeof(ut_problem)) != HGP_OK)
-    return reject(result, RejectReason::kBadValue, "%s", ut_problem);
-
-  if (!check_psd(x0_cov_.data(), v.n_x, "x0_cov", 0, result)) return false;
-  for (int t = 0; t < v.policy_steps; ++t)
-    if (!check_psd(S_.data() + size_t(t) * n_u * n_u, v.n_u, "policy S", t, result)) return false;
-  for (int i = 0; i < v.n_u_bounds; ++i)
-    if (u_min_[size_t(i)] > u_max_[size_t(i)])
-      return reject(result, RejectReason::kBadValue, "u_min[%d] > u_max[%d]", i, i);
+  if (!check_shared_values(v, x0_cov_.data(), S_.data(), u_min_.data(), u_max_.data(),
+                           cholesky_scratch_.data(), result))
+    return false;
 
   hgp_rollout_request_init(request);
   request->horizon = v.horizon;

@@ -22,6 +22,13 @@ bool check_symmetric_psd(const double* matrix, int n, const char* name, int step
 // kMaxMagnitude, with its index.
 bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_index);
 
+// The checks a single and a batch request share, on their decoded arrays: the UT
+// parameters, x0_cov and every step's policy noise S symmetric PSD, u_min <= u_max.
+// scratch holds max(n_x, n_u)^2 doubles.
+bool check_shared_values(const RequestView& view, const double* x0_cov, const double* S,
+                         const double* u_min, const double* u_max, double* scratch,
+                         Validation* result);
+
 class RequestValues {
  public:
   explicit RequestValues(const RequestLimits& limits);  // the only allocation
@@ -32,8 +39,6 @@ class RequestValues {
               Validation* result);
 
  private:
-  bool check_psd(const double* matrix, int n, const char* name, int step, Validation* result);
-
   std::vector<double> x0_mean_, x0_cov_, K_, k_, S_, u_min_, u_max_;
   std::vector<double> cholesky_scratch_;  // (max(n_x, n_u)^2)
 };
