@@ -15,6 +15,9 @@ target_link_libraries(hgp_io PUBLIC hgp_support nlohmann_json::nlohmann_json Eig
 # The trainer: Algorithm 1 with Ceres and libsvm.
 file(GLOB HGP_TRAINER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(hgp_trainer STATIC ${HGP_TRAINER_SOURCES})
+# Eigen and the JSON reader are most of each trainer file's parse time: parsed once.
+target_precompile_headers(hgp_trainer PRIVATE <Eigen/Dense> <nlohmann/json.hpp> <algorithm> <cmath>
+                          <string> <vector>)
 target_include_directories(hgp_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # eval/baseline --plot (train_*_command.cpp) run plot_rollout.py with Debian's python3.
 target_compile_definitions(hgp_trainer PRIVATE HGP_PYTHON3="${HGP_PYTHON3}" HGP_VERSION="${PROJECT_VERSION}")

@@ -21,3 +21,18 @@ option(HGP_BUILD_BENCH "Build hgp-bench (benchmarks; not a test)" ON)
 if(HGP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The test files build for speed. The code under test keeps the build's flags (it is compiled
+# into the libraries above); the test files themselves compile at -O1 and share one precompiled
+# header per executable with Catch2, Eigen and the standard headers most of them include, since
+# parsing those was half of each test file's compile time. -O1 changes no floating-point result:
+# without -ffast-math GCC neither reassociates nor contracts at any level (test_lib also sets
+# -ffp-contract=off).
+foreach(target test_lib test_trainer test_daemon test_sim test_support)
+  target_precompile_headers(${target} PRIVATE <catch2/catch.hpp> <algorithm> <cmath> <cstring> <random>
+                            <string> <vector>)
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+endforeach()
+foreach(target test_lib test_trainer test_daemon test_sim)  # test_support has no Eigen
+  target_precompile_headers(${target} PRIVATE <Eigen/Dense>)
+endforeach()
