@@ -17,6 +17,7 @@
 #include "model_spec.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "reply_sink.hpp"
+#include "request_validator.hpp"
 #include "response_reader.hpp"
 #include "synthetic_model.hpp"
 
@@ -50,6 +51,18 @@ inline hgp_test::SyntheticSizes small_sizes() {
   s.n_inducing = 8;
   s.n_sv = 30;
   return s;
+}
+
+// The request limits of a daemon serving small_model(): horizon 50, 4 components, 128 samples.
+inline hgpd::RequestLimits small_limits() {
+  hgpd::RequestLimits l;
+  l.n_x = 2;
+  l.n_u = 1;
+  l.n_modes = 3;
+  l.max_horizon = 50;
+  l.max_components = 4;
+  l.max_mc_samples = 128;
+  return l;
 }
 
 inline hgp::ModelSpec small_model(uint64_t seed = 1) {

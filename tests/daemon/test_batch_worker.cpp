@@ -13,6 +13,7 @@
 #include "batch_response.hpp"
 #include "clock.hpp"
 #include "daemon_test_support.hpp"
+#include "in_process_server.hpp"
 #include "hgp/rollout_batch_request_t.hpp"
 #include "request_intake.hpp"
 #include "worker.hpp"
@@ -21,36 +22,11 @@ using hgpd::ResponseStatus;
 
 namespace {
 
-struct BatchServer {
-  explicit BatchServer(const hgp::ModelSpec& spec, int workers = 1) : file("batch_" + spec.name + ".hgp") {
-    REQUIRE(hgpd_test::save(spec, file.path));
-    limits.max_horizon = 30;
-    limits.max_components = 4;
-    limits.mc_samples = 64;
-    limits.workers = workers;
-    std::string error;
-    auto model = hgpd::ServingModel::load(file.path, limits, &error);
-    INFO(error);
-    REQUIRE(model);
-    holder.set(model);
-    queue.reset(new hgpd::RequestQueue(4, hgpd::max_queued_request_bytes(model->request_limits())));
-    hgpd::WorkerOptions options;
-    options.min_mc_samples = 8;
-    options.batch_helpers = workers - 1;
-    worker.reset(new hgpd::Worker(options, model->request_limits(), &holder, &capture, &stats));
-    for (int w = 1; w < workers; ++w) {
-      options.index = w;
-      helpers.emplace_back(new hgpd::Worker(options, model->request_limits(), &holder, &capture, &stats));
-    }
-    intake.reset(new hgpd::RequestIntake(&holder, queue.get(), &capture, &stats));
-  }
+// Batch requests: submit returns the replies, one() decodes the only one as a batch reply.
+struct BatchServer : hgpd_test::InProcessServer {
+  explicit BatchServer(const hgp::ModelSpec& spec, int workers = 1) : InProcessServer(spec, 30, 64, workers) {}
   std::vector<hgpd_test::CapturingSink::Reply> submit(const std::vector<uint8_t>& bytes) {
-    intake->on_message(bytes.data(), bytes.size(), hgpd::monotonic_ns());
-    while (queue->depth() > 0) {
-      hgpd::RequestSlot* slot = queue->pop();
-      worker->serve(*slot);
-      queue->recycle(slot);
-    }
+    InProcessServer::submit(bytes);
     return capture.take();
   }
   hgpd::BatchResponse one(const hgp::rollout_batch_request_t& r, size_t* bytes = nullptr) {
@@ -65,15 +41,6 @@ struct BatchServer {
     if (bytes) *bytes = replies[0].bytes.size();
     return out;
   }
-  hgpd_test::TempFile file;
-  hgpd::ServingLimits limits;
-  hgpd::ModelHolder holder;
-  hgpd::DaemonStats stats;
-  hgpd_test::CapturingSink capture;
-  std::unique_ptr<hgpd::RequestQueue> queue;
-  std::unique_ptr<hgpd::Worker> worker;
-  std::vector<std::unique_ptr<hgpd::Worker>> helpers;
-  std::unique_ptr<hgpd::RequestIntake> intake;
 };
 
 // n candidates on the 2-D fixture model: gain -0.1 - 0.01 c, offset 0.01 c.

@@ -12,16 +12,7 @@ using hgpd::RejectReason;
 
 namespace {
 
-hgpd::RequestLimits limits() {
-  hgpd::RequestLimits l;
-  l.n_x = 2;
-  l.n_u = 1;
-  l.n_modes = 3;
-  l.max_horizon = 50;
-  l.max_components = 4;
-  l.max_mc_samples = 128;
-  return l;
-}
+hgpd::RequestLimits limits() { return hgpd_test::small_limits(); }
 
 hgpd::Validation check(const std::vector<uint8_t>& bytes, hgpd::RequestView* view = nullptr) {
   hgpd::RequestView local;

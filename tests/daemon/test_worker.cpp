@@ -9,6 +9,7 @@
 #include "allocation_counter.hpp"
 #include "clock.hpp"
 #include "daemon_test_support.hpp"
+#include "in_process_server.hpp"
 #include "request_intake.hpp"
 #include "wire.hpp"
 #include "worker.hpp"
@@ -17,34 +18,9 @@ using hgpd::ResponseStatus;
 
 namespace {
 
-struct InProcessServer {
-  explicit InProcessServer(const hgp::ModelSpec& spec, int max_horizon = 30, int mc_samples = 64)
-      : file("worker_" + spec.name + ".hgp") {
-    REQUIRE(hgpd_test::save(spec, file.path));
-    limits.max_horizon = max_horizon;
-    limits.max_components = 4;
-    limits.mc_samples = mc_samples;
-    limits.workers = 1;
-    std::string error;
-    auto model = hgpd::ServingModel::load(file.path, limits, &error);
-    INFO(error);
-    REQUIRE(model);
-    holder.set(model);
-    queue.reset(new hgpd::RequestQueue(4, hgpd::max_request_bytes(model->request_limits())));
-    hgpd::WorkerOptions options;
-    options.min_mc_samples = 8;
-    worker.reset(new hgpd::Worker(options, model->request_limits(), &holder, sink, &stats));
-    intake.reset(new hgpd::RequestIntake(&holder, queue.get(), sink, &stats));
-  }
-  // Receives the bytes and serves whatever that queued, on this thread.
-  void submit(const std::vector<uint8_t>& bytes) {
-    intake->on_message(bytes.data(), bytes.size(), hgpd::monotonic_ns());
-    while (queue->depth() > 0) {
-      hgpd::RequestSlot* slot = queue->pop();
-      worker->serve(*slot);
-      queue->recycle(slot);
-    }
-  }
+// Single requests: the replies decoded as rollout replies.
+struct InProcessServer : hgpd_test::InProcessServer {
+  using hgpd_test::InProcessServer::InProcessServer;
   std::vector<hgpd::RolloutResponse> replies() {
     std::vector<hgpd::RolloutResponse> out;
     for (auto& r : capture.take()) out.push_back(hgpd_test::read(r.bytes));
@@ -56,17 +32,6 @@ struct InProcessServer {
     REQUIRE(all.size() == 1);
     return all[0];
   }
-  uint32_t checksum() const { return holder.get()->info().checksum; }
-
-  hgpd_test::TempFile file;
-  hgpd::ServingLimits limits;
-  hgpd::ModelHolder holder;
-  hgpd::DaemonStats stats;
-  hgpd_test::CapturingSink capture;
-  hgpd::ReplySink* sink = &capture;
-  std::unique_ptr<hgpd::RequestQueue> queue;
-  std::unique_ptr<hgpd::Worker> worker;
-  std::unique_ptr<hgpd::RequestIntake> intake;
 };
 
 }  // namespace
