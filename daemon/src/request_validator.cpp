@@ -80,6 +80,25 @@ bool check_initial_mode(const RequestView& view, const RequestLimits& limits, Va
                 view.initial_mode, limits.n_modes - 1);
 }
 
+// policy_steps: 1 (time-invariant) or one per step, at least the horizon.
+bool check_policy_steps(const RequestView& view, const RequestLimits& limits, Validation* result) {
+  if (view.policy_steps == 1 || in_range(view.policy_steps, view.horizon, limits.max_horizon)) return true;
+  return reject(result, RejectReason::kCountOverLimit,
+                "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)", view.policy_steps,
+                view.horizon, limits.max_horizon);
+}
+
+// n_u_bounds (0, or n_u) and the u_min, u_max arrays.
+bool read_bounds(WireReader* in, RequestView* view, Validation* result) {
+  view->n_u_bounds = in->i32();
+  if (in->failed()) return reject(result, RejectReason::kTruncated, "message ends before bounds");
+  if (view->n_u_bounds != 0 && view->n_u_bounds != view->n_u)
+    return reject(result, RejectReason::kCountOverLimit, "n_u_bounds %d must be 0 or n_u = %d",
+                  view->n_u_bounds, view->n_u);
+  return read_array(in, uint64_t(view->n_u_bounds), &view->u_min_offset, "u_min", result) &&
+         read_array(in, uint64_t(view->n_u_bounds), &view->u_max_offset, "u_max", result);
+}
+
 bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
                     RequestView* view, Validation* result);
 
@@ -111,24 +130,13 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   view->policy_steps = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before policy");
   if (!check_initial_mode(*view, limits, result)) return false;
-  if (view->policy_steps != 1 && !in_range(view->policy_steps, view->horizon, limits.max_horizon))
-    return reject(result, RejectReason::kCountOverLimit,
-                  "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)",
-                  view->policy_steps, view->horizon, limits.max_horizon);
+  if (!check_policy_steps(*view, limits, result)) return false;
   const uint64_t steps = uint64_t(view->policy_steps);
   if (!read_array(&in, steps * n_u * n_x, &view->K_offset, "policy K", result)) return false;
   if (!read_array(&in, steps * n_u, &view->k_offset, "policy k", result)) return false;
   if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
 
-  view->n_u_bounds = in.i32();
-  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before bounds");
-  if (view->n_u_bounds != 0 && view->n_u_bounds != view->n_u)
-    return reject(result, RejectReason::kCountOverLimit, "n_u_bounds %d must be 0 or n_u = %d",
-                  view->n_u_bounds, view->n_u);
-  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_min_offset, "u_min", result))
-    return false;
-  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_max_offset, "u_max", result))
-    return false;
+  if (!read_bounds(&in, view, result)) return false;
 
   view->mc_samples = in.i32();
   view->max_components = in.i32();
@@ -170,10 +178,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   if (!in_range(view->n_candidates, 1, kMaxCandidates))
     return reject(result, RejectReason::kCountOverLimit, "n_candidates %d outside 1..%d",
                   view->n_candidates, kMaxCandidates);
-  if (view->policy_steps != 1 && !in_range(view->policy_steps, view->horizon, limits.max_horizon))
-    return reject(result, RejectReason::kCountOverLimit,
-                  "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)",
-                  view->policy_steps, view->horizon, limits.max_horizon);
+  if (!check_policy_steps(*view, limits, result)) return false;
   if (view->gain_steps != 1 && view->gain_steps != view->policy_steps)
     return reject(result, RejectReason::kCountOverLimit, "gain_steps %d must be 1 or policy_steps = %d",
                   view->gain_steps, view->policy_steps);
@@ -182,13 +187,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   if (!read_array(&in, candidates * gains * n_u * n_x, &view->K_offset, "policy K", result)) return false;
   if (!read_array(&in, candidates * steps * n_u, &view->k_offset, "policy k", result)) return false;
   if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
-  view->n_u_bounds = in.i32();
-  if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends before bounds");
-  if (view->n_u_bounds != 0 && view->n_u_bounds != view->n_u)
-    return reject(result, RejectReason::kCountOverLimit, "n_u_bounds %d must be 0 or n_u = %d",
-                  view->n_u_bounds, view->n_u);
-  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_min_offset, "u_min", result)) return false;
-  if (!read_array(&in, uint64_t(view->n_u_bounds), &view->u_max_offset, "u_max", result)) return false;
+  if (!read_bounds(&in, view, result)) return false;
   view->mc_samples = in.i32();
   view->max_components = in.i32();
   view->deadline_us = in.i32();

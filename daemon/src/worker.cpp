@@ -38,6 +38,21 @@ void count_and_publish(ReplySink* sink, DaemonStats* stats, const char* channel,
   stats->count_response(status, (now - received_ns) / 1000);
 }
 
+// What admission needs of a single or batch request: the asked-for rung (0 = the limit),
+// the model's modes and the learned load.
+AdmissionInput admission_input(const RequestView& view, const RequestLimits& limits, int min_mc_samples,
+                               const CostTracker& tracker, int64_t now_ns) {
+  AdmissionInput in;
+  in.horizon = view.horizon;
+  in.mc_samples = view.mc_samples > 0 ? view.mc_samples : limits.max_mc_samples;
+  in.components = view.max_components > 0 ? view.max_components : limits.max_components;
+  in.min_mc_samples = min_mc_samples;
+  in.n_modes = limits.n_modes;
+  in.tracker = &tracker;
+  in.now_ns = now_ns;
+  return in;
+}
+
 }  // namespace
 
 void send_refusal(ReplySink* sink, DaemonStats* stats, const char* channel, int64_t request_id,
@@ -137,14 +152,7 @@ void Worker::serve(const RequestSlot& slot) {
     return;
   }
 
-  AdmissionInput in;
-  in.horizon = view.horizon;
-  in.mc_samples = view.mc_samples > 0 ? view.mc_samples : limits.max_mc_samples;
-  in.components = view.max_components > 0 ? view.max_components : limits.max_components;
-  in.min_mc_samples = options_.min_mc_samples;
-  in.n_modes = limits.n_modes;
-  in.tracker = &model->tracker();
-  in.now_ns = start_ns;
+  AdmissionInput in = admission_input(view, limits, options_.min_mc_samples, model->tracker(), start_ns);
   const CostModel& cost = model->cost();
   // The reply must reach the client by the deadline: publishing it (estimated) and its
   // way to the client and decoding there (--delivery-margin-ms) come off the budget.
@@ -325,14 +333,7 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
                 queue_us, 0, rung);
     return;
   }
-  AdmissionInput in;
-  in.horizon = view.horizon;
-  in.mc_samples = view.mc_samples > 0 ? view.mc_samples : limits.max_mc_samples;
-  in.components = view.max_components > 0 ? view.max_components : limits.max_components;
-  in.min_mc_samples = options_.min_mc_samples;
-  in.n_modes = limits.n_modes;
-  in.tracker = &model.tracker();
-  in.now_ns = start_ns;
+  AdmissionInput in = admission_input(view, limits, options_.min_mc_samples, model.tracker(), start_ns);
   in.exact = view.exact;
   in.candidates = view.n_candidates;
   const CostModel& cost = model.cost();
