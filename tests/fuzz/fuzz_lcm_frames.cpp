@@ -5,17 +5,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "fuzz_limits.hpp"
 #include "request_validator.hpp"
 #include "udpm_receiver.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  hgpd::RequestLimits limits;
-  limits.n_x = 2;
-  limits.n_u = 1;
-  limits.n_modes = 3;
-  limits.max_horizon = 20;
-  limits.max_components = 4;
-  limits.max_mc_samples = 64;
+  const hgpd::RequestLimits limits = fuzz_request_limits();
   // Small reassembly buffers and few slots, so that oversize and eviction are reached.
   hgpd::LcmFrameAssembler assembler("HGP_ROLLOUT_REQUEST", 2048, 3);
   size_t at = 0;

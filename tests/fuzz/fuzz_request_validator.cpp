@@ -6,17 +6,12 @@
 #include <cstring>
 #include <vector>
 
+#include "fuzz_limits.hpp"
 #include "request_validator.hpp"
 #include "request_values.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  hgpd::RequestLimits limits;
-  limits.n_x = 2;
-  limits.n_u = 1;
-  limits.n_modes = 3;
-  limits.max_horizon = 20;
-  limits.max_components = 4;
-  limits.max_mc_samples = 64;
+  const hgpd::RequestLimits limits = fuzz_request_limits();
   static hgpd::RequestValues values(limits);
   // A copy of exactly `size` bytes, so ASan sees any read past the message.
   std::vector<uint8_t> message(data, data + size);
