@@ -36,5 +36,8 @@ add_executable(hgp-client hgp_client_main.cpp)
 target_link_libraries(hgp-client PRIVATE hgp_client)
 
 # An example planner on top of batch cost requests (hgp_plan_main.cpp).
+add_library(hgp_planner STATIC planner/cross_entropy.cpp planner/plan_cost.cpp planner/policy_family.cpp)
+target_include_directories(hgp_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hgp_planner PUBLIC hgp_client)
 add_executable(hgp-plan hgp_plan_main.cpp)
-target_link_libraries(hgp-plan PRIVATE hgp_client hgp_sim)  # hgp_sim: --simulate
+target_link_libraries(hgp-plan PRIVATE hgp_planner)

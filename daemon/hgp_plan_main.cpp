@@ -2,52 +2,78 @@
 // every population with one batch cost request to hgpd. An example to copy: the planner
 // needs no model of its own, only hgpd's expected costs.
 //
-// The scenario's policy u_t = K_t x_t + k_t + e_t is the starting point (the hand-tuned
-// controller). A candidate is (gain scale s, offset shift d): K_t -> s K_t, k_t -> k_t + d
-// (d one per action). Each iteration draws --candidates of them from a Gaussian, asks hgpd
-// for their expected quadratic cost toward --target (the state target; velocity and the rest
-// toward 0) in one batch with one seed (common random numbers: the hand-tuned controller is
-// candidate 0 of every batch, so its cost is comparable with the others'), and refits the
-// Gaussian to the --elite best. Prints each iteration's best and the hand-tuned cost.
-// With --simulate N (the sliding mass only: 2 states, 1 action) both policies are then run
-// N times in the true dynamics (sim/src/sliding_mass.hpp) and their mean cost printed beside
-// the prediction.
-#include <algorithm>
+// The candidates (planner/policy_family.hpp) are the scenario's policy (the hand-tuned
+// controller) with its gains scaled by s about its set point and an offset trajectory d(t)
+// added. Each iteration draws --candidates of them from a diagonal Gaussian
+// (planner/cross_entropy.hpp), asks hgpd for their expected cost (planner/plan_cost.hpp) in
+// one batch with one seed (common random numbers: the hand-tuned controller is candidate 0
+// of every batch, so its cost is comparable with the others'), and refits the Gaussian to
+// the --elite best. Then the hand-tuned and the best policy are scored again, at
+// --eval-mc-samples, per step and with their predicted moments, for --report.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <fstream>
-#include <numeric>
-#include <random>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "batch_client.hpp"
-#include "request_builder.hpp"
+#include "planner/cross_entropy.hpp"
+#include "planner/plan_cost.hpp"
+#include "planner/policy_family.hpp"
+#include "output_file.hpp"
 #include "scenario.hpp"
-#include "sliding_mass.hpp"
 
 namespace {
 
 struct PlanOptions {
-  std::string scenario, lcm_url, policy_out;
-  std::vector<double> target;   // (n_x); default the scenario's mean x0
-  int candidates = 64, elite = 8, iterations = 6, mc_samples = 0, deadline_ms = 30000, simulate = 0;
+  std::string scenario, lcm_url, policy_out, cost_file, report;
+  std::vector<double> target;  // (n_x); default the scenario's mean x0
+  int candidates = 64, elite = 8, iterations = 6, mc_samples = 0, eval_mc_samples = 0, deadline_ms = 30000;
+  int knots = 1;
   uint64_t seed = 1;
-  double action_weight = 0.01;
+  double action_weight = 0.01, scale_sd = 0.5, offset_sd = 1.0;
 };
 
 void usage() {
   std::printf(
       "usage: hgp-plan --scenario FILE --lcm-url URL [options]\n"
-      "  Cross-entropy search over (gain scale, offset shift) of the scenario's policy, each\n"
-      "  population scored by one batch cost request to the hgpd at URL (ttl=0).\n"
-      "  --target X0,X1,..   state target (default: the scenario's x0_mean)\n"
-      "  --candidates N (64)  --elite E (8)  --iterations I (6)  --seed S (1)\n"
-      "  --mc-samples S (hgpd's)  --deadline-ms D (30000)  --action-weight R (0.01)\n"
-      "  --policy-out FILE    write the best policy as a scenario policy (JSON)\n"
-      "  --simulate N         sliding mass only: N trials of each policy in the true dynamics\n");
+      "  Cross-entropy search over the scenario's policy u_t = K_t x_t + k_t + e_t: candidates\n"
+      "  K_t -> s K_t, k_t -> s k_t + d(t) (gain scale s about the set point, offset trajectory d\n"
+      "  piecewise linear between --knots values per action), each population scored by one\n"
+      "  batch cost request to the hgpd at URL (ttl=0), the hand-tuned s = 1, d = 0 in every batch.\n"
+      "  --cost FILE          the cost: {\"kind\": \"quadratic\"|\"saturating\", \"x_target\": one row or\n"
+      "                       horizon + 1 rows, \"x_weight\": n_x x n_x[, \"u_weight\": n_u x n_u]}\n"
+      "                       (hgp-sim arm writes tip_cost.json); else quadratic toward --target:\n"
+      "  --target X0,X1,..    state target, Q = I (default: the scenario's x0_mean)\n"
+      "  --action-weight R    R = R I with --target (default 0.01)\n"
+      "  --candidates N (64)  --elite E (8)  --iterations I (6)  --seed S (1)  --knots J (1)\n"
+      "  --scale-sd X (0.5)   initial sd of s\n"
+      "  --offset-sd X (1)    initial sd of d for action a: X times the largest |K_t[a][j]|, i.e. a\n"
+      "                       set-point shift of about X in the state's units\n"
+      "  --mc-samples S       per candidate during the search (0: hgpd's); a cheaper rung\n"
+      "  --eval-mc-samples S  for the final scores of the hand-tuned and best policy (0: hgpd's)\n"
+      "  --deadline-ms D (30000)\n"
+      "  --policy-out FILE    write the best policy as a scenario file (hgp-sim --policy runs it)\n"
+      "  --report FILE        JSON: the cost, and for the hand-tuned and the best policy theta,\n"
+      "                       the expected cost per step and in total, the predicted mixture mean\n"
+      "                       and variance per step (scripts/plot_plan.py reads it)\n");
+}
+
+bool parse_list(const std::string& v, std::vector<double>* out) {
+  size_t at = 0;
+  while (at <= v.size()) {
+    const size_t comma = v.find(',', at);
+    const std::string part = v.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+    char* end = nullptr;
+    const double x = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end || !std::isfinite(x)) return false;
+    out->push_back(x);
+    if (comma == std::string::npos) return true;
+    at = comma + 1;
+  }
+  return false;
 }
 
 bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
@@ -66,29 +92,23 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
     if (a == "--scenario") o->scenario = v;
     else if (a == "--lcm-url") o->lcm_url = v;
     else if (a == "--policy-out") o->policy_out = v;
+    else if (a == "--cost") o->cost_file = v;
+    else if (a == "--report") o->report = v;
     else if (a == "--target") {
-      size_t at = 0;
-      while (at <= v.size()) {
-        const size_t comma = v.find(',', at);
-        const std::string part = v.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
-        const double x = std::strtod(part.c_str(), &end);
-        if (part.empty() || *end || !std::isfinite(x)) {
-          *error = "bad --target " + v;
-          return false;
-        }
-        o->target.push_back(x);
-        if (comma == std::string::npos) break;
-        at = comma + 1;
-      }
-    } else if (a == "--action-weight") {
-      o->action_weight = std::strtod(v.c_str(), &end);
-      if (*end || !(o->action_weight >= 0)) {
-        *error = "bad --action-weight " + v;
+      if (!parse_list(v, &o->target)) {
+        *error = "bad --target " + v;
         return false;
       }
+    } else if (a == "--action-weight" || a == "--scale-sd" || a == "--offset-sd") {
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !std::isfinite(x) || x < 0 || (a != "--action-weight" && x == 0)) {
+        *error = "bad " + a + " " + v;
+        return false;
+      }
+      (a == "--action-weight" ? o->action_weight : a == "--scale-sd" ? o->scale_sd : o->offset_sd) = x;
     } else {
       const long n = std::strtol(v.c_str(), &end, 10);
-      if (*end || n < 0 || n > 1000000) {
+      if (v.empty() || *end || n < 0 || n > 1000000) {
         *error = "bad value for " + a;
         return false;
       }
@@ -96,9 +116,10 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
       else if (a == "--elite") o->elite = int(n);
       else if (a == "--iterations") o->iterations = int(n);
       else if (a == "--mc-samples") o->mc_samples = int(n);
+      else if (a == "--eval-mc-samples") o->eval_mc_samples = int(n);
       else if (a == "--deadline-ms") o->deadline_ms = int(n);
       else if (a == "--seed") o->seed = uint64_t(n);
-      else if (a == "--simulate") o->simulate = int(n);
+      else if (a == "--knots") o->knots = int(n);
       else {
         *error = "unknown option " + a;
         return false;
@@ -113,45 +134,91 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
     *error = "--lcm-url must keep ttl=0";
     return false;
   }
-  if (o->candidates < 2 || o->candidates > 64 || o->elite < 1 || o->elite >= o->candidates) {
+  if (o->candidates < 2 || o->candidates > hgpd::kMaxCandidates || o->elite < 1 || o->elite >= o->candidates) {
     *error = "--candidates must be 2..64 and --elite 1..candidates-1";
+    return false;
+  }
+  if (o->iterations < 1 || o->knots < 1 || o->knots > 64) {
+    *error = "--iterations must be >= 1 and --knots 1..64";
+    return false;
+  }
+  if (!o->cost_file.empty() && !o->target.empty()) {
+    *error = "--cost and --target exclude each other";
     return false;
   }
   return true;
 }
 
-// Mean and standard error of the planner's cost over `trials` runs of the policy scaled by
-// `scale` and shifted by `shift` in the sliding mass's true dynamics, x_0 ~ p(x_0) of the
-// scenario, the policy's own noise: the same cost hgpd predicts.
-void simulate_cost(const hgp::rollout_request_t& base, double scale, double shift, const std::vector<double>& target,
-                   double action_weight, int trials, uint64_t seed, double* mean, double* se) {
-  hgp::SlidingMassParams params;
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal;
-  const double c00 = base.x0_cov[0][0], c01 = base.x0_cov[0][1], c11 = base.x0_cov[1][1];
-  const double l00 = std::sqrt(c00), l10 = c01 / l00, l11 = std::sqrt(std::max(0.0, c11 - l10 * l10));
-  double sum = 0, sum2 = 0;
-  for (int trial = 0; trial < trials; ++trial) {
-    const double z0 = normal(rng), z1 = normal(rng);
-    hgp::SlidingMassState x;
-    x.position = base.x0_mean[0] + l00 * z0;
-    x.velocity = base.x0_mean[1] + l10 * z0 + l11 * z1;
-    double cost = 0;
-    for (int t = 0; t <= base.horizon; ++t) {
-      const double dp = x.position - target[0], dv = x.velocity - target[1];
-      cost += dp * dp + dv * dv;
-      if (t == base.horizon) break;
-      const size_t step = base.policy_steps == 1 ? 0 : size_t(t);
-      const double u = scale * (base.K[step][0][0] * x.position + base.K[step][0][1] * x.velocity) +
-                       base.k[step][0] + shift + std::sqrt(base.S[step][0][0]) * normal(rng);
-      cost += action_weight * u * u;
-      x = hgp::sliding_mass_step(params, x, u);
-    }
-    sum += cost;
-    sum2 += cost * cost;
+// One batch request for `thetas`: the shared fields from the scenario, the candidates' policies.
+hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, const hgpd::PlanCost& cost,
+                                           const std::vector<std::vector<double>>& thetas, int mc_samples,
+                                           int deadline_ms, int64_t seed, int8_t reply_mode) {
+  const hgp::Scenario& s = family.base();
+  const int n = s.n_x, m = s.n_u, steps = s.policy_steps, gain_steps = family.gain_steps();
+  hgp::rollout_batch_request_t b;
+  b.version = 1;
+  b.n_x = n;
+  b.n_u = m;
+  b.horizon = s.horizon;
+  b.x0_mean = s.x0_mean;
+  b.x0_cov.assign(size_t(n), std::vector<double>(size_t(n)));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) b.x0_cov[size_t(i)][size_t(j)] = s.x0_cov[size_t(i * n + j)];
+  b.initial_mode = -2;  // hgpd takes it from the guard: the planner has no model
+  b.n_candidates = int32_t(thetas.size());
+  b.policy_steps = steps;
+  b.gain_steps = gain_steps;
+  for (const auto& theta : thetas) {
+    const std::vector<double> K = family.gains(theta), k = family.offsets(theta);
+    std::vector<std::vector<std::vector<double>>> Kc{size_t(gain_steps), std::vector<std::vector<double>>(size_t(m))};
+    for (int t = 0; t < gain_steps; ++t)
+      for (int a = 0; a < m; ++a)
+        Kc[size_t(t)][size_t(a)].assign(K.begin() + long((t * m + a) * n), K.begin() + long((t * m + a + 1) * n));
+    b.K.push_back(std::move(Kc));
+    std::vector<std::vector<double>> kc{size_t(steps), std::vector<double>()};
+    for (int t = 0; t < steps; ++t) kc[size_t(t)].assign(k.begin() + long(t * m), k.begin() + long((t + 1) * m));
+    b.k.push_back(std::move(kc));
   }
-  *mean = sum / trials;
-  *se = std::sqrt(std::max(0.0, sum2 / trials - *mean * *mean) / trials);
+  b.S.assign(size_t(steps), std::vector<std::vector<double>>(size_t(m), std::vector<double>(size_t(m))));
+  for (int t = 0; t < steps; ++t)
+    for (int a = 0; a < m; ++a)
+      for (int j = 0; j < m; ++j) b.S[size_t(t)][size_t(a)][size_t(j)] = s.S[size_t((t * m + a) * m + j)];
+  b.n_u_bounds = s.u_min.empty() ? 0 : m;
+  b.u_min = s.u_min;
+  b.u_max = s.u_max;
+  if (b.n_u_bounds && s.u_max.empty()) b.u_max.assign(size_t(m), INFINITY);
+  if (b.n_u_bounds == 0 && !s.u_max.empty()) {
+    b.n_u_bounds = m;
+    b.u_min.assign(size_t(m), -INFINITY);
+  }
+  b.mc_samples = mc_samples;
+  b.max_components = 0;
+  b.deadline_us = deadline_ms * 1000;
+  b.seed = seed;
+  b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
+  b.exact = 0;
+  b.reply_mode = reply_mode;
+  b.cost_per_step = reply_mode == hgp::rollout_batch_request_t::REPLY_COST ? 1 : 0;
+  hgpd::set_request_cost(cost, &b);
+  return b;
+}
+
+bool ask(hgpd::BatchClient* client, hgp::rollout_batch_request_t* b, int deadline_ms, hgpd::BatchResponse* reply,
+         std::string* error) {
+  int64_t id = 0;
+  if (!client->send(b, &id, nullptr, error) || !client->wait(id, deadline_ms + 10000, reply, nullptr, error))
+    return false;
+  if (reply->n_candidates != b->n_candidates) {
+    *error = "hgpd answered " + std::to_string(reply->n_candidates) + " of " + std::to_string(b->n_candidates) +
+             " candidates: " + reply->message;
+    return false;
+  }
+  return true;
+}
+
+int fail(const std::string& message, int code) {
+  std::fprintf(stderr, "hgp-plan: %s\n", message.c_str());
+  return code;
 }
 
 }  // namespace
@@ -159,187 +226,107 @@ void simulate_cost(const hgp::rollout_request_t& base, double scale, double shif
 int main(int argc, char** argv) {
   PlanOptions o;
   std::string error;
-  if (!parse(argc, argv, &o, &error)) {
-    std::fprintf(stderr, "hgp-plan: %s\n", error.c_str());
-    return 2;
-  }
+  if (!parse(argc, argv, &o, &error)) return fail(error, 2);
   hgp::Scenario scenario;
-  if (!hgp::read_scenario(o.scenario, &scenario, &error)) {
-    std::fprintf(stderr, "hgp-plan: %s\n", error.c_str());
-    return 2;
-  }
+  if (!hgp::read_scenario(o.scenario, &scenario, &error)) return fail(error, 2);
   const int n = scenario.n_x, m = scenario.n_u;
-  if (o.target.empty()) o.target = scenario.x0_mean;
-  if (int(o.target.size()) != n) {
-    std::fprintf(stderr, "hgp-plan: --target has %zu values, the scenario's state %d\n", o.target.size(), n);
-    return 2;
+  hgpd::PlanCost cost;
+  if (!o.cost_file.empty()) {
+    if (!hgpd::read_plan_cost(o.cost_file, n, m, scenario.horizon, &cost, &error)) return fail(error, 2);
+  } else {
+    if (o.target.empty()) o.target = scenario.x0_mean;
+    if (int(o.target.size()) != n)
+      return fail("--target has " + std::to_string(o.target.size()) + " values, the scenario's state " +
+                      std::to_string(n),
+                  2);
+    cost = hgpd::target_plan_cost(o.target, m, o.action_weight);
   }
-  hgpd::RequestOptions ro;
-  ro.initial_mode = -2;  // hgpd takes it from the guard: the planner has no model
-  ro.mc_samples = o.mc_samples;
-  ro.deadline_us = o.deadline_ms * 1000;
-  const hgp::rollout_request_t base = hgpd::build_request(scenario, ro);
   hgpd::BatchClient client;
-  if (!client.open(o.lcm_url, &error)) {
-    std::fprintf(stderr, "hgp-plan: %s\n", error.c_str());
-    return 1;
-  }
-  // The search distribution over theta = (scale, d_0 .. d_{m-1}).
-  const int dims = 1 + m;
-  std::vector<double> mean(size_t(dims), 0.0), sd(size_t(dims), 1.0);
-  mean[0] = 1.0;
-  sd[0] = 0.5;
+  if (!client.open(o.lcm_url, &error)) return fail(error, 1);
+
+  const hgpd::PolicyFamily family(scenario, o.knots);
+  std::vector<double> sd(size_t(family.dims()));
+  sd[0] = o.scale_sd;
   for (int a = 0; a < m; ++a) {
-    double offset_scale = 0;
-    for (const auto& step : base.k) offset_scale = std::max(offset_scale, std::fabs(step[size_t(a)]));
-    sd[size_t(1 + a)] = std::max(0.1, 0.5 * offset_scale);
+    double gain = 0;
+    for (size_t i = 0; i < scenario.K.size(); ++i)
+      if (int(i / size_t(n)) % m == a) gain = std::max(gain, std::fabs(scenario.K[i]));
+    for (int j = 0; j < o.knots; ++j) sd[size_t(1 + j * m + a)] = std::max(1e-6, o.offset_sd * gain);
   }
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> normal;
-  std::vector<std::vector<double>> theta(size_t(o.candidates), std::vector<double>(size_t(dims)));
-  std::vector<double> best(mean);
-  double best_cost = INFINITY, hand_cost = NAN, hand_sd = NAN, best_sd = NAN;
-  int best_iteration = 0;
+  hgpd::CrossEntropySearch search(family.identity(), sd, o.seed);
+  const auto kCost = hgp::rollout_batch_request_t::REPLY_COST;
+  std::vector<double> best = family.identity();
+  double best_cost = INFINITY;
   for (int it = 0; it < o.iterations; ++it) {
-    for (int c = 0; c < o.candidates; ++c)
-      for (int j = 0; j < dims; ++j)
-        theta[size_t(c)][size_t(j)] =
-            c == 0 ? (j == 0 ? 1.0 : 0.0) : mean[size_t(j)] + sd[size_t(j)] * normal(rng);  // 0: hand-tuned
-    hgp::rollout_batch_request_t b;
-    b.version = 1;
-    b.n_x = n;
-    b.n_u = m;
-    b.horizon = base.horizon;
-    b.x0_mean = base.x0_mean;
-    b.x0_cov = base.x0_cov;
-    b.initial_mode = base.initial_mode;
-    b.n_candidates = o.candidates;
-    b.policy_steps = base.policy_steps;
-    b.gain_steps = base.policy_steps;
-    b.K.resize(size_t(o.candidates));
-    b.k.resize(size_t(o.candidates));
-    for (int c = 0; c < o.candidates; ++c) {
-      b.K[size_t(c)] = base.K;
-      for (auto& step : b.K[size_t(c)])
-        for (auto& row : step)
-          for (double& v : row) v *= theta[size_t(c)][0];
-      b.k[size_t(c)] = base.k;
-      for (auto& step : b.k[size_t(c)])
-        for (int a = 0; a < m; ++a) step[size_t(a)] += theta[size_t(c)][size_t(1 + a)];
-    }
-    b.S = base.S;
-    b.n_u_bounds = base.n_u_bounds;
-    b.u_min = base.u_min;
-    b.u_max = base.u_max;
-    b.mc_samples = base.mc_samples;
-    b.max_components = 0;
-    b.deadline_us = base.deadline_us;
-    b.seed = int64_t(o.seed * 1000 + uint64_t(it));
-    b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
-    b.exact = 0;
-    b.reply_mode = hgp::rollout_batch_request_t::REPLY_COST;
-    b.cost_kind = hgp::rollout_batch_request_t::COST_QUADRATIC;
-    b.cost_per_step = 0;
-    b.n_targets = 1;
-    b.x_target = {o.target};
-    b.x_weight.assign(size_t(n), std::vector<double>(size_t(n), 0.0));
-    for (int i = 0; i < n; ++i) b.x_weight[size_t(i)][size_t(i)] = 1.0;
-    b.n_u_target = 0;
-    b.n_u_weight = o.action_weight > 0 ? m : 0;
-    b.u_weight.assign(size_t(b.n_u_weight), std::vector<double>(size_t(b.n_u_weight), 0.0));
-    for (int a = 0; a < b.n_u_weight; ++a) b.u_weight[size_t(a)][size_t(a)] = o.action_weight;
-    int64_t id = 0;
+    std::vector<std::vector<double>> population{family.identity()};  // 0: hand-tuned
+    while (int(population.size()) < o.candidates) population.push_back(search.sample());
+    hgp::rollout_batch_request_t b = batch_request(family, cost, population, o.mc_samples, o.deadline_ms,
+                                                   int64_t(o.seed * 1000 + uint64_t(it)), kCost);
     hgpd::BatchResponse reply;
-    if (!client.send(&b, &id, nullptr, &error) || !client.wait(id, o.deadline_ms + 10000, &reply, nullptr, &error)) {
-      std::fprintf(stderr, "hgp-plan: %s\n", error.c_str());
-      return 1;
+    if (!ask(&client, &b, o.deadline_ms, &reply, &error)) return fail(error, 1);
+    const std::vector<int> order = hgpd::cost_order(reply.cost_mean);
+    const int top = order[0];
+    if (reply.cost_mean[size_t(top)] < best_cost) {
+      best_cost = reply.cost_mean[size_t(top)];
+      best = population[size_t(top)];
     }
-    if (reply.n_candidates != o.candidates) {
-      std::fprintf(stderr, "hgp-plan: hgpd answered %d of %d candidates: %s\n", reply.n_candidates,
-                   o.candidates, reply.message.c_str());
-      return 1;
-    }
-    std::vector<int> order(size_t(o.candidates));
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(),
-              [&](int a, int c) { return reply.cost_mean[size_t(a)] < reply.cost_mean[size_t(c)]; });
-    if (reply.cost_mean[size_t(order[0])] < best_cost) {
-      best_cost = reply.cost_mean[size_t(order[0])];
-      best_sd = reply.cost_sd[size_t(order[0])];
-      best = theta[size_t(order[0])];
-      best_iteration = it + 1;
-      hand_cost = reply.cost_mean[0];  // the same batch: the same random numbers
-      hand_sd = reply.cost_sd[0];
-    }
-    for (int j = 0; j < dims; ++j) {
-      double s = 0, s2 = 0;
-      for (int e = 0; e < o.elite; ++e) s += theta[size_t(order[size_t(e)])][size_t(j)];
-      const double mu = s / o.elite;
-      for (int e = 0; e < o.elite; ++e) {
-        const double d = theta[size_t(order[size_t(e)])][size_t(j)] - mu;
-        s2 += d * d;
-      }
-      mean[size_t(j)] = mu;
-      sd[size_t(j)] = std::max(1e-3, std::sqrt(s2 / o.elite));
-    }
-    std::printf("iteration %d: best expected cost %.3f (scale %.3f, offset shift %.3f%s), hand-tuned %.3f; "
-                "hgpd %lld ms, rung %d samples / %d components; reply %zu candidates\n",
-                it + 1, reply.cost_mean[size_t(order[0])], theta[size_t(order[0])][0],
-                theta[size_t(order[0])][1], m > 1 ? ", .." : "", reply.cost_mean[0],
-                static_cast<long long>(reply.compute_us / 1000), reply.mc_samples, reply.max_components,
-                reply.cost_mean.size());
+    search.refit(population, reply.cost_mean, o.elite, 0.01);
+    std::printf("iteration %d: best expected cost %.4g (scale %.3f), hand-tuned %.4g; hgpd %lld ms at %d samples / "
+                "%d components\n",
+                it + 1, reply.cost_mean[size_t(top)], population[size_t(top)][0], reply.cost_mean[0],
+                static_cast<long long>(reply.compute_us / 1000), reply.mc_samples, reply.max_components);
+    std::fflush(stdout);
   }
-  std::printf("best: scale %.4f, offset shift", best[0]);
-  for (int a = 0; a < m; ++a) std::printf(" %.4f", best[size_t(1 + a)]);
-  std::printf("; expected cost %.3f (sd bound %.3f) against the hand-tuned controller's %.3f (%.3f) in "
-              "the same batch (iteration %d)\n",
-              best_cost, best_sd, hand_cost, hand_sd, best_iteration);
-  if (o.simulate > 0) {
-    if (n != 2 || m != 1) {
-      std::fprintf(stderr, "hgp-plan: --simulate is for the sliding mass (2 states, 1 action)\n");
-      return 2;
-    }
-    double hand_mean = 0, hand_se = 0, best_mean = 0, best_se = 0;
-    simulate_cost(base, 1.0, 0.0, o.target, o.action_weight, o.simulate, o.seed + 7, &hand_mean, &hand_se);
-    simulate_cost(base, best[0], best[1], o.target, o.action_weight, o.simulate, o.seed + 7, &best_mean, &best_se);
-    std::printf("simulated (%d trials, sliding mass): hand-tuned %.3f +- %.3f (predicted %.3f), planned %.3f +- "
-                "%.3f (predicted %.3f)\n",
-                o.simulate, hand_mean, hand_se, hand_cost, best_mean, best_se, best_cost);
-  }
-  if (!o.policy_out.empty()) {
-    std::ofstream out(o.policy_out);
-    out.precision(17);
-    out << "{\"K\": [";
-    for (size_t t = 0; t < base.K.size(); ++t) {
-      out << (t ? ", " : "") << "[";
-      for (size_t a = 0; a < base.K[t].size(); ++a) {
-        out << (a ? ", " : "") << "[";
-        for (size_t j = 0; j < base.K[t][a].size(); ++j) out << (j ? ", " : "") << best[0] * base.K[t][a][j];
-        out << "]";
+
+  // The final scores: hand-tuned and best in one batch (one seed), per step, and their moments.
+  const std::vector<std::vector<double>> finalists{family.identity(), best};
+  const int64_t eval_seed = int64_t(o.seed * 1000 + 999);
+  hgp::rollout_batch_request_t b =
+      batch_request(family, cost, finalists, o.eval_mc_samples, o.deadline_ms, eval_seed, kCost);
+  hgpd::BatchResponse costs, moments;
+  if (!ask(&client, &b, o.deadline_ms, &costs, &error)) return fail(error, 1);
+  b = batch_request(family, cost, finalists, o.eval_mc_samples, o.deadline_ms, eval_seed,
+                    hgp::rollout_batch_request_t::REPLY_MOMENTS);
+  if (!ask(&client, &b, o.deadline_ms, &moments, &error)) return fail(error, 1);
+
+  std::printf("best: scale %.4f, offsets (knot x action):", best[0]);
+  for (size_t j = 1; j < best.size(); ++j) std::printf(" %.4g", best[j]);
+  std::printf("\nexpected cost at %d samples: best %.4g (sd bound %.4g), hand-tuned %.4g (%.4g), one batch\n",
+              costs.mc_samples, costs.cost_mean[1], costs.cost_sd[1], costs.cost_mean[0], costs.cost_sd[0]);
+
+  if (!o.policy_out.empty() && !hgp::write_scenario(o.policy_out, family.scenario(best), &error))
+    return fail(error, 1);
+  if (!o.report.empty()) {
+    nlohmann::json report;
+    report["scenario"] = o.scenario;
+    report["cost"] = hgpd::plan_cost_json(cost);
+    report["mc_samples"] = costs.mc_samples;
+    report["max_components"] = costs.max_components;
+    const char* names[] = {"hand-tuned", "planned"};
+    const size_t steps = size_t(moments.n_steps), nx = size_t(moments.n_x);
+    for (size_t c = 0; c < 2; ++c) {
+      nlohmann::json p;
+      p["name"] = names[c];
+      p["theta"] = finalists[c];
+      p["cost_mean"] = costs.cost_mean[c];
+      p["cost_sd"] = costs.cost_sd[c];
+      const size_t cs = size_t(costs.n_cost_steps);
+      p["step_cost_mean"] = std::vector<double>(costs.step_cost_mean.begin() + long(c * cs),
+                                                costs.step_cost_mean.begin() + long((c + 1) * cs));
+      nlohmann::json mean = nlohmann::json::array(), var = nlohmann::json::array();
+      for (size_t t = 0; t < steps; ++t) {
+        const double* mu = moments.mean.data() + (c * steps + t) * nx;
+        const double* cov = moments.cov.data() + (c * steps + t) * nx * nx;
+        std::vector<double> v(nx);
+        for (size_t i = 0; i < nx; ++i) v[i] = cov[i * nx + i];
+        mean.push_back(std::vector<double>(mu, mu + nx));
+        var.push_back(v);
       }
-      out << "]";
+      p["mean"] = mean;
+      p["var"] = var;
+      report["policies"].push_back(p);
     }
-    out << "], \"k\": [";
-    for (size_t t = 0; t < base.k.size(); ++t) {
-      out << (t ? ", " : "") << "[";
-      for (size_t a = 0; a < base.k[t].size(); ++a) out << (a ? ", " : "") << base.k[t][a] + best[1 + a];
-      out << "]";
-    }
-    out << "], \"S\": [";
-    for (size_t t = 0; t < base.S.size(); ++t) {
-      out << (t ? ", " : "") << "[";
-      for (size_t a = 0; a < base.S[t].size(); ++a) {
-        out << (a ? ", " : "") << "[";
-        for (size_t j = 0; j < base.S[t][a].size(); ++j) out << (j ? ", " : "") << base.S[t][a][j];
-        out << "]";
-      }
-      out << "]";
-    }
-    out << "]}\n";
-    if (!out) {
-      std::fprintf(stderr, "hgp-plan: cannot write %s\n", o.policy_out.c_str());
-      return 1;
-    }
+    if (!hgp::write_output_file(o.report, report.dump() + "\n", &error)) return fail(error, 1);
   }
   return 0;
 }

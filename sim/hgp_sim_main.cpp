@@ -2,6 +2,7 @@
 //
 //   hgp-sim sliding-mass --out DIR [--seed S]
 //   hgp-sim arm --out DIR [--seed S] [--model PATH]
+//   hgp-sim sliding-mass|arm --policy FILE --trials N --out DIR        (linear_policy.hpp)
 //   hgp-sim arm --play [--lcm-url URL] [--request-at 0,20,40] ...   (arm_play.hpp)
 //   hgp-sim arm-plot --rollout EVAL.json --test TEST.csv --out PNG  (arm_fk_plot.hpp)
 //
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -23,8 +25,10 @@
 #include "arm_fk_plot.hpp"
 #include "arm_play.hpp"
 #include "arm_sim.hpp"
+#include "arm_tip_cost.hpp"
 #include "data_files.hpp"
 #include "input_file.hpp"
+#include "linear_policy.hpp"
 #include "output_file.hpp"
 #include "sliding_mass.hpp"
 #include "trial_csv.hpp"
@@ -46,6 +50,7 @@ constexpr const char* kUsage =
     "  arm            MuJoCo 7-DOF arm with a peg: down onto a wooden platform, along Y to\n"
     "                 a steel plate's edge, along X along it; T = 100, dt = 0.05 s\n"
     "  arm --play     plays the arm's test controller over LCM against hgpd (below)\n"
+    "  COMMAND --policy FILE   runs a given policy instead of the datasets' controller (below)\n"
     "  arm-plot       Fig. 6a/6c plots of an arm rollout (below)\n"
     "\n"
     "options:\n"
@@ -55,6 +60,19 @@ constexpr const char* kUsage =
     "  --model PATH   arm only: the MJCF to simulate (default: arm_peg.xml from\n"
     "                 PREFIX/share/hgp/models where installed, else sim/models)\n"
     "  --help         this text\n"
+    "  arm also writes tip_cost.json (the peg tip's error along the reference as a quadratic\n"
+    "  cost over the state, for hgp-plan --cost) and reference.csv (the tip path and its IK).\n"
+    "\n"
+    "usage: hgp-sim sliding-mass|arm --policy FILE --trials N --out DIR [--seed S] [--model PATH]\n"
+    "\n"
+    "Runs N trials of the policy in FILE in the true simulator and writes DIR/policy_trials.csv\n"
+    "(the datasets' columns). FILE is a scenario file (the schema of scenario.json; hgp-plan\n"
+    "--policy-out writes one): u_t = clip(K_t x_t + k_t + e_t, u_min, u_max), e_t ~ N(0, S_t),\n"
+    "acting on the recorded state (the sliding mass's measured one); its p(x_0) is not used, each\n"
+    "trial draws the simulator's own initial state. Its state and action sizes, horizon and dt\n"
+    "must be the experiment's. Trial i draws from its own stream of (S, i): two policies run\n"
+    "with one seed see the same initial states.\n"
+    "  --trials N     1..100000\n"
     "\n"
     "usage: hgp-sim arm --play [--lcm-url URL] [options]\n"
     "\n"
@@ -123,17 +141,62 @@ bool parse_flags(const std::vector<std::string>& args, const std::vector<std::st
   return true;
 }
 
+bool parse_int(const std::string& text, long min, long max, int* value);
+
+// --policy FILE --trials N --out DIR: the file and the count, or a usage error.
+struct PolicyRun {
+  hgp::LinearPolicy policy;
+  int trials = 0;
+  std::string csv_path;
+};
+int parse_policy_run(std::map<std::string, std::string>& flags, const hgp::PolicyShape& shape, PolicyRun* run) {
+  if (!flags.count("--trials") || !parse_int(flags["--trials"], 1, 100000, &run->trials))
+    return usage_error("--policy needs --trials N, 1..100000");
+  std::string error;
+  if (!run->policy.load(flags["--policy"], shape, &error)) {
+    std::fprintf(stderr, "hgp-sim: %s\n", error.c_str());
+    return 1;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(flags["--out"], ec);
+  if (ec) {
+    std::fprintf(stderr, "hgp-sim: %s: cannot create directory: %s\n", flags["--out"].c_str(), ec.message().c_str());
+    return 1;
+  }
+  run->csv_path = (std::filesystem::path(flags["--out"]) / "policy_trials.csv").string();
+  return 0;
+}
+
 int run_sliding_mass(const std::vector<std::string>& args) {
   std::map<std::string, std::string> flags;
   std::string error;
-  if (!parse_flags(args, {"--out", "--seed"}, &flags, &error)) return usage_error(error);
+  if (!parse_flags(args, {"--out", "--seed", "--policy", "--trials"}, &flags, &error)) return usage_error(error);
   if (!flags.count("--out") || flags["--out"].empty()) return usage_error("--out DIR is required");
   std::uint64_t seed = 1;
   if (flags.count("--seed") && !parse_seed(flags["--seed"], &seed))
     return usage_error("--seed must be an unsigned 64-bit integer, got '" + flags["--seed"] + "'");
   const std::string& out = flags["--out"];
-
   const hgp::SlidingMassParams params;
+
+  if (flags.count("--policy")) {
+    PolicyRun run;
+    if (const int code = parse_policy_run(flags, {"sliding mass", 2, 1, params.horizon, params.dt}, &run)) return code;
+    int clipped = 0;
+    const hgp::SlidingMassSet set = hgp::simulate_sliding_mass_policy(params, run.policy, run.trials, seed, &clipped);
+    if (!hgp::write_trial_csv(run.csv_path, hgp::to_trial_set(set), &error)) {
+      std::fprintf(stderr, "hgp-sim: %s\n", error.c_str());
+      return 1;
+    }
+    double final_position = 0;
+    for (const auto& trial : set.trials) final_position += trial.X_true(params.horizon, 0) / set.size();
+    std::printf("hgp-sim sliding-mass --policy %s: %d trials (seed %llu), %d slip, mean final position %.4f m, "
+                "%d actions clipped; wrote %s\n",
+                flags["--policy"].c_str(), set.size(), static_cast<unsigned long long>(seed), set.slips(),
+                final_position, clipped, run.csv_path.c_str());
+    return 0;
+  }
+  if (flags.count("--trials")) return usage_error("--trials needs --policy FILE");
+
   const hgp::SlidingMassData data = hgp::generate_sliding_mass_data(params, seed);
   if (!hgp::write_sliding_mass_data(data, out, &error)) {
     std::fprintf(stderr, "hgp-sim: %s\n", error.c_str());
@@ -249,7 +312,8 @@ int run_arm(const std::vector<std::string>& all_args) {
   if (play) return run_arm_play(args);
   std::map<std::string, std::string> flags;
   std::string error;
-  if (!parse_flags(args, {"--out", "--seed", "--model"}, &flags, &error)) return usage_error(error);
+  if (!parse_flags(args, {"--out", "--seed", "--model", "--policy", "--trials"}, &flags, &error))
+    return usage_error(error);
   if (!flags.count("--out") || flags["--out"].empty()) return usage_error("--out DIR is required");
   std::uint64_t seed = 1;
   if (flags.count("--seed") && !parse_seed(flags["--seed"], &seed))
@@ -260,10 +324,36 @@ int run_arm(const std::vector<std::string>& all_args) {
 
   hgp::ArmModel model;
   const hgp::ArmParams params;
+  if (flags.count("--policy")) {
+    PolicyRun run;
+    if (const int code = parse_policy_run(
+            flags, {"arm", hgp::kArmStateDim, hgp::kArmDof, params.horizon, params.dt}, &run))
+      return code;
+    std::vector<hgp::ArmTrial> trials;
+    int clipped = 0;
+    if (!hgp::load_arm_model(model_path, &model, &error) ||
+        !hgp::simulate_arm_policy(model, params, run.policy, run.trials, seed, &trials, &clipped, &error) ||
+        !hgp::write_trial_csv(run.csv_path, hgp::arm_trial_set(trials), &error)) {
+      std::fprintf(stderr, "hgp-sim: %s\n", error.c_str());
+      return 1;
+    }
+    int platform = 0, edge = 0;
+    for (const auto& trial : trials) {
+      platform += trial.platform_contact_step >= 0;
+      edge += trial.edge_contact_step >= 0;
+    }
+    std::printf("hgp-sim arm --policy %s: %zu trials (seed %llu), %d touched the platform, %d the plate's edge, "
+                "%d torques clipped; wrote %s\n",
+                flags["--policy"].c_str(), trials.size(), static_cast<unsigned long long>(seed), platform, edge,
+                clipped, run.csv_path.c_str());
+    return 0;
+  }
+  if (flags.count("--trials")) return usage_error("--trials needs --policy FILE");
   hgp::ArmData data;
   if (!hgp::load_arm_model(model_path, &model, &error) ||
       !hgp::generate_arm_data(model, params, seed, &data, &error) ||
-      !hgp::write_arm_data(data, out, &error)) {
+      !hgp::write_arm_data(data, out, &error) ||
+      !hgp::write_arm_tip_cost(model, params, data.plan, out, &error)) {
     std::fprintf(stderr, "hgp-sim: %s\n", error.c_str());
     return 1;
   }
@@ -278,6 +368,8 @@ int run_arm(const std::vector<std::string>& all_args) {
               data.test.size(), params.test_gain_scale);
   std::printf("  %-14s horizon %d, dt %g s, policy u = K x + k_t + e_t (the test controller)\n",
               "scenario.json", params.horizon, params.dt);
+  std::printf("  %-14s the peg tip's error along the reference, in cm^2, as a quadratic cost over the state\n",
+              "tip_cost.json");
   std::printf("  contact steps per trial (first row after the peg touches; time in s):\n");
   const std::pair<const char*, const std::vector<hgp::ArmTrial>*> sets[] = {
       {"D40_train", &data.d40_train}, {"test", &data.test}};

@@ -7,32 +7,17 @@
 #include <filesystem>
 #include <system_error>
 
-#include "seed_mix.hpp"
+#include "sim_random.hpp"
 
 namespace hgp {
 
 namespace {
 
-// ---- Randomness (the same scheme as the sliding mass, kept local to each simulator) ----
-
-// Nearby seeds decorrelated by SplitMix64 (seed_mix.hpp).
-constexpr std::uint64_t mix(std::uint64_t z) { return splitmix64_first(z); }
-
-enum : std::uint64_t { kTrainStream = 1, kTestStream = 2 };
+// Each trial's stream: (seed, set, trial index) mixed (sim_random.hpp).
+enum : std::uint64_t { kTrainStream = 1, kTestStream = 2, kPolicyStream = 3 };
 
 std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t set, std::uint64_t trial) {
-  return mix(mix(mix(seed) ^ set) ^ trial);
-}
-
-// Uniform in the open interval (0, 1) from 53 random bits.
-double uniform_open(std::mt19937_64& rng) {
-  return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53;
-}
-
-// Box-Muller (one variate per call): portable, unlike std::normal_distribution.
-double standard_normal(std::mt19937_64& rng) {
-  const double radius = std::sqrt(-2.0 * std::log(uniform_open(rng)));
-  return radius * std::cos(6.283185307179586 * uniform_open(rng));
+  return sim_mix(sim_mix(sim_mix(seed) ^ set) ^ trial);
 }
 
 // Physics substeps per recorded step; 0 when dt is not a whole number of model timesteps.
@@ -78,36 +63,34 @@ int first_row_at_or_after(double time, double dt) {
 
 }  // namespace
 
-ArmTrial simulate_arm_trial(const ArmModel& model, const ArmParams& p, const ArmPlan& plan,
-                            double gain_scale, std::mt19937_64& rng, mjData* d) {
+namespace {
+
+// One trial with `action(t, &trial)` as the controller (it reads trial->X.row(t)): x_0 drawn
+// around the home posture, then per row the action's draws; u held over the step.
+template <class Action>
+ArmTrial run_trial(const ArmModel& model, const ArmParams& p, const ArmPlan& plan, std::mt19937_64& rng,
+                   mjData* d, const Action& action) {
   const mjModel* m = model.m;
   const int rows = p.horizon + 1;
   const int substeps = substeps_per_step(m, p.dt);
   ArmTrial trial;
-  trial.gain_scale = gain_scale;
   trial.X.resize(rows, kArmStateDim);
   trial.U.resize(rows, kArmDof);
   trial.F.resize(rows, kArmFeatureDim);
-  trial.reference_noise.resize(rows, 2);
-  trial.q_reference.resize(rows, kArmDof);
+  trial.reference_noise = Eigen::MatrixXd::Zero(rows, 2);
+  trial.q_reference = Eigen::MatrixXd::Zero(rows, kArmDof);
 
   mj_resetData(m, d);
   for (int i = 0; i < kArmDof; ++i) d->qpos[i] = plan.q_home[i] + p.initial_q_std * standard_normal(rng);
   for (int i = 0; i < kArmDof; ++i) d->qvel[i] = p.initial_qdot_std * standard_normal(rng);
 
-  ArmController controller(model, p, plan, gain_scale);
-  const double noise_std = std::sqrt(p.reference_noise_variance);
   ArmVector u = ArmVector::Zero();
   for (int t = 0; t < rows; ++t) {
     // Position and velocity stages (kinematics, contacts, qfrc_bias) at the state of row t.
     mj_step1(m, d);
     note_contacts(model, d, &trial);
     record_state(model, d, t, &trial);
-    const Eigen::Vector2d noise(noise_std * standard_normal(rng), noise_std * standard_normal(rng));
-    trial.reference_noise.row(t) = noise.transpose();
-    trial.q_reference.row(t) = controller.update_reference(t, noise).transpose();
-    u = controller.torque(trial.X.row(t).head<kArmDof>().transpose(),
-                          trial.X.row(t).tail<kArmDof>().transpose());
+    u = action(t, &trial);
     trial.U.row(t) = u.transpose();
     for (int i = 0; i < kArmDof; ++i)
       if (u[i] < m->actuator_ctrlrange[2 * i] || u[i] > m->actuator_ctrlrange[2 * i + 1])
@@ -130,6 +113,23 @@ ArmTrial simulate_arm_trial(const ArmModel& model, const ArmParams& p, const Arm
   trial.edge_contact_step = first_row_at_or_after(trial.edge_contact_time, p.dt);
   trial.warnings = arm_warning_count(d);
   trial.warning_text = arm_warning_summary(d);
+  return trial;
+}
+
+}  // namespace
+
+ArmTrial simulate_arm_trial(const ArmModel& model, const ArmParams& p, const ArmPlan& plan,
+                            double gain_scale, std::mt19937_64& rng, mjData* d) {
+  ArmController controller(model, p, plan, gain_scale);
+  const double noise_std = std::sqrt(p.reference_noise_variance);
+  ArmTrial trial = run_trial(model, p, plan, rng, d, [&](int t, ArmTrial* trial) {
+    const Eigen::Vector2d noise(noise_std * standard_normal(rng), noise_std * standard_normal(rng));
+    trial->reference_noise.row(t) = noise.transpose();
+    trial->q_reference.row(t) = controller.update_reference(t, noise).transpose();
+    return controller.torque(trial->X.row(t).head<kArmDof>().transpose(),
+                             trial->X.row(t).tail<kArmDof>().transpose());
+  });
+  trial.gain_scale = gain_scale;
   return trial;
 }
 
@@ -192,6 +192,28 @@ bool generate_arm_data(const ArmModel& model, const ArmParams& p, std::uint64_t 
   data.sim_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   *out = std::move(data);
+  return true;
+}
+
+bool simulate_arm_policy(const ArmModel& model, const ArmParams& p, const LinearPolicy& policy, int trials,
+                         std::uint64_t seed, std::vector<ArmTrial>* out, int* clipped, std::string* error) {
+  if (substeps_per_step(model.m, p.dt) == 0) {
+    *error = "dt " + std::to_string(p.dt) + " s is not a whole number of model timesteps";
+    return false;
+  }
+  ArmPlan plan;
+  if (!make_arm_plan(model, p, &plan, error)) return false;
+  ArmDataPtr d = make_arm_data(model);
+  out->clear();
+  for (int i = 0; i < trials; ++i) {
+    std::mt19937_64 rng(stream_seed(seed, kPolicyStream, static_cast<std::uint64_t>(i)));
+    out->push_back(run_trial(model, p, plan, rng, d.get(), [&](int t, ArmTrial* trial) {
+      return ArmVector(policy.act(t, trial->X.row(t).transpose(), rng, clipped));
+    }));
+    // A torque beyond the actuators' range (a policy without the scenario's u_min / u_max)
+    // would be clamped by MuJoCo and recorded unclamped: refused by check_trial.
+    if (!check_trial(out->back(), "policy", i, error)) return false;
+  }
   return true;
 }
 

@@ -26,6 +26,7 @@
 #include "arm_controller.hpp"
 #include "arm_model.hpp"
 #include "arm_params.hpp"
+#include "linear_policy.hpp"
 #include "scenario.hpp"
 #include "trial_csv.hpp"
 
@@ -71,6 +72,13 @@ struct ArmData {
 // MuJoCo warning or clips a torque (the recorded u would not be the applied one).
 bool generate_arm_data(const ArmModel& model, const ArmParams& params, std::uint64_t seed,
                        ArmData* out, std::string* error);
+
+// Trials of a given policy (hgp-sim arm --policy): trial i from its own stream of (seed, i),
+// x_0 as in the datasets, u_t = the policy's action at the recorded state, held over the step.
+// *clipped counts the torques the policy's bounds clipped. False with a one-line *error when
+// a trial raises a MuJoCo warning or a torque leaves the actuators' range (no bounds given).
+bool simulate_arm_policy(const ArmModel& model, const ArmParams& params, const LinearPolicy& policy, int trials,
+                         std::uint64_t seed, std::vector<ArmTrial>* out, int* clipped, std::string* error);
 
 // The test controller in the contract's form u_t = K_t x_t + k_t + e_t, e_t ~ N(0, S_t), one
 // entry per row t = 0..horizon:

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <system_error>
 
-#include "seed_mix.hpp"
+#include "sim_random.hpp"
 
 namespace hgp {
 
@@ -89,25 +89,11 @@ SlidingMassState sliding_mass_step(const SlidingMassParams& p, const SlidingMass
 
 namespace {
 
-// Nearby seeds decorrelated by SplitMix64 (seed_mix.hpp).
-constexpr std::uint64_t mix(std::uint64_t z) { return splitmix64_first(z); }
-
-enum : std::uint64_t { kTrainStream = 1, kTestStream = 2 };
+enum : std::uint64_t { kTrainStream = 1, kTestStream = 2, kPolicyStream = 3 };
 
 std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t set, std::uint64_t redraw,
                           std::uint64_t trial) {
-  return mix(mix(mix(mix(seed) ^ set) ^ redraw) ^ trial);
-}
-
-// Uniform in the open interval (0, 1) from 53 random bits.
-double uniform_open(std::mt19937_64& rng) {
-  return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53;
-}
-
-// Box-Muller (one variate per call): portable, unlike std::normal_distribution.
-double standard_normal(std::mt19937_64& rng) {
-  const double radius = std::sqrt(-2.0 * std::log(uniform_open(rng)));
-  return radius * std::cos(6.283185307179586 * uniform_open(rng));
+  return sim_mix(sim_mix(sim_mix(sim_mix(seed) ^ set) ^ redraw) ^ trial);
 }
 
 // The policy as the scenario states it: K = [-stiffness, -damping], k = stiffness * target.
@@ -120,7 +106,12 @@ double policy_offset(const SlidingMassParams& p) { return p.stiffness * p.target
 
 // ---- Trials and sets --------------------------------------------------------------------
 
-SlidingMassTrial simulate_sliding_mass_trial(const SlidingMassParams& p, std::mt19937_64& rng) {
+namespace {
+
+// One trial with `action(t, measured x_t, rng)` as the controller: x_0 ~ p(x_0), then per row
+// the measurement noise and the action's draws, in that order.
+template <class Action>
+SlidingMassTrial run_trial(const SlidingMassParams& p, std::mt19937_64& rng, const Action& action) {
   const int rows = p.horizon + 1;
   SlidingMassTrial trial;
   trial.X.resize(rows, 2);
@@ -135,16 +126,13 @@ SlidingMassTrial simulate_sliding_mass_trial(const SlidingMassParams& p, std::mt
                     ? SlidingMassPhase::kFree
                     : (state.velocity == 0.0 ? SlidingMassPhase::kResting
                                              : SlidingMassPhase::kSlipping);
-  const Eigen::RowVector2d K = policy_gain(p);
-  const double k = policy_offset(p);
-
   for (int t = 0; t < rows; ++t) {
     trial.X_true.row(t) << state.position, state.velocity;
     trial.phase[t] = state.phase;
     for (int i = 0; i < 2; ++i)
       trial.X(t, i) = trial.X_true(t, i) + p.measurement_noise_std * standard_normal(rng);
     // The controller sees the measured state.
-    const double u = K.dot(trial.X.row(t)) + k + p.action_noise_std * standard_normal(rng);
+    const double u = action(t, Eigen::Vector2d(trial.X.row(t).transpose()), rng);
     trial.U(t, 0) = u;
     if (t + 1 == rows) break;
     const SlidingMassState next = sliding_mass_step(p, state, u);
@@ -157,6 +145,28 @@ SlidingMassTrial simulate_sliding_mass_trial(const SlidingMassParams& p, std::mt
     state = next;
   }
   return trial;
+}
+
+}  // namespace
+
+SlidingMassTrial simulate_sliding_mass_trial(const SlidingMassParams& p, std::mt19937_64& rng) {
+  const Eigen::RowVector2d K = policy_gain(p);
+  const double k = policy_offset(p);
+  return run_trial(p, rng, [&](int, const Eigen::Vector2d& x, std::mt19937_64& r) {
+    return K.dot(x) + k + p.action_noise_std * standard_normal(r);
+  });
+}
+
+SlidingMassSet simulate_sliding_mass_policy(const SlidingMassParams& p, const LinearPolicy& policy,
+                                            int trials, std::uint64_t seed, int* clipped) {
+  SlidingMassSet set;
+  for (int i = 0; i < trials; ++i) {
+    std::mt19937_64 rng(stream_seed(seed, kPolicyStream, 0, static_cast<std::uint64_t>(i)));
+    set.trials.push_back(run_trial(p, rng, [&](int t, const Eigen::Vector2d& x, std::mt19937_64& r) {
+      return policy.act(t, x, r, clipped)[0];
+    }));
+  }
+  return set;
 }
 
 int SlidingMassSet::slips() const {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "linear_policy.hpp"
 #include "scenario.hpp"
 #include "sliding_mass_params.hpp"
 #include "trial_csv.hpp"
@@ -73,6 +74,12 @@ struct SlidingMassData {
   SlidingMassSet test;       // params.test_trials trials, written as D15_test.csv and D40_test.csv
   Scenario scenario;         // p(x_0) of the recorded x_0, the policy, horizon and dt
 };
+
+// Trials of a given policy (hgp-sim sliding-mass --policy): trial i from its own stream of
+// (seed, i), x_0 ~ p(x_0) and measurement noise as in the datasets, the policy acting on the
+// measured state; *clipped counts the actions its bounds clipped.
+SlidingMassSet simulate_sliding_mass_policy(const SlidingMassParams& params, const LinearPolicy& policy,
+                                            int trials, std::uint64_t seed, int* clipped);
 
 SlidingMassData generate_sliding_mass_data(const SlidingMassParams& params, std::uint64_t seed);
 

@@ -5,10 +5,10 @@ set(TEST_DAEMON_SOURCES
   test_admission.cpp test_request_queue.cpp
   test_request_validator.cpp test_request_values.cpp test_response_encoder.cpp
   test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp test_daemon_options.cpp
-  test_group_membership.cpp test_status_reader.cpp test_batch_worker.cpp test_batch_lcm.cpp)
+  test_group_membership.cpp test_status_reader.cpp test_batch_worker.cpp test_batch_lcm.cpp test_planner.cpp)
 add_executable(test_daemon ${TEST_DAEMON_SOURCES})
 target_include_directories(test_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
-target_link_libraries(test_daemon PRIVATE hgp_catch_main hgp_test_allocation_counter hgpd_server hgp_client hgp_model_writer)
+target_link_libraries(test_daemon PRIVATE hgp_catch_main hgp_test_allocation_counter hgpd_server hgp_client hgp_planner hgp_model_writer)
 catch_discover_tests(test_daemon TEST_PREFIX "daemon: ")
 
 # Writes a synthetic model and a scenario for the script tests.
@@ -46,6 +46,10 @@ target_link_libraries(hgpd_group_tool PRIVATE hgp_client hgpd_server)  # encode_
 add_test(NAME daemon_group_netns
          COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_group.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_group_tool>")
 set_tests_properties(daemon_group_netns PROPERTIES TIMEOUT 120)
+# hgp-plan against hgpd, its report and policy file, and hgp-sim --policy's refusals.
+add_test(NAME daemon_plan_netns
+         COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_plan.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture>")
+set_tests_properties(daemon_plan_netns PROPERTIES TIMEOUT 180)
 # Under ASan + UBSan (build-asan) the LCM end-to-end tests run ~10x slower (1 MB replies
 # encoded and checked under instrumentation: ~100 s on a busy 2-core machine): same tests,
 # a longer limit.

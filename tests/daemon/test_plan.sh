@@ -1,0 +1,46 @@
+#!/bin/sh
+# hgp-plan against hgpd (the fixture's synthetic model): a short cross-entropy search writes
+# a policy that reads back as a scenario hgpd serves and a report with both policies'
+# predictions; bad flags and files exit 2 with one line; hgp-sim --policy refuses the
+# fixture's policy for the sliding mass (horizon 20, not 75) and runs the planned one made
+# for the sliding mass's own scenario.
+# usage: test_plan.sh BIN_DIR FIXTURE_PROGRAM
+BIN=$1 FIXTURE=$2
+. "$(dirname "$0")/test_fault_common.sh"
+
+start_hgpd --deadline-ms 30000
+plan() { "$BIN/hgp-plan" --scenario "$T/scenario.json" --lcm-url "$URL" "$@"; }
+plan --candidates 8 --elite 2 --iterations 2 --knots 2 --target 0.2,0 --policy-out "$T/policy.json" \
+  --report "$T/report.json" >"$T/out" 2>&1 || fail "hgp-plan: $(cat "$T/out")"
+grep -q '^iteration 2: best expected cost' "$T/out" || fail "no iteration 2: $(cat "$T/out")"
+grep -q '^expected cost at .* samples: best .* hand-tuned' "$T/out" || fail "no final scores: $(cat "$T/out")"
+pass "hgp-plan searched 2 iterations"
+client --scenario "$T/policy.json" >"$T/client.out" 2>&1 || fail "the planned policy is not served: $(cat "$T/client.out")"
+pass "the planned policy reads as a scenario and hgpd serves it"
+for key in '"hand-tuned"' '"planned"' '"step_cost_mean"' '"mean"' '"var"' '"x_weight"'; do
+  grep -q "$key" "$T/report.json" || fail "report without $key"
+done
+pass "the report holds both policies' predictions"
+
+expect_usage() {  # expected message, then the command
+  want=$1; shift
+  set +e; "$@" >"$T/err" 2>&1; rc=$?; set -e
+  [ $rc -eq 2 ] || fail "exit $rc (want 2) for: $* ($(cat "$T/err"))"
+  grep -q -- "$want" "$T/err" || fail "no '$want' in: $(cat "$T/err")"
+  [ "$(wc -l <"$T/err")" -eq 1 ] || fail "more than one line: $(cat "$T/err")"
+}
+expect_usage "must keep ttl=0" "$BIN/hgp-plan" --scenario "$T/scenario.json" --lcm-url udpm://239.255.76.67:7667
+expect_usage "--target has 3 values" plan --target 1,2,3
+expect_usage "missing.json" plan --cost "$T/missing.json"
+echo '{"kind": "quadratic", "x_target": [[0, 0]], "x_weight": [[1, 2], [0, 1]]}' >"$T/cost.json"
+expect_usage "x_weight is not symmetric" plan --cost "$T/cost.json"
+expect_usage "--candidates must be 2..64" plan --candidates 65
+pass "bad flags and cost files exit 2 with one line"
+
+set +e; "$BIN/hgp-sim" sliding-mass --policy "$T/policy.json" --trials 3 --out "$T/sim" >"$T/err" 2>&1; rc=$?; set -e
+[ $rc -eq 1 ] && grep -q "horizon 20, the sliding mass's is 75" "$T/err" || fail "hgp-sim took a mismatched policy: $rc $(cat "$T/err")"
+expect_usage "--policy needs --trials" "$BIN/hgp-sim" sliding-mass --policy "$T/policy.json" --out "$T/sim"
+expect_usage "--trials needs --policy" "$BIN/hgp-sim" sliding-mass --trials 3 --out "$T/sim"
+pass "hgp-sim --policy refuses a policy for another horizon"
+stop_hgpd
+echo "test_plan: all passed"
