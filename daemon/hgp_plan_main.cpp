@@ -10,6 +10,7 @@
 // of every batch, so its cost is comparable with the others'), and refits the Gaussian to
 // the --elite best. Then the hand-tuned and the best policy are scored again, at
 // --eval-mc-samples, per step and with their predicted moments, for --report.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -34,6 +35,7 @@ struct PlanOptions {
   int knots = 1;
   uint64_t seed = 1;
   double action_weight = 0.01, scale_sd = 0.5, offset_sd = 1.0;
+  double scale_min = 0.0, scale_max = INFINITY;  // the trust region of s
 };
 
 void usage() {
@@ -50,6 +52,8 @@ void usage() {
       "  --action-weight R    R = R I with --target (default 0.01)\n"
       "  --candidates N (64)  --elite E (8)  --iterations I (6)  --seed S (1)  --knots J (1)\n"
       "  --scale-sd X (0.5)   initial sd of s\n"
+      "  --scale-range LO,HI  keep s in [LO, HI] (samples clipped): where the model has data;\n"
+      "                       outside it the search finds the model's errors (default 0,inf)\n"
       "  --offset-sd X (1)    initial sd of d for action a: X times the largest |K_t[a][j]|, i.e. a\n"
       "                       set-point shift of about X in the state's units\n"
       "  --mc-samples S       per candidate during the search (0: hgpd's); a cheaper rung\n"
@@ -99,6 +103,15 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
         *error = "bad --target " + v;
         return false;
       }
+    } else if (a == "--scale-range") {
+      std::vector<double> range;
+      if (!parse_list(v, &range) || range.size() != 2 || !(range[0] >= 0) || !(range[0] < range[1]) ||
+          !(range[0] <= 1.0 && range[1] >= 1.0)) {
+        *error = "bad --scale-range " + v + " (LO,HI with 0 <= LO <= 1 <= HI, LO < HI)";
+        return false;
+      }
+      o->scale_min = range[0];
+      o->scale_max = range[1];
     } else if (a == "--action-weight" || a == "--scale-sd" || a == "--offset-sd") {
       const double x = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !std::isfinite(x) || x < 0 || (a != "--action-weight" && x == 0)) {
@@ -154,7 +167,9 @@ hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, con
                                            const std::vector<std::vector<double>>& thetas, int mc_samples,
                                            int deadline_ms, int64_t seed, int8_t reply_mode) {
   const hgp::Scenario& s = family.base();
-  const int n = s.n_x, m = s.n_u, steps = s.policy_steps, gain_steps = family.gain_steps();
+  // Entry t is used at step t < horizon: a scenario's horizon + 1 entries are sent as horizon.
+  const int n = s.n_x, m = s.n_u, steps = s.policy_steps == 1 ? 1 : s.horizon;
+  const int gain_steps = family.gain_steps() == 1 ? 1 : steps;
   hgp::rollout_batch_request_t b;
   b.version = 1;
   b.n_x = n;
@@ -259,7 +274,10 @@ int main(int argc, char** argv) {
   double best_cost = INFINITY;
   for (int it = 0; it < o.iterations; ++it) {
     std::vector<std::vector<double>> population{family.identity()};  // 0: hand-tuned
-    while (int(population.size()) < o.candidates) population.push_back(search.sample());
+    while (int(population.size()) < o.candidates) {
+      population.push_back(search.sample());
+      population.back()[0] = std::clamp(population.back()[0], o.scale_min, o.scale_max);
+    }
     hgp::rollout_batch_request_t b = batch_request(family, cost, population, o.mc_samples, o.deadline_ms,
                                                    int64_t(o.seed * 1000 + uint64_t(it)), kCost);
     hgpd::BatchResponse reply;

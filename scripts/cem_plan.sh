@@ -29,7 +29,7 @@ unshare --net sh -c "
   ip link set lo up && ip route add 224.0.0.0/4 dev lo
   '$B/hgpd' --model '$MODEL' --lcm-url '$URL' --workers 2 --deadline-ms 30000 2>'$OUT/hgpd.log' &
   pid=\$!
-  for i in \$(seq 1 200); do grep -q 'serving on' '$OUT/hgpd.log' && break; sleep 0.05; done
+  for i in \$(seq 1 200); do grep -q 'serving on' '$OUT/hgpd.log' 2>/dev/null && break; sleep 0.05; done
   # The first request after hgpd joins the group is lost now and then (daemon/README.md): a
   # plain request first, retried, as a client would.
   j=0; until '$B/hgp-client' --lcm-url '$URL' --scenario '$SCENARIO' --timeout-ms 10000 >/dev/null 2>&1; do

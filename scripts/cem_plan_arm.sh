@@ -10,7 +10,7 @@
 # Without MODEL and DATA_DIR it simulates the arm (seed 1) and fits D40 as scripts/bench.sh
 # does (--kmax 4 --inducing 32). Runs hgpd and hgp-plan in a private network namespace
 # (loopback multicast, ttl=0).
-# usage: scripts/cem_plan_arm.sh [MODEL DATA_DIR]   (BUILD_DIR, OUT, PYTHON, TRIALS, ITERATIONS)
+# usage: scripts/cem_plan_arm.sh [MODEL DATA_DIR]   (BUILD_DIR, OUT, PYTHON, TRIALS, ITERATIONS, SCALE_RANGE)
 set -eu
 cd "$(dirname "$0")/.."
 B=$(pwd)/${BUILD_DIR:-build}/bin
@@ -18,6 +18,9 @@ OUT=$(realpath -m "${OUT:-out/cem_plan_arm}")
 PYTHON=${PYTHON:-/usr/bin/python3}
 TRIALS=${TRIALS:-200}
 ITERATIONS=${ITERATIONS:-5}
+# The D40 data hold P-gain scales 0.95-1.10 and the test set 0.90: the search stays there
+# (SCALE_RANGE= searches without it: it then finds the model's errors, BENCHMARKS.md 9.1).
+SCALE_RANGE=${SCALE_RANGE---scale-range 0.9,1.1}
 mkdir -p "$OUT"
 MODEL=${1:-}
 DATA=${2:-}
@@ -36,13 +39,13 @@ unshare --net sh -c "
   ip link set lo up && ip route add 224.0.0.0/4 dev lo
   '$B/hgpd' --model '$MODEL' --lcm-url '$URL' --workers 2 --deadline-ms 60000 2>'$OUT/hgpd.log' &
   pid=\$!
-  for i in \$(seq 1 600); do grep -q 'serving on' '$OUT/hgpd.log' && break; sleep 0.05; done
+  for i in \$(seq 1 600); do grep -q 'serving on' '$OUT/hgpd.log' 2>/dev/null && break; sleep 0.05; done
   # The first request after hgpd joins the group is lost now and then (daemon/README.md): a
   # plain request first, retried, as a client would.
   j=0; until '$B/hgp-client' --lcm-url '$URL' --scenario '$DATA/scenario.json' --timeout-ms 10000 >/dev/null 2>&1; do
     j=\$((j + 1)); [ \$j -lt 5 ] || { echo 'hgpd does not answer' >&2; kill \$pid; exit 1; }; done
   '$B/hgp-plan' --scenario '$DATA/scenario.json' --cost '$DATA/tip_cost.json' --lcm-url '$URL' \
-    --candidates 32 --elite 6 --iterations $ITERATIONS --knots 3 --scale-sd 0.15 --offset-sd 0.02 \
+    --candidates 32 --elite 6 --iterations $ITERATIONS --knots 3 --scale-sd 0.15 --offset-sd 0.02 $SCALE_RANGE \
     --mc-samples 64 --deadline-ms 60000 --policy-out '$OUT/policy.json' --report '$OUT/report.json' \
     || { kill \$pid; exit 1; }
   kill \$pid; wait \$pid || true
