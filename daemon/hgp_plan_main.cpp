@@ -259,6 +259,21 @@ int main(int argc, char** argv) {
   hgpd::BatchClient client;
   if (!client.open(o.lcm_url, &error)) return fail(error, 1);
 
+  if (o.knots > 1 && scenario.policy_steps == 1) {
+    // An offset trajectory needs an entry per step: the time-invariant policy repeated.
+    const int steps = scenario.horizon + 1;
+    hgp::Scenario per_step = scenario;
+    per_step.policy_steps = steps;
+    per_step.K.clear();
+    per_step.k.clear();
+    per_step.S.clear();
+    for (int t = 0; t < steps; ++t) {
+      per_step.K.insert(per_step.K.end(), scenario.K.begin(), scenario.K.end());
+      per_step.k.insert(per_step.k.end(), scenario.k.begin(), scenario.k.end());
+      per_step.S.insert(per_step.S.end(), scenario.S.begin(), scenario.S.end());
+    }
+    scenario = std::move(per_step);
+  }
   const hgpd::PolicyFamily family(scenario, o.knots);
   std::vector<double> sd(size_t(family.dims()));
   sd[0] = o.scale_sd;

@@ -63,7 +63,7 @@ constexpr const char* kUsage =
     "  arm also writes tip_cost.json (the peg tip's error along the reference as a quadratic\n"
     "  cost over the state, for hgp-plan --cost) and reference.csv (the tip path and its IK).\n"
     "\n"
-    "usage: hgp-sim sliding-mass|arm --policy FILE --trials N --out DIR [--seed S] [--model PATH]\n"
+    "usage: hgp-sim sliding-mass|arm --policy FILE --trials N --out DIR [--seed S] [--model PATH (arm)]\n"
     "\n"
     "Runs N trials of the policy in FILE in the true simulator and writes DIR/policy_trials.csv\n"
     "(the datasets' columns). FILE is a scenario file (the schema of scenario.json; hgp-plan\n"
@@ -141,9 +141,16 @@ bool parse_flags(const std::vector<std::string>& args, const std::vector<std::st
   return true;
 }
 
-bool parse_int(const std::string& text, long min, long max, int* value);
+bool parse_int(const std::string& text, long min, long max, int* value) {
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || errno != 0 || *end != '\0' || v < min || v > max) return false;
+  *value = int(v);
+  return true;
+}
 
-// --policy FILE --trials N --out DIR: the file and the count, or a usage error.
+// --policy FILE --trials N --out DIR: the policy, the count and the CSV path; 0, or the exit code.
 struct PolicyRun {
   hgp::LinearPolicy policy;
   int trials = 0;
@@ -221,15 +228,6 @@ int run_sliding_mass(const std::vector<std::string>& args) {
               "scenario.json", params.horizon, params.dt);
   std::printf("  D40_train.csv starts with the D15_train.csv trials; the test files are identical\n");
   return 0;
-}
-
-bool parse_int(const std::string& text, long min, long max, int* value) {
-  errno = 0;
-  char* end = nullptr;
-  const long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || errno != 0 || *end != '\0' || v < min || v > max) return false;
-  *value = int(v);
-  return true;
 }
 
 bool parse_positive(const std::string& text, double* value) {

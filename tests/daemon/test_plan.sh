@@ -17,10 +17,19 @@ grep -q '^expected cost at .* samples: best .* hand-tuned' "$T/out" || fail "no 
 pass "hgp-plan searched 2 iterations"
 client --scenario "$T/policy.json" >"$T/client.out" 2>&1 || fail "the planned policy is not served: $(cat "$T/client.out")"
 pass "the planned policy reads as a scenario and hgpd serves it"
+# --knots 2 on the fixture's time-invariant policy: one offset per step, horizon + 1 = 21.
+rows=$(awk '/"k": \[/ { on = 1; next } on && /^ *\],?$/ { on = 0 } on && /^ *\[/ { n++ } END { print n }' "$T/policy.json")
+[ "$rows" = 21 ] || fail "policy.json has $rows offsets, not 21: $(cat "$T/policy.json")"
+pass "an offset trajectory on a time-invariant policy is written per step"
 for key in '"hand-tuned"' '"planned"' '"step_cost_mean"' '"mean"' '"var"' '"x_weight"'; do
   grep -q "$key" "$T/report.json" || fail "report without $key"
 done
 pass "the report holds both policies' predictions"
+plan --candidates 16 --elite 2 --iterations 2 --scale-sd 5 --scale-range 0.95,1.05 >"$T/out" 2>&1 || fail "$(cat "$T/out")"
+awk '/^iteration/ { s = $8; sub(/\(scale /, "", s); gsub(/[(),]/, "", s); s += 0; if (s < 0.95 || s > 1.05) bad = 1 }
+     /^best: scale/ { s = $3; sub(/,/, "", s); s += 0; if (s < 0.95 || s > 1.05) bad = 1; seen = 1 }
+     END { exit bad || !seen }' "$T/out" || fail "a scale outside --scale-range 0.95,1.05: $(cat "$T/out")"
+pass "--scale-range keeps every best scale in range (sd 5)"
 
 expect_usage() {  # expected message, then the command
   want=$1; shift
@@ -35,6 +44,7 @@ expect_usage "missing.json" plan --cost "$T/missing.json"
 echo '{"kind": "quadratic", "x_target": [[0, 0]], "x_weight": [[1, 2], [0, 1]]}' >"$T/cost.json"
 expect_usage "x_weight is not symmetric" plan --cost "$T/cost.json"
 expect_usage "--candidates must be 2..64" plan --candidates 65
+expect_usage "bad --scale-range 1.2,2" plan --scale-range 1.2,2
 pass "bad flags and cost files exit 2 with one line"
 
 set +e; "$BIN/hgp-sim" sliding-mass --policy "$T/policy.json" --trials 3 --out "$T/sim" >"$T/err" 2>&1; rc=$?; set -e
