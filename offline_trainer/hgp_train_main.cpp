@@ -34,7 +34,8 @@ constexpr const char* kUsage =
     "  inspect   MODEL                            modes, transitions, sizes, checksums\n"
     "  eval      --model MODEL --test TEST.csv --scenario S.json [--json OUT] [--plot OUT.png]\n"
     "                                             long-term prediction of every test trial: NLL, RMSE\n"
-    "  baseline  gp|mgp|uann ...                  the paper's baselines on the same files and metrics\n"
+    "  baseline  gp|mgp|uann|switching-gp|no-reset ...\n"
+    "                                             the paper's baselines and ablations, same files and metrics\n"
     "  compare   --test TEST.csv --json A.json --json B.json ... --plot OUT.png\n"
     "                                             every method's prediction against the test trials\n";
 
@@ -67,6 +68,10 @@ constexpr const char* kFitUsage =
     "  --min-reset-samples N transitions with fewer samples get fixed reset hyperparameters (default 5)\n"
     "  --guard-folds K      cross-validation folds of the guard grid search (default 5)\n"
     "  --guard-search-points N  subsample for the grid search (default 1500, 0 = all)\n"
+    "  --warm-start OLD     refit starting from the model OLD (e.g. the previous iteration's, on\n"
+    "                       fewer trials): its guard's labels initialise the DPGMM (one run), each\n"
+    "                       new GP matched to an old one by mode starts from its hyperparameters and\n"
+    "                       inducing inputs, the guard's grid is the 3 x 3 around its C and gamma\n"
     "  --seed S             seed of every random choice (default 1)\n"
     "  --threads N          worker threads (default: cores)\n"
     "  --quiet              no progress lines\n";
@@ -90,7 +95,7 @@ int run_fit(int argc, char** argv) {
     return 0;
   }
   hgp::FitOptions options;
-  std::string data_path, out_path, name;
+  std::string data_path, out_path, name, warm_path;
   int32_t threads = int32_t(hgp::available_cores());
   uint64_t seed = 1;
   bool quiet = false;
@@ -110,6 +115,7 @@ int run_fit(int argc, char** argv) {
       !flags.get_int("guard-search-points", 0, 1 << 30, &options.guard.max_search_points) ||
       !flags.get_uint64("seed", &seed) || !flags.get_int("threads", 1, 256, &threads) ||
       !flags.get_switch("quiet", &quiet) || !flags.get_switch("shared-kernel", &options.gp.shared_kernel) ||
+      !flags.get_string("warm-start", &warm_path) ||
       !flags.finish())
     return fail("fit", flags.error());
   if (data_path.empty()) return fail("fit", "--data TRAIN.csv is required");
@@ -129,6 +135,11 @@ int run_fit(int argc, char** argv) {
   hgp::TrialSet data;
   std::string error;
   if (!hgp::read_trial_csv(data_path, &data, &error)) return fail("fit", error);
+  hgp::WarmStart warm;
+  if (!warm_path.empty()) {
+    if (!hgp::load_warm_start(warm_path, data, &warm, &error)) return fail("fit", error);
+    options.warm_start = &warm;
+  }
   if (!quiet)
     std::printf("read: %zu trials, %d steps, n_x %d, n_u %d, n_f %d\n", data.trials.size(), data.total_steps(), data.n_x,
                 data.n_u, data.n_f);

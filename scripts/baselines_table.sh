@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
-# baselines_table.sh [N_SEEDS] - the mGP and uANN (PETS) rows of the paper's Tables I and II.
+# baselines_table.sh [N_SEEDS] - the mGP, uANN (PETS) and ablation rows of the paper's Tables I
+# and II.
 #
 # For every system in SYSTEMS and seeds 1..N (default 10): hgp-sim SYSTEM --seed S (unless the
-# seed's data directory already holds the files), then for D15 and D40:
-#   hgp-train baseline mgp                         -> seedS/SET_mgp.json
-#   hgp-train baseline uann --propagation ts-inf   -> seedS/SET_uann_ts-inf.json
-#   hgp-train baseline uann --propagation average  -> seedS/SET_uann_average.json
+# seed's data directory already holds the files), then for D15 and D40 the METHODS:
+#   mgp           hgp-train baseline mgp                         -> seedS/SET_mgp.json
+#   uann          hgp-train baseline uann --propagation ts-inf   -> seedS/SET_uann_ts-inf.json
+#                 hgp-train baseline uann --propagation average  -> seedS/SET_uann_average.json
+#   switching-gp  hgp-train baseline switching-gp                -> seedS/SET_switching-gp.json
+#   no-reset      hgp-train baseline no-reset on the hgp model   -> seedS/SET_no-reset.json
+#   ours          hgp-train eval on the same model               -> seedS/SET_ours.json
 # each with --seed S (training and prediction seed = data seed) and the programs' defaults
-# (docs/BASELINES.md). A run whose JSON exists is skipped, so an interrupted table resumes; a
+# (docs/BASELINES.md). The hgp model (no-reset, ours) is the data directory's SET.hgp when it
+# exists (sliding_mass_table.sh and arm_table.sh leave theirs there), else hgp-train fit
+# --seed S with the tables' options (the arm: --kmax 4 --inducing 32) into seedS/SET.hgp; the
+# switching GP clusters with the same DPGMM options (--mode-kmax, --inducing). A run whose JSON exists is skipped, so an interrupted table resumes; a
 # run that fails leaves SET_METHOD.failed (its last log line) and is retried next time. Times
 # are the programs' own (timings.train / train_cpu / predict in the JSON). Prints the Markdown
 # tables of docs/BASELINES.md (over seeds, per run, then the covariance floor's effect and the
@@ -23,6 +30,7 @@
 #              arm_table.sh's work directory: same files for the same seed)
 #   SM_DATA    the same for the sliding mass (default WORK_DIR/sliding-mass)
 #   SETS       which datasets (default: "D15 D40")
+#   METHODS    which rows (default: "mgp uann switching-gp no-reset ours")
 #   MGP_OPTS   extra options of hgp-train baseline mgp  (default: none)
 #   UANN_OPTS  extra options of hgp-train baseline uann (default: none)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
@@ -40,6 +48,7 @@ bin="${HGP_BIN:-$repo/build/bin}"
 work="${WORK_DIR:-$repo/build/baselines_table}"
 systems="${SYSTEMS:-sliding-mass arm}"
 sets="${SETS:-D15 D40}"
+methods="${METHODS:-mgp uann switching-gp no-reset ours}"
 python="${PYTHON3:-/usr/bin/python3}"
 for tool in hgp-sim hgp-train; do
   [[ -x "$bin/$tool" ]] || { echo "baselines_table.sh: $bin/$tool not found (build first or set HGP_BIN)" >&2; exit 2; }
@@ -75,24 +84,45 @@ for system in $systems; do
     for set in $sets; do
       echo "$system seed $seed $set" >&2
       common=(--data "$data/${set}_train.csv" --test "$data/${set}_test.csv" --scenario "$data/scenario.json" --seed "$seed")
+      if [[ $system == arm ]]; then fit_opts=(--kmax 4 --inducing 32); mode_opts=(--mode-kmax 4 --inducing 32)
+      else fit_opts=(); mode_opts=(); fi
+      has() { [[ " $methods " == *" $1 "* ]]; }
       # shellcheck disable=SC2086
-      run "$dir/${set}_mgp" baseline mgp "${common[@]}" ${MGP_OPTS:-}
-      for prop in ts-inf average; do
-        # shellcheck disable=SC2086
-        run "$dir/${set}_uann_$prop" baseline uann "${common[@]}" --propagation "$prop" ${UANN_OPTS:-}
-      done
+      has mgp && run "$dir/${set}_mgp" baseline mgp "${common[@]}" ${MGP_OPTS:-}
+      if has uann; then
+        for prop in ts-inf average; do
+          # shellcheck disable=SC2086
+          run "$dir/${set}_uann_$prop" baseline uann "${common[@]}" --propagation "$prop" ${UANN_OPTS:-}
+        done
+      fi
+      has switching-gp && run "$dir/${set}_switching-gp" baseline switching-gp "${common[@]}" "${mode_opts[@]}"
+      if has no-reset || has ours; then
+        model="$data/$set.hgp"
+        if [[ ! -f $model ]]; then
+          model="$dir/$set.hgp"
+          [[ -f $model ]] || "$bin/hgp-train" fit --data "$data/${set}_train.csv" --out "$model" --seed "$seed" --quiet \
+            "${fit_opts[@]}" >"$dir/${set}_fit.log" 2>&1 || { echo "  fit FAILED (log: $dir/${set}_fit.log)" >&2; continue; }
+        fi
+        evaluated=(--model "$model" --test "$data/${set}_test.csv" --scenario "$data/scenario.json" --seed "$seed")
+        has no-reset && run "$dir/${set}_no-reset" baseline no-reset "${evaluated[@]}"
+        has ours && run "$dir/${set}_ours" eval "${evaluated[@]}"
+      fi
     done
   done
 done
 
-"$python" - "$work" "$seeds" "$systems" "$sets" <<'PY' | tee "$work/table.md"
+"$python" - "$work" "$seeds" "$systems" "$sets" "$methods" <<'PY' | tee "$work/table.md"
 import json, os, statistics as st, sys
 work, seeds, systems, sets = sys.argv[1], int(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
-methods = {"mgp": "mGP", "uann_average": "uANN (average)", "uann_ts-inf": "uANN (TS-∞)"}
+methods = {"mgp": "mGP", "uann_average": "uANN (average)", "uann_ts-inf": "uANN (TS-∞)",
+           "switching-gp": "switching GP", "no-reset": "hgp without reset maps", "ours": "hgp"}
+chosen = sys.argv[5].split()
+methods = {k: v for k, v in methods.items() if k.split("_")[0] in chosen}
 names = {"sliding-mass": "sliding mass", "arm": "arm"}
 def spread(v):
     return "%.3g" % v[0] if len(v) == 1 else "%.3g ± %.2g" % (st.mean(v), st.stdev(v))
 def med(v, fmt):
+    v = [x for x in v if x is not None]
     return fmt % st.median(v) if v else "-"
 agg, per, cal_rows, dump = [], [], [], {}
 for system in (s for s in names if s in systems):
@@ -115,7 +145,7 @@ for system in (s for s in names if s in systems):
                                      coverage=cal["coverage"] if cal else None,
                                      crps_mean=cal["crps_mean"] if cal else None,
                                      nll_diag_mean=r["nll_diag_mean"], rmse=r["rmse"],
-                                     train_seconds=t["train"], train_cpu_seconds=t.get("train_cpu"),
+                                     train_seconds=t.get("train"), train_cpu_seconds=t.get("train_cpu"),
                                      predict_seconds=t["predict"], predict_cpu_seconds=t.get("predict_cpu")))
                 elif os.path.exists(base + ".failed"):
                     failed.append("%d (%s)" % (seed, open(base + ".failed").read().strip()))
@@ -144,7 +174,7 @@ for system in (s for s in names if s in systems):
                 c = x["train_cpu_seconds"]
                 per.append("| %s | %s | %s | %d | %.3f ± %.3f | %.3f | %.4f | %.1f / %s | %.2f |" % (
                     names[system], data, label, x["seed"], x["nll_mean"], x["nll_std"], x["nll_diag_mean"],
-                    x["rmse"], x["train_seconds"], "-" if c is None else "%.1f" % c, x["predict_seconds"]))
+                    x["rmse"], x["train_seconds"] or 0.0, "-" if c is None else "%.1f" % c, x["predict_seconds"]))
 print("| system | data | method | seeds | NLL mean ± spread over seeds | NLL median over seeds | within-run NLL std (mean) | RMSE ± spread | train s wall (median) | train s CPU (median) | predict s wall (median) | failed seeds |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 print("\n".join(agg))

@@ -33,7 +33,8 @@
 //     w n_j / N is added to stats.mass_not_in_table.
 //  3. Propagation of each split by the UT (2 n_xu + 1 sigma points):
 //       j == i: x' = x + f_i(x, u) (mode GP mean);
-//       j != i: x' = r_ij(x, u) (reset-map GP mean, the absolute next state);
+//       j != i: x' = r_ij(x, u) (reset-map GP mean, the absolute next state), or with
+//               request.ignore_reset_maps x' = x + f_j(x, u) (the ablation);
 //     covariance = UT covariance of the means + diag(E_sigma[var(x, u)]), where var is
 //     the GP's predictive variance INCLUDING the learned noise (docs/DESIGN.md §4 lesson 1) and
 //     E_sigma its expectation over the sigma points with the mean weights: the law of
@@ -170,7 +171,8 @@ hgp_status Rollout::validate() {
   if (cost_out && !cost) return HGP_ERR_NULL_ARGUMENT;
   if (cost_out && (!cost_out->step_mean || !cost_out->step_sd)) return HGP_ERR_NULL_ARGUMENT;
   if (r.horizon < 1 || r.mc_samples < 0 || r.max_segments < 0 || r.deadline_ns < 0 ||
-      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0)
+      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0 ||
+      (r.ignore_reset_maps != 0 && r.ignore_reset_maps != 1))
     return HGP_ERR_BAD_REQUEST;
   centre_variance = r.variance_at_centre != 0;
   if (r.horizon > ws.limits.max_horizon) return HGP_ERR_OVER_LIMIT;
@@ -408,9 +410,11 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   ++propagations;
   if (!factor_covariance(d, a.split_cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
   ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
-  const bool stays = to_mode == from_mode;
-  const GpView& gp = stays ? model.mode_gp[from_mode]
-                           : model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]];
+  // The mode's own dynamics add to x; a reset map gives the next state itself. Without
+  // reset maps (the ablation) a mode change takes the destination's dynamics.
+  const bool reset = to_mode != from_mode && request.ignore_reset_maps == 0;
+  const GpView& gp = reset ? model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]]
+                           : model.mode_gp[to_mode];
   // The variance's UT expectation, or its value at the centre (sigma point 0).
   const double* weights = centre_variance ? a.centre_point_weight : a.ut_point_weight;
   if (!gp_predict_expected(gp, a.sigma_points, n_points, d, weights, true, a.gp_mean, a.expected_var,
@@ -421,7 +425,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
     const double* x = a.sigma_points + size_t(p) * d;
     const double* f = a.gp_mean + size_t(p) * n;
     double* y = a.sigma_outputs + size_t(p) * n;
-    for (int i = 0; i < n; ++i) y[i] = stays ? x[i] + f[i] : f[i];
+    for (int i = 0; i < n; ++i) y[i] = reset ? f[i] : x[i] + f[i];
   }
   const size_t slot = size_t(to_mode) * ws.dims.segments + a.child_count[to_mode]++;
   double* mean = a.child_mean + slot * n;

@@ -367,6 +367,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   request.prune_weight = options.prune_weight;
   request.max_segments = limits.max_segments;
   request.variance_at_centre = options.variance_at_centre ? 1 : 0;
+  request.ignore_reset_maps = options.ignore_reset_maps ? 1 : 0;
 
   PredictionReport r;
   r.method = "hgp";
@@ -436,6 +437,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"pace_min_mc_samples", options.pace_min_mc_samples},
                {"prune_weight", options.prune_weight == 0 ? HGP_DEFAULT_PRUNE_WEIGHT : options.prune_weight},
                {"rollouts", rollout_stats}};
+  if (options.ignore_reset_maps) r.details["reset_maps"] = "ignored: a mode change takes the destination's dynamics";
   r.timings = {{"load", load_seconds},
                {"predict", predict_total},
                {"score", score_total},

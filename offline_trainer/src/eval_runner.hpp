@@ -112,6 +112,7 @@ struct EvalOptions {
   double deadline_ms = 0;      // per rollout from its start; 0 = none (a short rollout is an error)
   int pace_min_mc_samples = 0; // > 0 with a deadline: pace as hgpd does (hgp_rollout_request)
   double prune_weight = 0;     // hgp_rollout_request.prune_weight: 0 the runtime's default, < 0 none
+  bool ignore_reset_maps = false;  // hgp_rollout_request.ignore_reset_maps (baseline no-reset)
 };
 
 // Loads the model, the test trials and the scenario, runs the rollouts and scores them. *test

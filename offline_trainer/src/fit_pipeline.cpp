@@ -107,6 +107,19 @@ GpBuildInput fixed_mode_build_input(const TrialSet& data, const TransitionTable&
   return input;
 }
 
+// The old GP a job of the new fit starts from (warm_start.hpp, step 2), or nullptr: job k is
+// mode k (k < n_modes) or transition k - n_modes of the new table.
+const GpWarmStart* matched_gp(const WarmStart& warm, const std::vector<int>& match, const TransitionTable& table,
+                              int n_modes, size_t k) {
+  if (k < size_t(n_modes)) return match[k] >= 0 ? &warm.mode_gp[size_t(match[k])] : nullptr;
+  const TransitionEntry& entry = table.transitions[k - size_t(n_modes)];
+  const int from = match[size_t(entry.from)], to = match[size_t(entry.to)];
+  if (from < 0 || to < 0 || from == to) return nullptr;
+  for (size_t t = 0; t < warm.transition.size(); ++t)
+    if (warm.transition[t] == std::make_pair(from, to)) return &warm.reset_gp[t];
+  return nullptr;
+}
+
 std::string now_utc() {
   const std::time_t t = std::time(nullptr);
   char text[32];
@@ -145,7 +158,15 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
   say("cluster: DPGMM on " + std::to_string(cluster_rows.rows()) + " x " + std::to_string(cluster_rows.cols()) +
       (data.n_f > 0 ? " features" : " states") + ", kmax " + std::to_string(options.dpgmm.kmax) + ", alpha " +
       std::to_string(options.dpgmm.alpha) + ", " + std::to_string(options.dpgmm.n_init) + " initialisations");
-  if (!fit_dpgmm(cluster_rows, options.dpgmm, &report->dpgmm, error)) {
+  DpgmmOptions dpgmm = options.dpgmm;
+  const WarmStart* warm = options.warm_start;
+  if (warm) {  // the old guard's labels as the one initialisation
+    dpgmm.initial_labels = warm->row_labels;
+    for (int& label : dpgmm.initial_labels) label = std::min(label, dpgmm.kmax - 1);
+    dpgmm.n_init = 1;
+    say("cluster: warm start from " + warm->path + " (" + std::to_string(warm->n_modes) + " modes)");
+  }
+  if (!fit_dpgmm(cluster_rows, dpgmm, &report->dpgmm, error)) {
     *error = "clustering: " + *error;
     return false;
   }
@@ -157,6 +178,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     return false;
   }
   const int n_modes = *std::max_element(labels.begin(), labels.end()) + 1;
+  if (warm) report->warm_mode_match = match_modes(warm->row_labels, labels, warm->n_modes, n_modes);
   report->timings.cluster = seconds_since(stage);
   say("cluster: " + std::to_string(report->dpgmm.n_clusters) + " clusters, " + std::to_string(n_modes) +
       " modes after clean-up (" + std::to_string(report->timings.cluster) + " s)");
@@ -202,10 +224,13 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
   }
   std::vector<GpDataset> learned_sets;
   std::vector<size_t> learned_job;
+  std::vector<const GpWarmStart*> learned_warm;
   for (size_t k = 0; k < jobs.size(); ++k)
     if (jobs[k].learned) {
       learned_sets.push_back(jobs[k].set);
       learned_job.push_back(k);
+      learned_warm.push_back(warm ? matched_gp(*warm, report->warm_mode_match, table, n_modes, k) : nullptr);
+      report->warm_gps += learned_warm.back() != nullptr;
     }
   say("gp: training " + std::to_string(learned_sets.size()) + " GPs (" + std::to_string(n_modes) + " modes, " +
       std::to_string(table.transitions.size()) + " reset maps) x " + std::to_string(n_x) + " outputs on " +
@@ -218,7 +243,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
                   p.output, p.value);
     say(line);
   };
-  std::vector<TrainedGp> trained = train_gps(learned_sets, options.gp, on_gp_progress);
+  std::vector<TrainedGp> trained = train_gps(learned_sets, options.gp, on_gp_progress, learned_warm);
   report->mode_gps.assign(size_t(n_modes), TrainedGp{});
   report->reset_gps.assign(table.transitions.size(), TrainedGp{});
   std::vector<GpSpec> specs(jobs.size());
@@ -274,8 +299,11 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
   std::vector<double> guard_inputs;
   gather_pairs(data, table.pairs, &guard_inputs, nullptr);
   const GuardData guard_data{n_in, table.n_pairs, guard_inputs.data(), table.next_mode.data()};
-  say("guard: grid search over C and gamma on " + std::to_string(table.n_pairs) + " pairs");
-  if (!train_guard(guard_data, options.guard, &model->guard, &report->guard, error, &report->libsvm_guard)) {
+  GuardTrainOptions guard_options = options.guard;
+  if (warm) centre_guard_grid(*warm, &guard_options);
+  say("guard: grid search over C and gamma on " + std::to_string(table.n_pairs) + " pairs" +
+      (guard_options.log2_c.size() == 3 && warm ? " (around the warm start's)" : ""));
+  if (!train_guard(guard_data, guard_options, &model->guard, &report->guard, error, &report->libsvm_guard)) {
     if (error->rfind("guard", 0) != 0) *error = "guard: " + *error;
     return false;
   }
@@ -314,6 +342,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
              << "; min_learned_samples " << options.transitions.min_learned_samples << " min_learned_mode_pairs "
              << options.min_learned_mode_pairs << "; guard C " << report->guard.c << " gamma " << report->guard.gamma
              << " cv_accuracy " << report->guard.cv_accuracy;
+  if (warm) provenance << "; warm start " << warm->path << " (" << report->warm_gps << " GPs from it)";
   model->provenance = provenance.str();
   report->timings.export_model = seconds_since(stage);
   report->timings.total = seconds_since(start);
@@ -339,6 +368,12 @@ std::string format_fit_report(const FitReport& r) {
     std::snprintf(line, sizeof(line), "  transition %d -> %d: %d pairs, reset map %s\n", t.from, t.to, t.count,
                   reset_fit_name(t.fit));
     out << line;
+  }
+  if (!r.warm_mode_match.empty()) {
+    out << "  warm start: new mode <- old mode";
+    for (size_t j = 0; j < r.warm_mode_match.size(); ++j)
+      out << (j ? ", " : " ") << j << " <- " << (r.warm_mode_match[j] < 0 ? std::string("none") : std::to_string(r.warm_mode_match[j]));
+    out << "; " << r.warm_gps << " GPs started from the old model\n";
   }
   out << format_guard_report(r.guard);
   std::snprintf(line, sizeof(line),

@@ -15,6 +15,7 @@
 #include "label_postprocess.hpp"
 #include "transition_table.hpp"
 #include "trial_csv.hpp"
+#include "warm_start.hpp"
 
 namespace hgp {
 
@@ -30,6 +31,7 @@ struct FitOptions {
   int32_t min_learned_mode_pairs = 5;
   std::string name = "hgp-model";
   std::string data_path;                // recorded in the provenance
+  const WarmStart* warm_start = nullptr;  // a refit from a previous model (warm_start.hpp)
 };
 
 // Wall time of each stage, seconds.
@@ -48,6 +50,10 @@ struct FitReport {
   GuardReport guard;
   LibsvmGuard libsvm_guard;             // libsvm's own model of the guard, for parity checks
   FitTimings timings;
+  // With a warm start: the old mode each new mode was matched to (-1: trained cold), and how
+  // many GPs started from an old one.
+  std::vector<int> warm_mode_match;
+  int32_t warm_gps = 0;
 };
 
 // One progress line (stage, item, detail) for the CLI; called from one thread at a time.

@@ -122,10 +122,17 @@ struct PreparedGp {
   Eigen::MatrixXd x;   // (n x D) standardised inputs
   Eigen::MatrixXd y;   // (n x n_out) centred, scaled targets
   Eigen::MatrixXd z0;  // (D x m) k-means inducing inputs (sparse only)
+  // Warm start (standardised units): per output its inducing inputs (D x m; empty: z0) and
+  // log-hyperparameters (D + 2; empty: the cold starts).
+  std::vector<Eigen::MatrixXd> warm_z0;
+  std::vector<Eigen::VectorXd> warm_hyper;
+  const Eigen::MatrixXd& inducing_start(int out) const {
+    return warm_z0.empty() ? z0 : warm_z0[size_t(out)];
+  }
 };
 
 PreparedGp prepare(const GpDataset& set, const GpTrainOptions& options, uint64_t seed,
-                   TrainedGp* result) {
+                   const GpWarmStart* warm, TrainedGp* result) {
   PreparedGp prep;
   result->n_in = set.n_in;
   result->n_out = set.n_out;
@@ -156,7 +163,36 @@ PreparedGp prepare(const GpDataset& set, const GpTrainOptions& options, uint64_t
   prep.x = ((inputs.colwise() - in_mean).array().colwise() / in_std.array()).matrix().transpose();
   prep.y = ((targets.rowwise() - out_mean).array().rowwise() / out_scale.array()).matrix();
   prep.sparse = options.max_inducing > 0 && set.n > options.max_inducing;
-  if (prep.sparse) prep.z0 = kmeans_inducing(prep.x, options.max_inducing, seed);
+  const bool warm_inducing = warm && prep.sparse && warm->n_inducing == options.max_inducing &&
+                             warm->inducing.size() == size_t(set.n_in) * options.max_inducing * set.n_out;
+  if (warm && int(warm->hyper.size()) == set.n_out) {
+    for (int d = 0; d < set.n_out; ++d) {
+      const GpHyper& h = warm->hyper[size_t(d)];
+      if (int(h.lengthscale.size()) != set.n_in) {
+        prep.warm_hyper.clear();
+        break;
+      }
+      Eigen::VectorXd p(num_hyperparameters(set.n_in));
+      for (int i = 0; i < set.n_in; ++i) p(i) = std::log(h.lengthscale[size_t(i)] / in_std(i));
+      const double scale2 = out_scale(d) * out_scale(d);
+      p(log_signal_index(set.n_in)) = std::log(h.signal_var / scale2);
+      p(log_noise_index(set.n_in)) = std::log(h.noise_var / scale2);
+      if (!p.allFinite()) {
+        prep.warm_hyper.clear();
+        break;
+      }
+      prep.warm_hyper.push_back(p);
+    }
+  }
+  if (warm_inducing) {
+    const int m = options.max_inducing;
+    for (int d = 0; d < set.n_out; ++d) {
+      const Eigen::Map<const Eigen::MatrixXd> z(warm->inducing.data() + size_t(d) * set.n_in * m, set.n_in, m);
+      prep.warm_z0.push_back((z.colwise() - in_mean).array().colwise() / in_std.array());
+    }
+  } else if (prep.sparse) {
+    prep.z0 = kmeans_inducing(prep.x, options.max_inducing, seed);
+  }
 
   result->sparse = prep.sparse;
   result->shared_kernel = options.shared_kernel;
@@ -200,14 +236,15 @@ std::unique_ptr<SharedKernelObjective> make_objective(const PreparedGp& prep, co
   if (prep.sparse && outs.size() > 1) {
     Eigen::MatrixXd targets(prep.y.rows(), Eigen::Index(outs.size()));
     for (size_t k = 0; k < outs.size(); ++k) targets.col(Eigen::Index(k)) = prep.y.col(outs[k]);
-    return std::make_unique<SharedVfeBound>(prep.x, std::move(targets), prep.z0, train_inducing, options.kuu_jitter);
+    return std::make_unique<SharedVfeBound>(prep.x, std::move(targets), prep.inducing_start(outs.front()),
+                                            train_inducing, options.kuu_jitter);
   }
   std::vector<std::unique_ptr<GpObjective>> per_output;
   for (int out : outs) {
     Eigen::VectorXd targets = prep.y.col(out);
     if (prep.sparse)
-      per_output.push_back(std::make_unique<VfeBound>(prep.x, std::move(targets), prep.z0, train_inducing,
-                                                      options.kuu_jitter));
+      per_output.push_back(std::make_unique<VfeBound>(prep.x, std::move(targets), prep.inducing_start(out),
+                                                      train_inducing, options.kuu_jitter));
     else
       per_output.push_back(std::make_unique<ExactGpNlml>(prep.x, std::move(targets)));
   }
@@ -225,8 +262,17 @@ std::vector<TrainedGpOutput> train_item(const PreparedGp& prep, const TrainedGp&
   for (int out : outs)
     boxes.push_back(make_log_box(options.box, d_in, n, noise_floor_rel(options, gp.output_scale[out])));
   std::vector<Eigen::VectorXd> starts;
-  for (const Eigen::VectorXd& start : hyper_starts(d_in, options.random_starts, seed))
-    starts.push_back(broadcast_hyper_start(start, d_in, n_outs));
+  if (!prep.warm_hyper.empty()) {
+    // One start, the previous fit (a shared kernel: the first output's lengthscales).
+    Eigen::VectorXd warm = broadcast_hyper_start(prep.warm_hyper[size_t(outs.front())], d_in, n_outs);
+    for (int k = 0; k < n_outs; ++k)
+      warm.segment(d_in + kNumKernelScalars * k, kNumKernelScalars) =
+          prep.warm_hyper[size_t(outs[size_t(k)])].segment(d_in, kNumKernelScalars);
+    starts.push_back(warm);
+  } else {
+    for (const Eigen::VectorXd& start : hyper_starts(d_in, options.random_starts, seed))
+      starts.push_back(broadcast_hyper_start(start, d_in, n_outs));
+  }
 
   // What every output of the item shares: the starts, iterations, and the stages' outcome.
   TrainedGpOutput common;
@@ -266,9 +312,10 @@ std::vector<TrainedGpOutput> train_item(const PreparedGp& prep, const TrainedGp&
   Eigen::VectorXd final_params = best;
   std::vector<long> escalations(size_t(n_outs), 0);
   if (prep.sparse) {
-    final_params.resize(best.size() + prep.z0.size());
+    const Eigen::MatrixXd& z0 = prep.inducing_start(outs.front());
+    final_params.resize(best.size() + z0.size());
     final_params.head(best.size()) = best;
-    final_params.tail(prep.z0.size()) = Eigen::Map<const Eigen::VectorXd>(prep.z0.data(), prep.z0.size());
+    final_params.tail(z0.size()) = Eigen::Map<const Eigen::VectorXd>(z0.data(), z0.size());
     std::unique_ptr<SharedKernelObjective> joint = make_objective(prep, outs, true, options);
     if (common.ok) {
       progress.stage = "joint";
@@ -378,7 +425,7 @@ std::vector<Eigen::VectorXd> hyper_starts(int n_in, int random_starts, uint64_t 
 }
 
 std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTrainOptions& options,
-                                 const GpProgressFn& progress) {
+                                 const GpProgressFn& progress, const std::vector<const GpWarmStart*>& warm) {
   std::vector<TrainedGp> results(sets.size());
   std::vector<PreparedGp> prepared(sets.size());
   struct Item {
@@ -388,7 +435,8 @@ std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTra
   };
   std::vector<Item> items;
   for (size_t g = 0; g < sets.size(); ++g) {
-    prepared[g] = prepare(sets[g], options, splitmix64_first(options.seed ^ (g * 0x51ED27ull)), &results[g]);
+    prepared[g] = prepare(sets[g], options, splitmix64_first(options.seed ^ (g * 0x51ED27ull)),
+                          g < warm.size() ? warm[g] : nullptr, &results[g]);
     if (!prepared[g].valid) {
       for (TrainedGpOutput& o : results[g].outputs) o.message = prepared[g].error;
       continue;

@@ -151,11 +151,22 @@ struct TrainedGp {
   bool ok() const;
 };
 
+// A previous fit of the same GP, natural units (hgp-train fit --warm-start, warm_start.hpp).
+// Training then runs from it alone: its hyperparameters are the one start, and when this fit
+// is sparse with m = max_inducing as well, its inducing inputs replace the k-means ones.
+struct GpWarmStart {
+  std::vector<GpHyper> hyper;    // (n_out)
+  int n_inducing = 0;            // m of `inducing`; 0 = none (an exact previous fit)
+  std::vector<double> inducing;  // (n_in x m x n_out), column-major per output
+};
+
 // Trains every output of every set, options.threads at a time. Results do not depend on
 // the thread count. An output whose every start fails is returned with ok = false (and
-// the default start's hyperparameters) rather than throwing.
+// the default start's hyperparameters) rather than throwing. warm (empty, or one entry per
+// set, nullptr = cold): warm starts.
 std::vector<TrainedGp> train_gps(const std::vector<GpDataset>& sets, const GpTrainOptions& options,
-                                 const GpProgressFn& progress = {});
+                                 const GpProgressFn& progress = {},
+                                 const std::vector<const GpWarmStart*>& warm = {});
 TrainedGp train_gp(const GpDataset& set, const GpTrainOptions& options,
                    const GpProgressFn& progress = {});
 

@@ -1,6 +1,8 @@
-// train_baseline_command.cpp - hgp-train baseline gp|mgp|uann: the paper's baselines on the
-// same files and metrics as hgp-train eval (the work is in baseline_gp.hpp, baseline_mgp.hpp,
-// baseline_uann.hpp; their shared particle loop and report in baseline_particles.hpp).
+// train_baseline_command.cpp - hgp-train baseline gp|mgp|uann|switching-gp|no-reset: the
+// paper's baselines and ablations on the same files and metrics as hgp-train eval (the work is
+// in baseline_gp.hpp, baseline_mgp.hpp, baseline_uann.hpp, baseline_switching_gp.hpp; their
+// shared particle loop and report in baseline_particles.hpp; no-reset is eval_runner.hpp's
+// rollout with the reset maps switched off).
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -8,6 +10,7 @@
 
 #include "baseline_gp.hpp"
 #include "baseline_mgp.hpp"
+#include "baseline_switching_gp.hpp"
 #include "baseline_uann.hpp"
 #include "flag_parser.hpp"
 #include "parallel_for.hpp"
@@ -19,12 +22,16 @@ namespace hgp {
 namespace {
 
 constexpr const char* kBaselineUsage =
-    "usage: hgp-train baseline gp|mgp|uann [options]   (hgp-train baseline gp --help)\n"
+    "usage: hgp-train baseline gp|mgp|uann|switching-gp|no-reset [options]\n"
+    "       (hgp-train baseline gp --help)\n"
     "\n"
-    "The paper's baselines, scored exactly like hgp-train eval (same JSON shape):\n"
-    "  gp     one SE-ARD GP on all training pairs, particles, a DPGMM per step\n"
-    "  mgp    manifold GP: MLP features under an SE-ARD GP, trained jointly\n"
-    "  uann   PETS: bootstrap ensemble of 5 probabilistic MLPs, TS-infinity or averaged particles\n";
+    "The paper's baselines and ablations, scored exactly like hgp-train eval (same JSON shape):\n"
+    "  gp            one SE-ARD GP on all training pairs, particles, a DPGMM per step\n"
+    "  mgp           manifold GP: MLP features under an SE-ARD GP, trained jointly\n"
+    "  uann          PETS: bootstrap ensemble of 5 probabilistic MLPs, TS-infinity or averaged particles\n"
+    "  switching-gp  per-mode GPs switched by the guard, no reset maps (Calandra et al. 2015), particles\n"
+    "  no-reset      an hgp model's Algorithm 2 with each mode change taking the destination's\n"
+    "                dynamics instead of the reset map (\"our method minus reset map\")\n";
 
 constexpr const char* kGpUsage =
     "usage: hgp-train baseline gp --data TRAIN.csv --test TEST.csv --scenario S.json [options]\n"
@@ -105,6 +112,45 @@ constexpr const char* kUannUsage =
     "  --batch N          minibatch size (default 32)\n"
     "  --learning-rate R  Adam step size (default 1e-3)\n"
     "  --threads N        members trained in parallel (default: cores)\n";
+
+constexpr const char* kSwitchingGpUsage =
+    "usage: hgp-train baseline switching-gp --data TRAIN.csv --test TEST.csv --scenario S.json [options]\n"
+    "\n"
+    "The switching GP of the paper's Fig. 6d (Calandra et al. 2015): per-mode GPs and a guard, a mode\n"
+    "change just switches the dynamics. Modes from hgp-train fit's DPGMM; each training pair\n"
+    "(x_t, u_t) -> x_t+1 belongs to the mode of x_t+1 (a mode with fewer than --min-mode-pairs pairs\n"
+    "is folded into the mode of x_t); one GP per mode on all of its pairs, the jumps at mode changes\n"
+    "included (there are no reset maps); the guard is hgp-train fit's SVM on (x_t, u_t) -> mode.\n"
+    "Particles: at every step the guard picks each particle's GP, any mode allowed. Per-step DPGMM and\n"
+    "metrics as hgp-train baseline gp.\n"
+    "\n"
+    "options:\n"
+    "  --data, --test, --scenario, --json, --plot, --plot-calibration, --particles, --kmax,\n"
+    "  --no-covariance-floor, --seed, --seeds\n"
+    "                     as hgp-train baseline gp (--seed also seeds the training)\n"
+    "  --mode-kmax K      DPGMM truncation of the modes (default 10, hgp-train fit's --kmax)\n"
+    "  --mode-alpha A     DPGMM concentration (default 0.1, hgp-train fit's --alpha)\n"
+    "  --inducing M       sparse VFE GPs above M pairs (default 64, hgp-train fit's)\n"
+    "  --min-mode-pairs N modes with fewer pairs have no GP of their own (default 5)\n"
+    "  --threads N        training threads (default: cores)\n";
+
+constexpr const char* kNoResetUsage =
+    "usage: hgp-train baseline no-reset --model MODEL --test TEST.csv --scenario S.json [options]\n"
+    "\n"
+    "\"Our method minus reset map\" (the paper's Fig. 6d): hgp-train eval's prediction with an\n"
+    "hgp-train fit model, Algorithm 2 unchanged (guard split, transition table, moment matching)\n"
+    "except that a mode change i -> j propagates with mode j's dynamics, x' = x + f_j(x, u), instead\n"
+    "of the reset map r_ij (hgp_rollout_request.ignore_reset_maps). Metrics and JSON as eval.\n"
+    "\n"
+    "options:\n"
+    "  --model PATH       model file from hgp-train fit (required)\n"
+    "  --test PATH        test trials CSV (required)\n"
+    "  --scenario PATH    scenario JSON (required)\n"
+    "  --json, --plot, --plot-calibration   as hgp-train eval\n"
+    "  --mc-samples N     guard samples per segment and step (default 2000)\n"
+    "  --max-components K mixture components kept per step (default: one per mode)\n"
+    "  --seed S           rollout seed (default 1)\n"
+    "  --seeds R          R rollouts with seeds S..S+R-1, scores pooled (default 1)\n";
 
 // Flags every baseline shares; false with flags.error() set.
 struct CommonBaselineFlags {
@@ -296,6 +342,67 @@ int run_gp(int argc, char** argv) {
   return write_outputs("gp", result, test, json_path, plot_path, calibration_path);
 }
 
+int run_switching_gp(int argc, char** argv) {
+  FlagParser flags(argc, argv, {"no-covariance-floor"});
+  if (flags.help_requested()) {
+    std::fputs(kSwitchingGpUsage, stdout);
+    return 0;
+  }
+  CommonBaselineFlags common;
+  SwitchingGpBaselineOptions options;
+  std::string error;
+  if (!parse_common_flags(&flags, &common, &error)) return fail("switching-gp", error);
+  if (!flags.get_int("mode-kmax", 1, 100, &options.dpgmm.kmax) ||
+      !flags.get_double("mode-alpha", 1e-6, 1e6, &options.dpgmm.alpha) ||
+      !flags.get_int("inducing", 0, 4096, &options.gp.max_inducing) ||
+      !flags.get_int("min-mode-pairs", 2, 1 << 20, &options.min_mode_pairs) || !flags.finish())
+    return fail("switching-gp", flags.error());
+  if (!check_required(common, &error)) return fail("switching-gp", error);
+  options.train_path = common.train_path;
+  options.test_path = common.test_path;
+  options.scenario_path = common.scenario_path;
+  options.prediction = common.prediction;
+  options.dpgmm.seed = common.prediction.seed;
+  options.gp.seed = common.prediction.seed;
+  options.guard.seed = common.prediction.seed;
+  options.threads = common.threads;
+  BaselineResult result;
+  TrialSet test;
+  if (!run_switching_gp_baseline(options, &result, &test, &error)) return fail("switching-gp", error);
+  return write_outputs("switching-gp", result, test, common.json_path, common.plot_path, common.calibration_path);
+}
+
+int run_no_reset(int argc, char** argv) {
+  FlagParser flags(argc, argv);
+  if (flags.help_requested()) {
+    std::fputs(kNoResetUsage, stdout);
+    return 0;
+  }
+  EvalOptions options;
+  options.ignore_reset_maps = true;
+  std::string json_path, plot_path, calibration_path, error;
+  int32_t mc_samples = options.mc_samples, max_components = 0, seeds = 1;
+  if (!flags.get_string("model", &options.model_path) || !flags.get_string("test", &options.test_path) ||
+      !flags.get_string("scenario", &options.scenario_path) || !flags.get_string("json", &json_path) ||
+      !flags.get_string("plot", &plot_path) || !flags.get_string("plot-calibration", &calibration_path) ||
+      !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
+      !flags.get_int("max-components", 1, 1024, &max_components) ||
+      !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) || !flags.finish())
+    return fail("no-reset", flags.error());
+  if (options.model_path.empty()) return fail("no-reset", "--model MODEL is required");
+  if (options.test_path.empty()) return fail("no-reset", "--test TEST.csv is required");
+  if (options.scenario_path.empty()) return fail("no-reset", "--scenario S.json is required");
+  if (!check_outputs(json_path, plot_path, calibration_path, &error)) return fail("no-reset", error);
+  options.mc_samples = mc_samples;
+  options.max_components = max_components;
+  options.seeds = seeds;
+  BaselineResult result;
+  TrialSet test;
+  if (!run_eval(options, &result.report, &test, &error)) return fail("no-reset", error);
+  result.report.method = "no-reset";
+  return write_outputs("no-reset", result, test, json_path, plot_path, calibration_path);
+}
+
 }  // namespace
 
 int run_baseline_command(int argc, char** argv) {
@@ -307,7 +414,10 @@ int run_baseline_command(int argc, char** argv) {
   if (which == "gp") return run_gp(argc - 1, argv + 1);
   if (which == "mgp") return run_mgp(argc - 1, argv + 1);
   if (which == "uann") return run_uann(argc - 1, argv + 1);
-  std::fprintf(stderr, "hgp-train baseline: unknown baseline '%s' (gp, mgp or uann)\n", which.c_str());
+  if (which == "switching-gp") return run_switching_gp(argc - 1, argv + 1);
+  if (which == "no-reset") return run_no_reset(argc - 1, argv + 1);
+  std::fprintf(stderr, "hgp-train baseline: unknown baseline '%s' (gp, mgp, uann, switching-gp or no-reset)\n",
+               which.c_str());
   return 2;
 }
 

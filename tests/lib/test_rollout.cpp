@@ -1,8 +1,8 @@
 // Tests of hgp_rollout (Algorithm 2) through the public C API on models written by
 // write_model and loaded by hgp_model_load_memory: a two-mode model with a closed-form
 // prediction, the split probabilities against the exact Gaussian probability,
-// reproducibility, the not-in-table rule, the segment cap, request validation,
-// deadlines, and the workspace/result API.
+// reproducibility, the ablation without reset maps, the not-in-table rule, the segment
+// cap, request validation, deadlines, and the workspace/result API.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -84,6 +84,49 @@ TEST_CASE("two-mode model: rollout equals the closed-form prediction", "[lib][ro
     CHECK_THAT(r.mean(t, 0, 0), Catch::Matchers::WithinAbs(mean, 1e-12));
     CHECK_THAT(r.cov(t, 0, 0, 0), Catch::Matchers::WithinAbs(var, 1e-12));
   }
+}
+
+TEST_CASE("without reset maps a mode change takes the destination's dynamics", "[lib][rollout]") {
+  // The reset map jumps to 10; mode 1's dynamics from x5 = 0.5 give 0.5 - 0.2 = 0.3 with the
+  // variance of step 5 plus mode 1's one-step variance (6e-4 + 1e-4). Before the change both
+  // are the same; after it mode 1 carries on from 0.3 (its x < 0 labels are not in the table).
+  LoadedModel loaded(two_mode_spec());
+  REQUIRE(loaded.status == HGP_OK);
+  RolloutRunner with_reset(loaded.model, limits(12, 2, 64));
+  RolloutRunner without(loaded.model, limits(12, 2, 64));
+  setup_two_mode(with_reset, -4.5, 1e-4, 0);
+  setup_two_mode(without, -4.5, 1e-4, 0);
+  without.request.ignore_reset_maps = 1;
+  REQUIRE(with_reset.run() == HGP_OK);
+  REQUIRE(without.run() == HGP_OK);
+  for (int t = 0; t <= 12; ++t) {
+    INFO("step " << t);
+    REQUIRE(without.result.n_components[t] == 1);
+    CHECK(without.mode(t, 0) == (t <= 5 ? 0 : 1));
+    const double mean = t <= 5 ? -4.5 + t : 0.3 - 0.2 * (t - 6);
+    const double var = t <= 5 ? 1e-4 + t * 1e-4 : 7e-4 + (t - 6) * 1e-4;
+    CHECK_THAT(without.mean(t, 0, 0), Catch::Matchers::WithinAbs(mean, 1e-12));
+    CHECK_THAT(without.cov(t, 0, 0, 0), Catch::Matchers::WithinAbs(var, 1e-12));
+    if (t <= 5) CHECK(without.mean(t, 0, 0) == with_reset.mean(t, 0, 0));
+  }
+  CHECK_THAT(with_reset.mean(6, 0, 0), Catch::Matchers::WithinAbs(10.0, 1e-12));
+}
+
+TEST_CASE("without a mode change the reset-map switch changes nothing", "[lib][rollout]") {
+  // Mode 1 has no transition out (a guard label 0 is ruled "stays"): bit for bit the same
+  // rollout with and without reset maps.
+  LoadedModel loaded(two_mode_spec());
+  REQUIRE(loaded.status == HGP_OK);
+  RolloutRunner a(loaded.model, limits(8, 2, 64));
+  RolloutRunner b(loaded.model, limits(8, 2, 64));
+  setup_two_mode(a, 5.0, 0.3, 1);
+  setup_two_mode(b, 5.0, 0.3, 1);
+  b.request.ignore_reset_maps = 1;
+  REQUIRE(a.run() == HGP_OK);
+  REQUIRE(b.run() == HGP_OK);
+  CHECK(std::memcmp(a.result_memory.data(), b.result_memory.data(), a.result_bytes()) == 0);
+  b.request.ignore_reset_maps = 2;
+  CHECK(b.run() == HGP_ERR_BAD_REQUEST);
 }
 
 TEST_CASE("split probabilities match the Gaussian probability of the guard region", "[lib][rollout]") {

@@ -31,7 +31,7 @@ extern "C" {
  * initial_mode -2, and batches of candidate policies with moments, expected costs,
  * exact-or-refuse and their own stats (hgp_rollout_batch). */
 #define HGP_API_VERSION_MAJOR 1
-#define HGP_API_VERSION_MINOR 1
+#define HGP_API_VERSION_MINOR 2
 #define HGP_API_VERSION ((HGP_API_VERSION_MAJOR << 16) | HGP_API_VERSION_MINOR)
 
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
@@ -181,6 +181,10 @@ typedef struct hgp_rollout_request {
                                segment keeps its heaviest split, a step its heaviest
                                component): 0 selects HGP_DEFAULT_PRUNE_WEIGHT, a negative
                                value keeps every component (the paper's setting); < 1 */
+  int32_t ignore_reset_maps; /* 0 (default): a mode change i -> j propagates through the
+                                reset map, x' = r_ij(x, u) (Algorithm 2); 1: through mode
+                                j's dynamics, x' = x + f_j(x, u), the reset maps unused
+                                (the paper's ablation "without reset maps", Fig. 6d). API 1.2 */
 } hgp_rollout_request;
 
 /* Components lighter than this carry nothing a likelihood or a plot can see, but cost as
