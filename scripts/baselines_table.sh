@@ -31,6 +31,8 @@
 #   SM_DATA    the same for the sliding mass (default WORK_DIR/sliding-mass)
 #   SETS       which datasets (default: "D15 D40")
 #   METHODS    which rows (default: "mgp uann switching-gp no-reset ours")
+#   FIRST_SEED run seeds FIRST_SEED..N only (default 1; the tables still cover 1..N, e.g. to
+#              split a long run over two jobs)
 #   MGP_OPTS   extra options of hgp-train baseline mgp  (default: none)
 #   UANN_OPTS  extra options of hgp-train baseline uann (default: none)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
@@ -76,7 +78,7 @@ run() {
 
 for system in $systems; do
   if [[ $system == arm ]]; then data_root="${ARM_DATA:-$work/arm}"; else data_root="${SM_DATA:-$work/sliding-mass}"; fi
-  for seed in $(seq 1 "$seeds"); do
+  for seed in $(seq "${FIRST_SEED:-1}" "$seeds"); do
     data="$data_root/seed$seed"
     dir="$work/$system/seed$seed"
     mkdir -p "$dir"

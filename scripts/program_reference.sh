@@ -32,7 +32,7 @@ HEAD
 section "hgp-train" hgp-train --help
 for command in fit inspect eval compare; do section "hgp-train $command" hgp-train "$command" --help; done
 section "hgp-train baseline" hgp-train baseline --help
-for baseline in gp mgp uann; do section "hgp-train baseline $baseline" hgp-train baseline "$baseline" --help; done
+for baseline in gp mgp uann switching-gp no-reset; do section "hgp-train baseline $baseline" hgp-train baseline "$baseline" --help; done
 section "hgpd" hgpd --help
 section "hgp-client" hgp-client --help
 section "hgp-sim" hgp-sim --help
