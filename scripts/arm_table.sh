@@ -15,7 +15,9 @@
 #   GP_OPTS    options of hgp-train baseline gp (default: --inducing 64)
 #   SETS       which datasets (default: "D15 D40")
 #   METHODS    which rows (default: "gp ours"; "ours" alone skips the GP baseline, whose code
-#              a runtime or fit change does not touch)
+#              a runtime or fit change does not touch; "budget" adds ours with a component
+#              budget, the same fitted model evaluated with --components $COMPONENTS)
+#   COMPONENTS the budget row's component budget (default 8)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -54,6 +56,12 @@ for seed in $(seq 1 "$seeds"); do
     # shellcheck disable=SC2086
     timed "$dir/${set}_eval.cpu" "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" \
       --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_ours.json" ${EVAL_OPTS:-}
+    if [[ " $methods " == *" budget "* ]]; then
+      # shellcheck disable=SC2086
+      timed "$dir/${set}_budget_eval.cpu" "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" \
+        --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_budget.json" ${EVAL_OPTS:-} \
+        --components "${COMPONENTS:-8}"
+    fi
     [[ " $methods " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
     timed "$dir/${set}_gp.cpu" "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
@@ -61,12 +69,14 @@ for seed in $(seq 1 "$seeds"); do
   done
 done
 
-"$python" - "$work" "$seeds" "$sets" "$methods" <<'PY'
+"$python" - "$work" "$seeds" "$sets" "$methods" "${COMPONENTS:-8}" <<'PY'
 import json, math, re, sys
 work, seeds, sets, methods = sys.argv[1], int(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
 paper = {("D15", "gp"): ("-4.6", "0.25"), ("D15", "ours"): ("-22.7", "0.17"),
-         ("D40", "gp"): ("- (did not scale)", "-"), ("D40", "ours"): ("-24", "0.15")}
-names = {"gp": "GP (sparse VFE)", "ours": "ours (hgp)"}
+         ("D40", "gp"): ("- (did not scale)", "-"), ("D40", "ours"): ("-24", "0.15"),
+         ("D15", "budget"): ("-", "-"), ("D40", "budget"): ("-", "-")}
+names = {"gp": "GP (sparse VFE)", "ours": "ours (hgp)",
+         "budget": "ours (hgp), budget of %s components" % sys.argv[5]}
 def stat(values, fmt="%.2f"):
     m = sum(values) / len(values)
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (len(values) - 1)) if len(values) > 1 else 0.0
@@ -80,7 +90,7 @@ def cpu(path):
         return float("nan")
 rows, cal_rows, dump = [], [], {}
 for data in sets:
-    for method in [m for m in ("gp", "ours") if m in methods]:
+    for method in [m for m in ("gp", "ours", "budget") if m in methods]:
         runs, fit_wall, fit_cpu, pred_wall, modes = [], [], [], [], []
         for s in range(1, seeds + 1):
             d = "%s/seed%d" % (work, s)
@@ -88,7 +98,7 @@ for data in sets:
             runs.append(r)
             t = r.get("timings", {})
             pred_wall.append(t.get("predict", float("nan")))
-            if method == "ours":
+            if method in ("ours", "budget"):  # the same fitted model
                 line = open("%s/%s_fit.times" % (d, data)).read()
                 m = re.search(r"total ([0-9.]+) s", line)
                 fit_wall.append(float(m.group(1)) if m else float("nan"))
@@ -101,7 +111,7 @@ for data in sets:
                                                  "coverage_2sigma", "crps_mean")},
                           fit_seconds=fw, fit_cpu_seconds=fc, predict_seconds=pw)
                      for r, fw, fc, pw in zip(runs, fit_wall, fit_cpu, pred_wall)]
-        cpu_note = "" if method == "ours" else " (train+predict)"
+        cpu_note = " (train+predict)" if method == "gp" else ""
         rows.append("| %s | %s | %s | %s | %s | %s | %.1f s / %.1f s CPU%s | %.2f s | %s / %s |" % (
             data, names[method], stat([r["nll_mean"] for r in runs]), stat([r["nll_std"] for r in runs]),
             stat([r["nll_diag_mean"] for r in runs]), stat([r["rmse"] for r in runs], "%.3f"),

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """plot_rollout.py DATA.json OUT.png - the paper's Fig. 4a from `hgp-train eval|baseline --plot`.
 
-One panel per state dimension over time: each mixture component's mean and 2-sigma band,
+One panel per state dimension over time: each mixture component's mean and 2-sigma band
+(several of one mode, with a component budget, each drawn on to the nearest of the next step),
 transparency by weight, colour by mode (baselines, which have no modes: one colour), with the
 test trajectories overlaid (black) and, for baselines, the particles (thin grey); plus a panel of
 the mode weights over time (baselines: the weights of the per-step DPGMM clusters).
@@ -63,13 +64,22 @@ def main(argv):
                     ax.errorbar(times[t], mu, yerr=2 * sd, fmt="o", ms=2.5, color=colour_of[m],
                                 alpha=a, lw=0.8, zorder=3)
                 continue
-            by_t = {t: (mu, sd, w) for t, mu, sd, w in series}
+            # Several components of a mode in a step (a component budget): each continues into
+            # the next step's component of its mode nearest in mean (over the whole state).
+            by_t = {}
+            for t, step in enumerate(mixture):
+                by_t[t] = [c for c in step if c["mode"] == m]
             lines, line_colours, bands, band_colours = [], [], [], []
             r, g, b, _ = colour_of[m]
             for t in range(steps - 1):
-                if t in by_t and t + 1 in by_t:
-                    (m0, s0, w0), (m1, s1, w1) = by_t[t], by_t[t + 1]
-                    w = 0.5 * (w0 + w1)
+                for c0 in by_t[t]:
+                    if not by_t[t + 1]:
+                        break
+                    c1 = min(by_t[t + 1], key=lambda c: sum((p - q) ** 2 for p, q in zip(c["mean"], c0["mean"])))
+                    m0, m1 = c0["mean"][dim], c1["mean"][dim]
+                    s0 = math.sqrt(max(c0["cov"][dim][dim], 0.0))
+                    s1 = math.sqrt(max(c1["cov"][dim][dim], 0.0))
+                    w = 0.5 * (c0["weight"] + c1["weight"])
                     t0, t1 = times[t], times[t + 1]
                     bands.append([(t0, m0 - 2 * s0), (t1, m1 - 2 * s1), (t1, m1 + 2 * s1), (t0, m0 + 2 * s0)])
                     band_colours.append((r, g, b, 0.04 + 0.36 * w))

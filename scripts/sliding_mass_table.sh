@@ -14,7 +14,9 @@
 #   EVAL_OPTS  extra options of hgp-train eval      (default: none)
 #   GP_OPTS    extra options of hgp-train baseline gp (default: none)
 #   METHODS    which rows (default: "gp ours"; "ours" alone skips the GP baseline, whose code
-#              a runtime or fit change does not touch)
+#              a runtime or fit change does not touch; "budget" adds ours with a component
+#              budget, the same fitted model evaluated with --components $COMPONENTS)
+#   COMPONENTS the budget row's component budget (default 8)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 # Metrics: NLL = mean over test trials and steps of -log p_t(x_t) under the predicted mixture
 # (full covariances; the diagonal variant in its own column), RMSE of the highest-weight
@@ -38,12 +40,23 @@ for seed in $(seq 1 "$seeds"); do
   [[ -f "$dir/D40_test.csv" && -f "$dir/scenario.json" ]] || "$bin/hgp-sim" sliding-mass --out "$dir" --seed "$seed" >>"$log"
   for set in D15 D40; do
     echo "seed $seed $set: fit, eval, baseline gp" >&2
-    # shellcheck disable=SC2086
-    [[ -f "$dir/${set}_ours.json" ]] || {
+    fit() {
+      # shellcheck disable=SC2086
       "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet ${FIT_OPTS:-} >>"$log"
+    }
+    # eval NAME [OPTIONS...]: the fitted model's metrics into ${set}_NAME.json.
+    evaluate() {
+      local name=$1; shift
+      # shellcheck disable=SC2086
       "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" --scenario "$dir/scenario.json" \
-        --seed "$seed" --json "$dir/${set}_ours.json.part" ${EVAL_OPTS:-} >>"$log"
-      mv "$dir/${set}_ours.json.part" "$dir/${set}_ours.json"; }
+        --seed "$seed" --json "$dir/${set}_$name.json.part" ${EVAL_OPTS:-} "$@" >>"$log"
+      mv "$dir/${set}_$name.json.part" "$dir/${set}_$name.json"
+    }
+    [[ -f "$dir/${set}_ours.json" ]] || { fit; evaluate ours; }
+    if [[ " ${METHODS:-gp ours} " == *" budget "* && ! -f "$dir/${set}_budget.json" ]]; then
+      [[ -f "$dir/$set.hgp" ]] || fit
+      evaluate budget --components "${COMPONENTS:-8}"
+    fi
     [[ " ${METHODS:-gp ours} " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
     [[ -f "$dir/${set}_gp.json" ]] || {
@@ -53,12 +66,14 @@ for seed in $(seq 1 "$seeds"); do
   done
 done
 
-"$python" - "$work" "$seeds" "${METHODS:-gp ours}" <<'EOF'
+"$python" - "$work" "$seeds" "${METHODS:-gp ours}" "${COMPONENTS:-8}" <<'EOF'
 import json, math, sys
 work, seeds, methods = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
 paper = {("D15", "gp"): ("0.84", "1.77"), ("D15", "ours"): ("-2.32", "0.63"),
-         ("D40", "gp"): ("-", "-"), ("D40", "ours"): ("-2.3", "0.76")}
-names = {"gp": "GP", "ours": "ours (hgp)"}
+         ("D40", "gp"): ("-", "-"), ("D40", "ours"): ("-2.3", "0.76"),
+         ("D15", "budget"): ("-", "-"), ("D40", "budget"): ("-", "-")}
+names = {"gp": "GP", "ours": "ours (hgp)",
+         "budget": "ours (hgp), budget of %s components" % sys.argv[4]}
 def stat(values):
     m = sum(values) / len(values)
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (len(values) - 1)) if len(values) > 1 else 0.0
@@ -69,7 +84,7 @@ def median(values):
 rows, cal_rows, dump = [], [], {}
 keys = ("nll_mean", "nll_std", "nll_median", "nll_diag_mean", "rmse", "coverage_2sigma", "crps_mean")
 for data in ("D15", "D40"):
-    for method in [m for m in ("gp", "ours") if m in methods]:
+    for method in [m for m in ("gp", "ours", "budget") if m in methods]:
         runs = [json.load(open("%s/seed%d/%s_%s.json" % (work, s, data, method))) for s in range(1, seeds + 1)]
         key = "%s_%s" % (data, method)
         dump[key] = [{k: r[k] for k in keys} for r in runs]

@@ -10,6 +10,8 @@ extern "C" int32_t hgp_rung_next(const hgp_rung* rung, int32_t min_mc_samples, h
     r.mc_samples = r.mc_samples / 2 > min_mc_samples ? r.mc_samples / 2 : min_mc_samples;
   else if (r.variance_at_centre == 0)
     r.variance_at_centre = 1;
+  else if (r.component_budget != 0)
+    r.component_budget = 0;
   else if (r.max_segments > 1)
     r.max_segments /= 2;
   else

@@ -4,7 +4,7 @@
 //
 // ---- Algorithm 2 as hgp implements it ------------------------------------------------
 // The prediction of x_t is a mixture of weighted Gaussian segments, at most one per
-// mode. Step 0 is p(x0): with initial_mode >= 0 (or -2, the guard's label at the initial
+// mode (or, with a component budget, several per mode: 4). Step 0 is p(x0): with initial_mode >= 0 (or -2, the guard's label at the initial
 // mean and the first noiseless action) one segment of weight 1; with -1 one
 // segment per mode with initial_mode_prob > 0, weighted by it (then capped as in 5).
 // For each step t and each segment s (mode i, weight w, p(x) = N(mu, P)):
@@ -13,7 +13,8 @@
 //     bound is more than 8 standard deviations of u away (the clip then acts with
 //     probability < 1e-15); by a UT over (x, e) through the clip otherwise (policy.hpp).
 //  2. Guard split. N = mc_samples draws of (x, e) from generator (seed, stream
-//     t * n_modes + i), so every step/segment has its own reproducible stream; draws
+//     t * n_modes + i + 2^32 r), r the segment's rank among those of mode i (0 with one
+//     per mode), so every step/segment has its own reproducible stream; draws
 //     come in antithetic pairs (z, -z), which cancels the odd-order error of the split
 //     probabilities and means at no cost and stays exactly reproducible. Each draw is
 //     mapped through the (clipped) policy to an exact sample of (x, u) and classified
@@ -44,12 +45,17 @@
 //     selects the authors' choice: the solves at one point instead of 2 n_xu + 1,
 //     about half the GP cost; BENCHMARKS.md has both figures.)
 //  4. Everything arriving in the same mode is merged by moment matching; weights add,
-//     w_{t+1}(j) = sum_s w_s p_s(j).
+//     w_{t+1}(j) = sum_s w_s p_s(j). With request.component_budget = B > 0 the arrivals
+//     stay separate components instead, and while more than B are left the pair within
+//     one mode with the smallest Runnalls bound on the KL divergence the merge causes is
+//     moment-matched (mixture_reduction.hpp): the mode probabilities are the same as
+//     with one per mode, only the shape within a mode is kept. Merging all of a mode's
+//     arrivals pairwise gives the same moments as merging them at once.
 //  5. Pruning and the hard cap. A split lighter than prune_weight (of the step's mass,
 //     1) is not propagated unless it is its segment's heaviest; a mode whose arrivals
 //     weigh less than prune_weight of everything that arrived is dropped unless it is
-//     the heaviest. When more modes carry weight than max_segments, the lowest weights
-//     are dropped (ties: the higher mode index goes first). The rest is renormalised to
+//     the heaviest. When more modes carry weight than max_segments (or than B), the
+//     lowest weights are dropped (ties: the higher mode index goes first). The rest is renormalised to
 //     sum 1 and the dropped fraction added to stats.mass_pruned.
 // Every covariance is symmetric PSD by construction (sums of outer products with
 // non-negative weights, convex combinations); the factorisation of each one checks it,
@@ -70,6 +76,7 @@
 #include "gp_predict.hpp"
 #include "guard_linear.hpp"
 #include "hgp/hgp.h"
+#include "mixture_reduction.hpp"
 #include "model_internal.hpp"
 #include "pacing.hpp"
 #include "hgp/clock.hpp"
@@ -112,6 +119,7 @@ struct Rollout {
   double step_cost_first = 0, step_cost_second = 0;  // sum_s w_s E c, E c^2 of this step
   UtWeights ut;
   int n = 0, nu = 0, d = 0, n_points = 0, n_samples = 0, max_segments = 0;
+  int component_budget = 0;  // 0: one Gaussian per mode
   bool centre_variance = false;
   int n_segments = 0;
   Pacer pacer;
@@ -139,20 +147,24 @@ struct Rollout {
   hgp_status initial_segments();
   int initial_mode = -1;  // the request's, or the guard's with -2
   hgp_status step(int t);
-  hgp_status process_segment(int t, const PolicyStep& policy, int s);
+  hgp_status process_segment(int t, const PolicyStep& policy, int s, int rank);
   hgp_status propagate_split(int from_mode, int to_mode, double weight);
+  int cap_modes(double* kept_total);
   void cap_and_merge();
+  void cap_and_reduce();
+  void close_step();
   void write_step(int t);
   void keep_pace(int done, int64_t now);
 };
 
 // After `done` steps at `now`: the pacer's rung for the remaining steps (pacing.hpp).
 void Rollout::keep_pace(int done, int64_t now) {
-  hgp_rung rung{n_samples, centre_variance ? 1 : 0, max_segments};
+  hgp_rung rung{n_samples, centre_variance ? 1 : 0, max_segments, component_budget};
   if (!pacer.after_step(done, now, propagations, segments_max, &rung)) return;
   n_samples = rung.mc_samples;
   centre_variance = rung.variance_at_centre != 0;
   max_segments = rung.max_segments;
+  component_budget = rung.component_budget < max_segments ? rung.component_budget : max_segments;
 }
 
 hgp_status Rollout::validate() {
@@ -170,14 +182,17 @@ hgp_status Rollout::validate() {
   if (cost_out && !cost) return HGP_ERR_NULL_ARGUMENT;
   if (cost_out && (!cost_out->step_mean || !cost_out->step_sd)) return HGP_ERR_NULL_ARGUMENT;
   if (r.horizon < 1 || r.mc_samples < 0 || r.max_segments < 0 || r.deadline_ns < 0 ||
-      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0)
+      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0 ||
+      r.component_budget < 0)
     return HGP_ERR_BAD_REQUEST;
   centre_variance = r.variance_at_centre != 0;
   if (r.horizon > ws.limits.max_horizon) return HGP_ERR_OVER_LIMIT;
   n_samples = r.mc_samples == 0 ? ws.limits.mc_samples : r.mc_samples;
   max_segments = r.max_segments == 0 ? ws.limits.max_segments : r.max_segments;
-  if (n_samples > ws.limits.mc_samples || max_segments > ws.limits.max_segments)
+  if (n_samples > ws.limits.mc_samples || max_segments > ws.limits.max_segments ||
+      r.component_budget > max_segments)
     return HGP_ERR_OVER_LIMIT;
+  component_budget = r.component_budget;
   if (result && (result->capacity_steps < r.horizon + 1 || result->capacity_segments < max_segments))
     return HGP_ERR_OVER_LIMIT;
   if ((moments && moments->capacity_steps < r.horizon + 1) ||
@@ -288,9 +303,10 @@ hgp_status Rollout::final_step_cost(int t) {
   return close_step_cost(t);
 }
 
-// Keeps the max_segments heaviest of the modes' totals in a.mode_total (ties: lower
-// mode first), renormalises, and merges each kept mode's arrivals into a segment.
-void Rollout::cap_and_merge() {
+// Keeps the heaviest of the modes' totals in a.mode_order (at most max_segments, or the
+// component budget; ties: lower mode first), in ascending mode order, and reports the
+// pruned mass; returns how many, with their total in *kept_total.
+int Rollout::cap_modes(double* kept_total_out) {
   const int modes = model.n_modes;
   int alive = 0;
   double arrived = 0;
@@ -311,7 +327,8 @@ void Rollout::cap_and_merge() {
     }
     a.mode_order[y + 1] = key;
   }
-  int kept = alive < max_segments ? alive : max_segments;
+  const int cap = component_budget > 0 ? component_budget : max_segments;
+  int kept = alive < cap ? alive : cap;
   while (kept > 1 && a.mode_total[a.mode_order[kept - 1]] < prune_weight * arrived) --kept;
   double kept_total = 0;
   for (int c = 0; c < kept; ++c) kept_total += a.mode_total[a.mode_order[c]];
@@ -326,6 +343,22 @@ void Rollout::cap_and_merge() {
     }
     a.mode_order[y + 1] = key;
   }
+  *kept_total_out = kept_total;
+  return kept;
+}
+
+void Rollout::close_step() {
+  if (component_budget > 0)
+    cap_and_reduce();
+  else
+    cap_and_merge();
+  if (n_segments > segments_max) segments_max = n_segments;
+}
+
+// One segment per kept mode: its arrivals moment-matched.
+void Rollout::cap_and_merge() {
+  double kept_total = 0;
+  const int kept = cap_modes(&kept_total);
   const size_t nn = size_t(n) * n;
   const size_t seg_cap = ws.dims.segments;
   for (int c = 0; c < kept; ++c) {
@@ -337,7 +370,48 @@ void Rollout::cap_and_merge() {
                     a.child_cov + first * nn, a.seg_mean + size_t(c) * n, a.seg_cov + c * nn);
   }
   n_segments = kept;
-  if (kept > segments_max) segments_max = kept;
+}
+
+// The kept modes' arrivals reduced to the component budget (mixture_reduction.hpp); the
+// segments in ascending mode order, a mode's in slot order.
+void Rollout::cap_and_reduce() {
+  double kept_total = 0;
+  const int kept = cap_modes(&kept_total);
+  const int modes = model.n_modes;
+  const size_t nn = size_t(n) * n;
+  const size_t seg_cap = ws.dims.segments;
+  for (int j = 0, c = 0; j < modes; ++j) {
+    if (c < kept && a.mode_order[c] == j) {
+      ++c;
+      continue;
+    }
+    a.child_count[j] = 0;
+  }
+  GroupedMixture mixture;
+  mixture.n = n;
+  mixture.groups = modes;
+  mixture.stride = int(seg_cap);
+  mixture.weight = a.child_weight;
+  mixture.mean = a.child_mean;
+  mixture.cov = a.child_cov;
+  mixture.count = a.child_count;
+  ReductionScratch scratch;
+  scratch.pair_cost = a.pair_cost;
+  scratch.log_det = a.child_log_det;
+  scratch.pair = PairScratch{a.pair_weight, a.pair_mean, a.pair_cov, a.merged_mean, a.merged_cov, a.merged_factor};
+  reduce_mixture(mixture, component_budget, scratch);
+  int out = 0;
+  for (int c = 0; c < kept; ++c) {
+    const int j = a.mode_order[c];
+    for (int k = 0; k < a.child_count[j]; ++k, ++out) {
+      const size_t slot = size_t(j) * seg_cap + k;
+      a.seg_mode[out] = j;
+      a.seg_weight[out] = a.child_weight[slot] / kept_total;
+      std::memcpy(a.seg_mean + size_t(out) * n, a.child_mean + slot * n, sizeof(double) * n);
+      std::memcpy(a.seg_cov + out * nn, a.child_cov + slot * nn, sizeof(double) * nn);
+    }
+  }
+  n_segments = out;
 }
 
 hgp_status Rollout::initial_segments() {
@@ -375,7 +449,7 @@ hgp_status Rollout::initial_segments() {
       for (int r = 0; r < n; ++r)
         cov[c * n + r] = 0.5 * (request.x0_cov[r * n + c] + request.x0_cov[c * n + r]);
   }
-  cap_and_merge();
+  close_step();
   return HGP_OK;
 }
 
@@ -436,7 +510,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   return HGP_OK;
 }
 
-hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
+hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int rank) {
   const int i = a.seg_mode[s];
   const double w = a.seg_weight[s];
   const int modes = model.n_modes;
@@ -455,7 +529,7 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s) {
   // 2. Guard split on antithetic draws of (x, e).
   const int N = n_samples;
   const int pairs = (N + 1) / 2;
-  Rng rng(request.seed, uint64_t(t) * uint64_t(modes) + uint64_t(i));
+  Rng rng(request.seed, uint64_t(t) * uint64_t(modes) + uint64_t(i) + (uint64_t(rank) << 32));
   rng.normals(a.normals, size_t(pairs) * d);
   draw_policy_samples(policy, x_mean, a.x_factor, a.noise_factor, a.normals, N, a.samples);
   // The linearised guard where it has been certifying samples; after kLinearMisses
@@ -555,15 +629,16 @@ hgp_status Rollout::step(int t) {
   }
   segment_steps += n_segments;
   if (centre_variance) centre_segment_steps += n_segments;
-  for (int s = 0; s < n_segments; ++s) {
-    const hgp_status status = process_segment(t, policy, s);
+  for (int s = 0, rank = 0; s < n_segments; ++s) {
+    rank = s > 0 && a.seg_mode[s] == a.seg_mode[s - 1] ? rank + 1 : 0;  // segments are by mode
+    const hgp_status status = process_segment(t, policy, s, rank);
     if (status != HGP_OK) return status;
   }
   if (cost_out) {
     const hgp_status status = close_step_cost(t);
     if (status != HGP_OK) return status;
   }
-  cap_and_merge();
+  close_step();
   return HGP_OK;
 }
 

@@ -31,7 +31,9 @@ struct WorkspaceDims {
 };
 
 // X(type, name, count): one array of the workspace per row. Children of a step are
-// grouped by destination mode: slot (mode * segments + k) is the k-th arrival in mode.
+// grouped by destination mode: slot (mode * segments + k) is the k-th arrival in mode
+// (at most one per component, so segments per mode suffice); pair_cost .. merged_factor
+// are the component budget's reduction (mixture_reduction.hpp).
 #define HGP_WORKSPACE_ARRAYS(X)                                     \
   X(double, seg_weight, D.segments)                                 \
   X(int32_t, seg_mode, D.segments)                                  \
@@ -65,6 +67,14 @@ struct WorkspaceDims {
   X(double, cost_weight, D.d * D.d)                                 \
   X(double, cost_target, D.d)                                       \
   X(double, cost_scratch, 2 * D.d * D.d + 2 * D.d)                  \
+  X(double, pair_cost, D.modes * D.segments * D.segments)           \
+  X(double, child_log_det, D.modes * D.segments)                    \
+  X(double, pair_weight, 2)                                         \
+  X(double, pair_mean, 2 * D.n)                                     \
+  X(double, pair_cov, 2 * D.n * D.n)                                \
+  X(double, merged_mean, D.n)                                       \
+  X(double, merged_cov, D.n * D.n)                                  \
+  X(double, merged_factor, D.n * D.n)                               \
   X(uint8_t, scratch, D.scratch)
 
 struct WorkspaceArrays {

@@ -336,7 +336,14 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
 
   hgp_limits limits;
   limits.max_horizon = scenario.horizon;
-  limits.max_segments = options.max_components > 0 ? options.max_components : std::max(info.n_modes, 1);
+  limits.max_segments = options.max_components > 0   ? options.max_components
+                        : options.component_budget > 0 ? options.component_budget
+                                                       : std::max(info.n_modes, 1);
+  if (options.component_budget > limits.max_segments) {
+    *error = "--components " + std::to_string(options.component_budget) + " is above --max-components " +
+             std::to_string(limits.max_segments);
+    return false;
+  }
   limits.mc_samples = options.mc_samples;
   hgp_workspace* raw_ws = nullptr;
   status = hgp_workspace_new(model.get(), &limits, &raw_ws);
@@ -367,6 +374,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   request.prune_weight = options.prune_weight;
   request.max_segments = limits.max_segments;
   request.variance_at_centre = options.variance_at_centre ? 1 : 0;
+  request.component_budget = options.component_budget;
 
   PredictionReport r;
   r.method = "hgp";
@@ -429,6 +437,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"n_modes", info.n_modes},
                {"n_transitions", info.n_transitions},
                {"max_components", limits.max_segments},
+               {"component_budget", options.component_budget},
                {"mc_samples", options.mc_samples},
                {"gp_variance", options.variance_at_centre ? "centre point" : "sigma points"},
                {"initial_mode", "model prior (-1)"},

@@ -106,6 +106,7 @@ struct EvalOptions {
   std::string scenario_path;
   int mc_samples = 2000;       // guard samples per segment and step (docs/DESIGN.md §4: 30 was far too few)
   int max_components = 0;      // segments kept per step; 0 = one per mode (the runtime's cap)
+  int component_budget = 0;    // hgp_rollout_request.component_budget: 0 one Gaussian per mode
   bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
   std::uint64_t seed = 1;      // first rollout seed
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1

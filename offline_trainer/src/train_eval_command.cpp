@@ -38,6 +38,10 @@ constexpr const char* kEvalUsage =
     "                        scripts/plot_calibration.py A.json B.json ... OUT.png on --json files\n"
     "  --mc-samples N        guard Monte Carlo samples per segment and step (default 2000)\n"
     "  --max-components K    mixture components kept per step (default: one per mode)\n"
+    "  --components B        component budget: splits reaching the same mode stay separate\n"
+    "                        components, reduced to B in total by merging the pair within a\n"
+    "                        mode of least Runnalls KL bound (default 0: one Gaussian per mode,\n"
+    "                        the paper's setting); at most --max-components, which defaults to B\n"
     "  --prune-weight W      drop components lighter than W of their step's mass (0 < W < 1;\n"
     "                        default 1e-6, the runtime's); the mass dropped is in the JSON\n"
     "  --no-pruning          keep every component (the paper's setting)\n"
@@ -46,8 +50,9 @@ constexpr const char* kEvalUsage =
     "  --deadline-ms MS      give each rollout MS milliseconds from its start (default: none);\n"
     "                        a rollout that does not finish the horizon by then is an error\n"
     "  --pace-min-mc-samples N  with --deadline-ms: pace as hgpd does (the remaining steps\n"
-    "                        cheaper, down to N samples, then centre variance, then fewer\n"
-    "                        components) instead of stopping; the JSON says from which step\n"
+    "                        cheaper, down to N samples, then centre variance, then one\n"
+    "                        Gaussian per mode, then fewer components) instead of stopping;\n"
+    "                        the JSON says from which step\n"
     "  --seed S              rollout seed (default 1)\n"
     "  --seeds R             R rollouts with seeds S..S+R-1, scores pooled (default 1)\n";
 
@@ -73,6 +78,7 @@ int run_eval_command(int argc, char** argv) {
       !flags.get_string("plot", &plot_path) || !flags.get_string("plot-calibration", &calibration_path) ||
       !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
+      !flags.get_int("components", 1, 1024, &options.component_budget) ||
       !flags.get_switch("centre-variance", &options.variance_at_centre) ||
       !flags.get_double("prune-weight", 1e-12, 0.999, &options.prune_weight) ||
       !flags.get_switch("no-pruning", &no_pruning) ||

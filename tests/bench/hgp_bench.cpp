@@ -3,6 +3,7 @@
 //   hgp-bench guard   [--points N] [--model M] [--linearised [--gamma G]]
 //   hgp-bench gp      [--repeats N] [--model M]
 //   hgp-bench samples [--repeats N]
+//   hgp-bench reduction [--components B] [--arrivals K] [--modes M] [--n-x N] [--repeats N]
 // Single thread, pinned to one core. Prints hgp_build_info() first so every figure
 // says which build produced it. FLOP counts are analytic (gp_predict_flops,
 // svm_flops_per_point): a multiply-add counts 2, an exp 1.
@@ -42,6 +43,7 @@ namespace hgp_bench {
 int bench_daemon(int argc, char** argv);  // bench_daemon.cpp
 int bench_batch(int argc, char** argv);   // bench_batch.cpp
 int bench_samples(int argc, char** argv);  // bench_samples.cpp
+int bench_reduction(int argc, char** argv);  // bench_reduction.cpp
 }
 
 namespace {
@@ -52,11 +54,13 @@ using Clock = std::chrono::steady_clock;
 
 void usage(FILE* out) {
   std::fprintf(out,
-               "usage: hgp-bench rollout|guard|gp|samples|daemon|batch [options]\n"
+               "usage: hgp-bench rollout|guard|gp|samples|reduction|daemon|batch [options]\n"
                "  rollout  synthetic arm-size model (n_x 14, n_u 7, 8 modes, 12 transitions,\n"
                "           64 inducing points, 400 support vectors): per-rollout latency\n"
                "           --rollouts N (200) --horizon T (100) --samples N (210)\n"
                "           --segments S (4) --seed S (1) --centre-variance (authors' GP variance)\n"
+               "           --components B: component budget (several per mode; sets --segments to B\n"
+               "           when that is smaller; default 0, one Gaussian per mode)\n"
                "           --model M --scenario S.json: a model file and its scenario instead\n"
                "  guard    flat guard vs libsvm svm_predict on the same points: labels, speed\n"
                "           --points N (20000)\n"
@@ -68,6 +72,8 @@ void usage(FILE* out) {
                "           --model M: every GP of a model file vs the direct evaluation of its equations\n"
                "  samples  standard normals and policy samples of a segment step, arm size\n"
                "           --repeats N (3000)\n"
+               "  reduction  the component budget's reduction alone (Runnalls' rule) per step, n_x 14:\n"
+               "           --components B (8) --arrivals K (16) --modes M (4) --n-x N (14) --repeats N (20000)\n"
                "  daemon   hgpd end to end over LCM (hgp-bench daemon --help)\n"
                "  batch    a batch of candidates with a cost reply vs single requests (hgp-bench batch --help)\n"
                "  --help   this text\n");
@@ -131,7 +137,7 @@ double eigen_gemm_gflops(int n) {
 }
 
 int bench_rollout(int argc, char** argv) {
-  int rollouts = 200, horizon = 100, samples = 210, segments = 4, seed = 1;
+  int rollouts = 200, horizon = 100, samples = 210, segments = 4, seed = 1, budget = 0;
   bool centre_variance = false, horizon_given = false;
   std::string model_path, scenario_path;
   for (int i = 2; i < argc; ++i) {
@@ -144,7 +150,7 @@ int bench_rollout(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--horizon")) horizon_given = true;
     if (parse_int(argc, argv, &i, "--rollouts", &rollouts) || parse_int(argc, argv, &i, "--horizon", &horizon) ||
         parse_int(argc, argv, &i, "--samples", &samples) || parse_int(argc, argv, &i, "--segments", &segments) ||
-        parse_int(argc, argv, &i, "--seed", &seed))
+        parse_int(argc, argv, &i, "--seed", &seed) || parse_int(argc, argv, &i, "--components", &budget))
       continue;
     std::fprintf(stderr, "hgp-bench rollout: unknown option '%s'\n", argv[i]);
     return 2;
@@ -153,6 +159,7 @@ int bench_rollout(int argc, char** argv) {
     std::fprintf(stderr, "hgp-bench rollout: --model and --scenario go together\n");
     return 2;
   }
+  segments = std::max(segments, budget);
   const hgp_test::SyntheticSizes sizes;  // the arm's size
   const auto build_start = Clock::now();
   hgp_model* file_model = nullptr;
@@ -212,8 +219,9 @@ int bench_rollout(int argc, char** argv) {
     r.request.initial_mode = 0;
   }
   r.request.variance_at_centre = centre_variance ? 1 : 0;
-  std::printf("rollout: T %d, %d MC samples, at most %d segments, %d rollouts, one core, GP variance %s\n",
-              horizon, samples, segments, rollouts,
+  r.request.component_budget = budget;
+  std::printf("rollout: T %d, %d MC samples, at most %d segments (%s), %d rollouts, one core, GP variance %s\n",
+              horizon, samples, segments, budget > 0 ? "component budget" : "one per mode", rollouts,
               centre_variance ? "at the centre point (--centre-variance)" : "expected over sigma points (default)");
   for (int w = 0; w < 3; ++w) r.run();  // warm-up
   std::vector<double> latency, cpu;
@@ -738,6 +746,7 @@ int main(int argc, char** argv) {
   if (command == "guard") return bench_guard(argc, argv);
   if (command == "gp") return bench_gp(argc, argv);
   if (command == "samples") return hgp_bench::bench_samples(argc, argv);
-  std::fprintf(stderr, "hgp-bench: unknown subcommand '%s' (rollout, guard, gp, samples, daemon)\n", command.c_str());
+  if (command == "reduction") return hgp_bench::bench_reduction(argc, argv);
+  std::fprintf(stderr, "hgp-bench: unknown subcommand '%s' (rollout, guard, gp, samples, reduction, daemon)\n", command.c_str());
   return 2;
 }

@@ -1,5 +1,6 @@
 // The degradation ladder (hgp_rung_next): samples halved to the floor, then the
-// centre-point variance, then the components halved to 1, then nothing.
+// centre-point variance, then the component budget off, then the components halved to 1,
+// then nothing.
 #include <catch2/catch.hpp>
 
 #include <vector>
@@ -33,4 +34,20 @@ TEST_CASE("a floor above the samples goes straight to the variance", "[lib][ladd
   REQUIRE(hgp_rung_next(&r, 32, &r));
   CHECK(r.mc_samples == 16);
   CHECK(r.variance_at_centre == 1);
+}
+
+TEST_CASE("a component budget goes off after the centre variance, before the cap", "[lib][ladder]") {
+  hgp_rung r{64, 0, 8, 8};
+  std::vector<hgp_rung> seen;
+  while (hgp_rung_next(&r, 32, &r)) seen.push_back(r);
+  REQUIRE(seen.size() == 6);
+  CHECK(seen[0].mc_samples == 32);
+  CHECK(seen[0].component_budget == 8);
+  CHECK(seen[1].variance_at_centre == 1);
+  CHECK(seen[1].component_budget == 8);
+  CHECK(seen[2].component_budget == 0);  // one Gaussian per mode
+  CHECK(seen[2].max_segments == 8);
+  CHECK(seen[3].max_segments == 4);
+  CHECK(seen[5].max_segments == 1);
+  CHECK(seen[5].component_budget == 0);
 }

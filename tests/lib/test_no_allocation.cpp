@@ -100,6 +100,55 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
   std::free(escaped);
 }
 
+TEST_CASE("budgeted rollouts (several components per mode) allocate nothing, paced or not",
+          "[lib][rollout][budget][alloc]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  REQUIRE(loaded.status == HGP_OK);
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{15, 8, 48});
+  REQUIRE(r.create_status == HGP_OK);
+  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
+  for (int i = 0; i < 3; ++i) {
+    r.K[i * 6 + i] = -0.3;
+    r.S[i * 4] = 1e-3;
+  }
+  r.request.component_budget = 8;
+  double fastest = 1e9;
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(r.run() == HGP_OK);
+    fastest = std::min(fastest, r.stats.elapsed_seconds);
+  }
+  const int64_t tight_ns = int64_t(fastest / 3 * 1e9);
+  auto counter = std::make_unique<hgp_test::CountAllocations>(hgp_test::CountAllocations::Scope::kAllThreads);
+  Eigen::internal::set_is_malloc_allowed(false);
+  int ok = 0, shared_mode = 0, paced_runs = 0;
+  for (int i = 0; i < 30; ++i) {
+    r.request.seed = uint64_t(i);
+    r.request.initial_mode = i % 2 == 0 ? -1 : 1;
+    r.request.component_budget = i % 3 == 0 ? 4 : 8;
+    const bool paced = i % 5 == 4;  // down the ladder, through the budget's rung
+    r.request.pace_min_mc_samples = paced ? 8 : 0;
+    r.request.deadline_ns = paced ? hgp::monotonic_ns() + tight_ns : 0;
+    const hgp_status status = r.run();
+    ok += status == HGP_OK || (paced && status == HGP_ERR_DEADLINE);
+    paced_runs += r.stats.paced_at_step > 0;
+    // Some step holds two components of one mode: the budget was really used.
+    for (int t = 0; t < r.result.steps_written; ++t)
+      for (int c = 1; c < r.result.n_components[t]; ++c)
+        if (r.mode(t, c) == r.mode(t, c - 1)) {
+          ++shared_mode;
+          t = r.result.steps_written;
+          break;
+        }
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  const long allocations = counter->count();
+  counter.reset();
+  CHECK(ok == 30);
+  CHECK(shared_mode > 0);
+  CHECK(paced_runs > 0);
+  CHECK(allocations == 0);
+}
+
 TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]") {
   const hgp_test::SyntheticSizes sizes;  // n_x 14, n_u 7, 8 modes, 64 inducing, 400 SVs
   hgp_test::LoadedModel loaded(hgp_test::synthetic_model(sizes, 11));

@@ -144,6 +144,27 @@ struct LoadedModel {
   std::string error;
 };
 
+// Mode 0: x' = x + 1 (+ var 1e-4); mode 1: x' = x - 0.2 (+ var 1e-4); transition 0 -> 1
+// with reset x' = 10 (+ var 2e-3); guard: next mode 0 iff x < 0 (u does not matter).
+inline hgp::ModelSpec two_mode_spec(std::vector<double> initial = {1.0, 0.0}) {
+  hgp::ModelSpec m;
+  m.n_x = 1;
+  m.n_u = 1;
+  m.name = "two-mode closed form";
+  m.mode_gp = {hgp_test::constant_gp(2, {1.0}, 5e-5, 5e-5),
+               hgp_test::constant_gp(2, {-0.2}, 4e-5, 6e-5)};
+  m.mode_points = {10, 10};
+  m.initial_mode_prob = initial;
+  hgp::TransitionSpec t;
+  t.from = 0;
+  t.to = 1;
+  t.count = 3;
+  t.reset = hgp_test::constant_gp(2, {10.0}, 1e-3, 1e-3);
+  m.transitions = {t};
+  m.guard = hgp_test::bisector_guard({-1, 0}, {1, 0}, 0, 1, 0.01);
+  return m;
+}
+
 // Workspace + result + policy arrays of one rollout configuration.
 struct RolloutRunner {
   RolloutRunner(const hgp_model* m, hgp_limits lim) : model(m), limits(lim) {

@@ -29,9 +29,12 @@ extern "C" {
  * are added. hgp_api_version() is the library's own, (MAJOR << 16) | MINOR.
  * 1.1 added, without changing any existing struct: the degradation ladder (hgp_rung_next),
  * initial_mode -2, and batches of candidate policies with moments, expected costs,
- * exact-or-refuse and their own stats (hgp_rollout_batch). */
+ * exact-or-refuse and their own stats (hgp_rollout_batch).
+ * 1.2 appended component_budget to hgp_rollout_request and to hgp_rung (several components
+ * per mode, reduced by Runnalls' rule); 0, what hgp_rollout_request_init and a zeroed
+ * struct give, is the 1.1 behaviour. */
 #define HGP_API_VERSION_MAJOR 1
-#define HGP_API_VERSION_MINOR 1
+#define HGP_API_VERSION_MINOR 2
 #define HGP_API_VERSION ((HGP_API_VERSION_MAJOR << 16) | HGP_API_VERSION_MINOR)
 
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
@@ -173,21 +176,33 @@ typedef struct hgp_rollout_request {
                                  horizon will not be done by deadline_ns, the remaining
                                  steps are made cheaper instead of the rollout stopping at
                                  the deadline: guard samples halved down to this many, then
-                                 the variance at the centre point, then the component cap
-                                 halved down to 1 (one rung per step, as long as needed).
+                                 the variance at the centre point, then one Gaussian per mode
+                                 instead of component_budget, then the component cap halved
+                                 down to 1 (one rung per step, as long as needed).
                                  Makes the result depend on timing. 0 (default) = off */
   double prune_weight;      /* components lighter than this fraction of their step's mass
                                are dropped, their mass added to stats.mass_pruned (each
                                segment keeps its heaviest split, a step its heaviest
                                component): 0 selects HGP_DEFAULT_PRUNE_WEIGHT, a negative
                                value keeps every component (the paper's setting); < 1 */
+  int32_t component_budget; /* 0 (default): one Gaussian per mode, everything arriving in a
+                               mode moment-matched at once (the paper's setting). B >= 1:
+                               splits that reach the same mode stay separate components
+                               (each with its own mean, covariance and mode) and, when more
+                               than B are left, pairs within a mode are merged by moment
+                               matching, smallest Runnalls KL bound first, down to B in
+                               total (mode probabilities stay exact); more than B modes
+                               carrying weight are capped by weight first, as max_segments
+                               does. At most the request's max_segments (the workspace's
+                               limits.max_segments when that is 0): HGP_ERR_OVER_LIMIT */
 } hgp_rollout_request;
 
 /* Components lighter than this carry nothing a likelihood or a plot can see, but cost as
  * much to propagate as the heaviest. */
 #define HGP_DEFAULT_PRUNE_WEIGHT 1e-6
 
-/* Fills a request with defaults (horizon 0, mode -1, seed 0, default UT). */
+/* Fills a request with defaults (horizon 0, mode -1, seed 0, default UT, one Gaussian per
+ * mode). */
 void hgp_rollout_request_init(hgp_rollout_request* request);
 
 /* ---- Rollout result --------------------------------------------------------- */
@@ -334,11 +349,12 @@ typedef struct hgp_rung {
   int32_t mc_samples;          /* guard samples per segment and step */
   int32_t variance_at_centre;  /* 0: GP variance over the sigma points; 1: at the centre */
   int32_t max_segments;        /* component cap */
+  int32_t component_budget;    /* hgp_rollout_request.component_budget; 0: one per mode */
 } hgp_rung;
 
 /* The next cheaper rung after *rung, the cheapest loss of accuracy first: guard samples
  * halved down to min_mc_samples, then the GP variance at the centre point, then the
- * component cap halved down to 1. Returns 1 and writes *next (may alias rung), or 0
+ * component budget off (one Gaussian per mode), then the component cap halved down to 1. Returns 1 and writes *next (may alias rung), or 0
  * (and leaves *next alone) when rung is already the cheapest or an argument is NULL.
  * Pacing (pace_min_mc_samples) and hgpd's admission both walk this one ladder. */
 int32_t hgp_rung_next(const hgp_rung* rung, int32_t min_mc_samples, hgp_rung* next);
