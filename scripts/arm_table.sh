@@ -5,7 +5,9 @@
 # hgp-train baseline gp (the sparse GP baseline), each writing its metrics JSON; fit and
 # prediction times are taken from the programs' own timings (wall) and from `time` (CPU).
 # Prints a Markdown table of mean ± std over seeds (min..max in brackets) next to the paper's
-# numbers, and writes the per-seed numbers as table.json in the work directory.
+# numbers, and writes the per-seed numbers as table.json in the work directory. A seed and set
+# whose JSONs (and fit timings) are all in the work directory already is kept (an interrupted
+# table resumes; delete WORK_DIR to start over).
 #
 # Environment:
 #   HGP_BIN    directory of hgp-sim and hgp-train (default: build/bin of this repo)
@@ -49,6 +51,11 @@ for seed in $(seq 1 "$seeds"); do
   dir="$work/seed$seed"
   [[ -f "$dir/D40_test.csv" ]] || "$bin/hgp-sim" arm --out "$dir" --seed "$seed" >>"$log"
   for set in $sets; do
+    done_already=1
+    for f in "${set}_ours.json" "${set}_fit.times" "${set}_fit.cpu"; do [[ -f "$dir/$f" ]] || done_already=0; done
+    [[ " $methods " != *" budget "* || -f "$dir/${set}_budget.json" ]] || done_already=0
+    [[ " $methods " != *" gp "* || -f "$dir/${set}_gp.json" ]] || done_already=0
+    [[ $done_already == 0 ]] || continue
     echo "seed $seed $set: fit, eval, baseline gp" >&2
     # shellcheck disable=SC2086
     timed "$dir/${set}_fit.cpu" "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet $fit_opts

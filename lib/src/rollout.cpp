@@ -4,9 +4,10 @@
 //
 // ---- Algorithm 2 as hgp implements it ------------------------------------------------
 // The prediction of x_t is a mixture of weighted Gaussian segments, at most one per
-// mode (or, with a component budget, several per mode: 4). Step 0 is p(x0): with initial_mode >= 0 (or -2, the guard's label at the initial
-// mean and the first noiseless action) one segment of weight 1; with -1 one
-// segment per mode with initial_mode_prob > 0, weighted by it (then capped as in 5).
+// mode (with a component budget, several per mode: 4). Step 0 is p(x0): with
+// initial_mode >= 0 (or -2, the guard's label at the initial mean and the first
+// noiseless action) one segment of weight 1; with -1 one segment per mode with
+// initial_mode_prob > 0, weighted by it (then capped as in 5).
 // For each step t and each segment s (mode i, weight w, p(x) = N(mu, P)):
 //  1. Joint p(x, u) with the step's policy u = clip(K x + k + e), e ~ N(0, S): exact
 //     ([mu; K mu + k], [[P, P K^T]; [K P, K P K^T + S]]) when unclipped or when every
@@ -55,8 +56,8 @@
 //     1) is not propagated unless it is its segment's heaviest; a mode whose arrivals
 //     weigh less than prune_weight of everything that arrived is dropped unless it is
 //     the heaviest. When more modes carry weight than max_segments (or than B), the
-//     lowest weights are dropped (ties: the higher mode index goes first). The rest is renormalised to
-//     sum 1 and the dropped fraction added to stats.mass_pruned.
+//     lowest weights are dropped (ties: the higher mode index goes first). The rest is
+//     renormalised to sum 1 and the dropped fraction added to stats.mass_pruned.
 // Every covariance is symmetric PSD by construction (sums of outer products with
 // non-negative weights, convex combinations); the factorisation of each one checks it,
 // and a matrix that rounding or a negative UT centre weight made indefinite gets
