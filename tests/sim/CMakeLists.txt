@@ -8,3 +8,6 @@ catch_discover_tests(test_sim TEST_PREFIX "sim: ")
 add_test(NAME sim_arm_play_netns
          COMMAND unshare --net sh -c "ip link set lo up && ip route add 224.0.0.0/4 dev lo && ${CMAKE_CURRENT_SOURCE_DIR}/test_arm_play.sh $<TARGET_FILE_DIR:hgp-sim>")
 set_tests_properties(sim_arm_play_netns PROPERTIES TIMEOUT 120)
+
+# scripts/plot_plan.py's simulated cost against a hand computation (Debian's python3).
+add_test(NAME sim_plot_plan COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_plan.sh ${HGP_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py)
