@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -255,6 +256,13 @@ int main(int argc, char** argv) {
                       std::to_string(n),
                   2);
     cost = hgpd::target_plan_cost(o.target, m, o.action_weight);
+  }
+  // Before the search: a path that cannot be written fails now, not after minutes.
+  for (const std::string* path : {&o.policy_out, &o.report}) {
+    if (path->empty()) continue;
+    if (!hgp::check_output_path(*path, &error)) return fail(error, 2);
+    const std::filesystem::path dir = std::filesystem::path(*path).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir)) return fail(*path + ": no directory " + dir.string(), 2);
   }
   hgpd::BatchClient client;
   if (!client.open(o.lcm_url, &error)) return fail(error, 1);

@@ -44,6 +44,7 @@ expect_usage "missing.json" plan --cost "$T/missing.json"
 echo '{"kind": "quadratic", "x_target": [[0, 0]], "x_weight": [[1, 2], [0, 1]]}' >"$T/cost.json"
 expect_usage "x_weight is not symmetric" plan --cost "$T/cost.json"
 expect_usage "--candidates must be 2..64" plan --candidates 65
+expect_usage "nodir" plan --report "$T/nodir/report.json"
 expect_usage "bad --scale-range 1.2,2" plan --scale-range 1.2,2
 pass "bad flags and cost files exit 2 with one line"
 
