@@ -4,9 +4,11 @@
 # 1 m) with the least expected cost, compared with the scenario's hand-tuned controller; then
 # both run 2000 times in the simulator (hgp-sim sliding-mass --policy) and the predicted
 # against the simulated outcome plotted (scripts/plot_plan.py) into OUT/plan_sliding_mass.png.
+# The gain scale stays in [0.5, 1.5] (SCALE_RANGE= searches without it: the search then finds
+# the model's errors, BENCHMARKS.md 9.1; the D40 data hold the hand-tuned gains only).
 # Without MODEL and SCENARIO it simulates the sliding mass (seed 1) and fits D40 first.
 # Runs hgpd and hgp-plan in a private network namespace (loopback multicast, ttl=0).
-# usage: scripts/cem_plan.sh [MODEL SCENARIO [TARGET_POSITION]]   (BUILD_DIR, OUT, PYTHON)
+# usage: scripts/cem_plan.sh [MODEL SCENARIO [TARGET_POSITION]]   (BUILD_DIR, OUT, PYTHON, SCALE_RANGE)
 set -eu
 cd "$(dirname "$0")/.."
 B=$(pwd)/${BUILD_DIR:-build}/bin
@@ -16,6 +18,7 @@ mkdir -p "$OUT"
 MODEL=${1:-}
 SCENARIO=${2:-}
 TARGET=${3:-2.5}
+SCALE_RANGE=${SCALE_RANGE---scale-range 0.5,1.5}
 if [ -z "$MODEL" ]; then
   "$B/hgp-sim" sliding-mass --out "$OUT/data" --seed 1 >/dev/null
   "$B/hgp-train" fit --data "$OUT/data/D40_train.csv" --out "$OUT/sm_D40.hgp" --seed 1 --quiet >"$OUT/fit.log"
@@ -34,7 +37,7 @@ unshare --net sh -c "
   # plain request first, retried, as a client would.
   j=0; until '$B/hgp-client' --lcm-url '$URL' --scenario '$SCENARIO' --timeout-ms 10000 >/dev/null 2>&1; do
     j=\$((j + 1)); [ \$j -lt 5 ] || { echo 'hgpd does not answer' >&2; kill \$pid; exit 1; }; done
-  '$B/hgp-plan' --scenario '$SCENARIO' --lcm-url '$URL' --target $TARGET,0 \
+  '$B/hgp-plan' --scenario '$SCENARIO' --lcm-url '$URL' --target $TARGET,0 $SCALE_RANGE \
     --policy-out '$OUT/policy.json' --report '$OUT/report.json' || { kill \$pid; exit 1; }
   kill \$pid; wait \$pid || true
 "
