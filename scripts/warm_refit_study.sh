@@ -7,7 +7,7 @@
 # both with the README's arm options, each scored by hgp-train eval on D40's test trials.
 # Prints a Markdown table (fit wall and CPU seconds, NLL, RMSE, modes; the warm/cold time ratio
 # and NLL difference) and writes table.json and warm_refit.png (scripts/plot_warm_refit.py)
-# in the work directory.
+# in the work directory. A size whose JSONs exist is not refitted (delete WORK_DIR to start over).
 #
 # Environment:
 #   HGP_BIN   directory of hgp-sim and hgp-train (default: build/bin of this repo)
@@ -61,14 +61,16 @@ for ((n = step; n <= total; n += step)); do
   awk -F, -v n="$n" 'NR == 1 {print; next} !($1 in seen) {seen[$1] = ++k} seen[$1] <= n' \
     "$data/D40_train.csv" >"$subset"
   echo "N = $n: cold fit, warm fit, eval" >&2
-  fit "$work/cold_$n" --data "$subset"
-  if [[ -z $previous ]]; then
-    fit "$work/warm_$n" --data "$subset"
-  else
-    fit "$work/warm_$n" --data "$subset" --warm-start "$previous.hgp"
+  # A size whose JSONs exist is kept (an interrupted study resumes).
+  [[ -f "$work/cold_$n.json" ]] || { fit "$work/cold_$n" --data "$subset"; evaluate "$work/cold_$n"; }
+  if [[ ! -f "$work/warm_$n.json" ]]; then
+    if [[ -z $previous ]]; then  # nothing to start from: the cold fit itself
+      for ext in hgp log cpu json; do cp "$work/cold_$n.$ext" "$work/warm_$n.$ext"; done
+    else
+      fit "$work/warm_$n" --data "$subset" --warm-start "$previous.hgp"
+      evaluate "$work/warm_$n"
+    fi
   fi
-  evaluate "$work/cold_$n"
-  evaluate "$work/warm_$n"
   previous="$work/warm_$n"
 done
 
