@@ -11,7 +11,7 @@ cpack -G DEB --config "$BUILD/CPackConfig.cmake" -B "$T" >"$T/cpack.log" 2>&1 ||
 deb=$(ls "$T"/hgp_*.deb) || fail "no hgp_*.deb"
 dpkg-deb -c "$deb" | awk '{ print $6 }' >"$T/files"
 for f in ./usr/bin/hgpd ./usr/bin/hgp-train ./usr/bin/hgp-client ./usr/bin/hgp-sim ./usr/include/hgp/hgp.h \
-         ./usr/lib/libhgp.a ./usr/lib/libhgp.so.1.1.0 ./usr/lib/pkgconfig/hgp.pc ./usr/lib/cmake/hgp/hgpConfig.cmake \
+         ./usr/lib/libhgp.a ./usr/lib/libhgp.so.1.2.0 ./usr/lib/pkgconfig/hgp.pc ./usr/lib/cmake/hgp/hgpConfig.cmake \
          ./usr/share/hgp/models/arm_peg.xml ./usr/share/hgp/lcm/hgp_rollout_request_t.lcm \
          ./usr/lib/python3/dist-packages/hgp_client/client.py; do
   grep -qx "$f" "$T/files" || fail "$deb lacks $f"
