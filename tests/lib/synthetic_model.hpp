@@ -18,6 +18,18 @@ struct SyntheticSizes {
   int n_x = 14, n_u = 7, n_modes = 8, n_transitions = 12, n_inducing = 64, n_sv = 400;
 };
 
+// A model small enough for tests that run many rollouts: 6 states, 3 inputs, 4 modes.
+inline SyntheticSizes small_synthetic_sizes() {
+  SyntheticSizes s;
+  s.n_x = 6;
+  s.n_u = 3;
+  s.n_modes = 4;
+  s.n_transitions = 6;
+  s.n_inducing = 24;
+  s.n_sv = 60;
+  return s;
+}
+
 // A GP from (x,u) -> x (reset) or dx (mode) trained on 2 m random points.
 inline hgp::GpSpec synthetic_gp(const SyntheticSizes& s, bool reset, std::mt19937_64& rng) {
   const int d = s.n_x + s.n_u, n = 2 * s.n_inducing;

@@ -17,27 +17,6 @@
 
 namespace {
 
-hgp_test::SyntheticSizes small_sizes() {
-  hgp_test::SyntheticSizes s;
-  s.n_x = 6;
-  s.n_u = 3;
-  s.n_modes = 4;
-  s.n_transitions = 6;
-  s.n_inducing = 24;
-  s.n_sv = 60;
-  return s;
-}
-
-void setup(hgp_test::RolloutRunner& r) {
-  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
-  for (int i = 0; i < 3; ++i) {
-    r.K[i * 6 + i] = -0.3;
-    r.S[i * 4] = 1e-3;
-  }
-  r.request.seed = 5;
-  r.request.initial_mode = -1;
-}
-
 // A candidate: the runner's policy with the gain scaled and the offset shifted.
 struct Candidate {
   Candidate(const hgp_test::RolloutRunner& r, double gain, double offset)
@@ -98,10 +77,10 @@ struct BatchOutputs {
 };
 
 struct Fixture {
-  Fixture() : loaded(hgp_test::synthetic_model(small_sizes(), 3)), runner(loaded.model, hgp_limits{30, 4, 64}) {
+  Fixture() : loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3)), runner(loaded.model, hgp_limits{30, 4, 64}) {
     REQUIRE(loaded.status == HGP_OK);
     REQUIRE(runner.create_status == HGP_OK);
-    setup(runner);
+    hgp_test::use_stable_diagonal_policy(runner);
     runner.request.x0_mean = runner.x0_mean.data();
     runner.request.x0_cov = runner.x0_cov.data();
     x_target.assign(6, 0.4);
@@ -424,7 +403,7 @@ TEST_CASE("exact requests are never paced: bit-identical under load", "[lib][rol
   for (int i = 0; i < 2; ++i)
     load.emplace_back([&, i]() {
       hgp_test::RolloutRunner other(f.loaded.model, hgp_limits{30, 4, 64});
-      setup(other);
+      hgp_test::use_stable_diagonal_policy(other);
       other.request.seed = uint64_t(77 + i);
       while (!stop.load()) other.run();
     });

@@ -15,24 +15,8 @@
 #include "synthetic_model.hpp"
 #include "test_support.hpp"
 
-namespace {
-
-// A 6-state, 4-mode model: small, but the guard splits segments.
-hgp_test::SyntheticSizes small_sizes() {
-  hgp_test::SyntheticSizes sizes;
-  sizes.n_x = 6;
-  sizes.n_u = 3;
-  sizes.n_modes = 4;
-  sizes.n_transitions = 6;
-  sizes.n_inducing = 24;
-  sizes.n_sv = 60;
-  return sizes;
-}
-
-}  // namespace
-
 TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollout][alloc]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
   hgp_test::RolloutRunner r(loaded.model, hgp_limits{15, 3, 48});
   REQUIRE(r.create_status == HGP_OK);
@@ -102,7 +86,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
 
 TEST_CASE("budgeted rollouts (several components per mode) allocate nothing, paced or not",
           "[lib][rollout][budget][alloc]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
   hgp_test::RolloutRunner r(loaded.model, hgp_limits{15, 8, 48});
   REQUIRE(r.create_status == HGP_OK);
@@ -175,7 +159,7 @@ TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]
 }
 
 TEST_CASE("a batch of candidates with moments and costs allocates nothing", "[lib][batch][alloc]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
   const hgp_limits limits{15, 3, 48};
   hgp_test::RolloutRunner r(loaded.model, limits);

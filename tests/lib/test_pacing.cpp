@@ -19,34 +19,13 @@
 
 namespace {
 
-hgp_test::SyntheticSizes small_sizes() {
-  hgp_test::SyntheticSizes s;
-  s.n_x = 6;
-  s.n_u = 3;
-  s.n_modes = 4;
-  s.n_transitions = 6;
-  s.n_inducing = 24;
-  s.n_sv = 60;
-  return s;
-}
-
-void setup(hgp_test::RolloutRunner& r) {
-  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
-  for (int i = 0; i < 3; ++i) {
-    r.K[i * 6 + i] = -0.3;
-    r.S[i * 4] = 1e-3;
-  }
-  r.request.seed = 5;
-  r.request.initial_mode = -1;
-}
-
 // The small synthetic model and a runner for 60 steps, 4 components, 256 samples, set up.
 struct PacingSetup {
   PacingSetup()
-      : loaded(hgp_test::synthetic_model(small_sizes(), 3)), runner(loaded.model, hgp_limits{60, 4, 256}) {
+      : loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3)), runner(loaded.model, hgp_limits{60, 4, 256}) {
     REQUIRE(loaded.status == HGP_OK);
     REQUIRE(runner.create_status == HGP_OK);
-    setup(runner);
+    hgp_test::use_stable_diagonal_policy(runner);
   }
   hgp_test::LoadedModel loaded;
   hgp_test::RolloutRunner runner;
@@ -150,9 +129,9 @@ TEST_CASE("a rollout behind its deadline finishes the horizon with cheaper steps
 }
 
 TEST_CASE("a negative pacing floor is a bad request", "[lib][rollout][pacing]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   hgp_test::RolloutRunner r(loaded.model, hgp_limits{5, 2, 16});
-  setup(r);
+  hgp_test::use_stable_diagonal_policy(r);
   r.request.pace_min_mc_samples = -1;
   CHECK(r.run() == HGP_ERR_BAD_REQUEST);
 }

@@ -220,4 +220,16 @@ struct RolloutRunner {
   std::vector<double> x0_mean, x0_cov, K, k, S;
 };
 
+// p(x_0) with variance 0.05 per state, a stabilising gain -0.3 from state i to input i and
+// action variance 1e-3, seed 5, the initial mode from the model's prior.
+inline void use_stable_diagonal_policy(RolloutRunner& r) {
+  for (int i = 0; i < r.n_x; ++i) r.x0_cov[size_t(i) * r.n_x + i] = 0.05;
+  for (int i = 0; i < r.n_u && i < r.n_x; ++i) {
+    r.K[size_t(i) * r.n_x + i] = -0.3;
+    r.S[size_t(i) * r.n_u + i] = 1e-3;
+  }
+  r.request.seed = 5;
+  r.request.initial_mode = -1;
+}
+
 }  // namespace hgp_test

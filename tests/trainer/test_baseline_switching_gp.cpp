@@ -4,28 +4,15 @@
 // slip, and the switching GP, whose experts have the jumps in their data, does.
 #include <catch2/catch.hpp>
 
-#include <cstdlib>
 #include <string>
-#include <unistd.h>
 
 #include "baseline_switching_gp.hpp"
 #include "eval_runner.hpp"
 #include "fit_pipeline.hpp"
 #include "sliding_mass.hpp"
+#include "temp_dir.hpp"
 
 namespace {
-
-struct TempDir {
-  std::string path;
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string pattern = std::string(base && *base ? base : "/tmp") + "/hgp_ablation_XXXXXX";
-    if (mkdtemp(&pattern[0])) path = pattern;
-  }
-  ~TempDir() {
-    if (!path.empty()) std::system(("rm -rf '" + path + "'").c_str());
-  }
-};
 
 hgp::TrialSet trials_of_lengths(std::vector<int> lengths) {
   hgp::TrialSet set;
@@ -70,7 +57,7 @@ TEST_CASE("switching_pair_modes: the next row's mode, small modes folded, renumb
 TEST_CASE("ablations on the sliding mass: no-reset never slips, the switching GP does", "[trainer][baseline][e2e]") {
   const std::uint64_t seed = 3;
   const hgp::SlidingMassData data = hgp::generate_sliding_mass_data(hgp::SlidingMassParams(), seed);
-  TempDir dir;
+  hgp_test::TempDir dir("hgp_ablation");
   REQUIRE_FALSE(dir.path.empty());
   std::string error;
   REQUIRE(hgp::write_sliding_mass_data(data, dir.path, &error));

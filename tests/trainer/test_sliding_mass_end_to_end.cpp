@@ -20,34 +20,17 @@
 #include <cstdlib>
 #include <random>
 #include <string>
-#include <unistd.h>
 
 #include "eval_runner.hpp"
 #include "fit_pipeline.hpp"
 #include "sliding_mass.hpp"
-
-namespace {
-
-// A fresh directory under TMPDIR (or /tmp), removed at the end of the test.
-struct TempDir {
-  std::string path;
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string pattern = std::string(base && *base ? base : "/tmp") + "/hgp_e2e_XXXXXX";
-    if (mkdtemp(&pattern[0])) path = pattern;
-  }
-  ~TempDir() {
-    if (!path.empty()) std::system(("rm -rf '" + path + "'").c_str());
-  }
-};
-
-}  // namespace
+#include "temp_dir.hpp"
 
 TEST_CASE("sliding mass D15: simulate, fit, eval within calibrated bounds", "[trainer][e2e]") {
   const std::uint64_t seed = 3;
   const hgp::SlidingMassParams params;
   const hgp::SlidingMassData data = hgp::generate_sliding_mass_data(params, seed);
-  TempDir dir;
+  hgp_test::TempDir dir("hgp_e2e");
   REQUIRE_FALSE(dir.path.empty());
   std::string error;
   REQUIRE(hgp::write_sliding_mass_data(data, dir.path, &error));

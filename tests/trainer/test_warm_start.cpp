@@ -5,28 +5,15 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <cstdlib>
 #include <string>
-#include <unistd.h>
 
 #include "eval_runner.hpp"
 #include "fit_pipeline.hpp"
 #include "sliding_mass.hpp"
+#include "temp_dir.hpp"
 #include "warm_start.hpp"
 
 namespace {
-
-struct TempDir {
-  std::string path;
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string pattern = std::string(base && *base ? base : "/tmp") + "/hgp_warm_XXXXXX";
-    if (mkdtemp(&pattern[0])) path = pattern;
-  }
-  ~TempDir() {
-    if (!path.empty()) std::system(("rm -rf '" + path + "'").c_str());
-  }
-};
 
 long gp_evaluations(const hgp::FitReport& report) {
   long total = 0;
@@ -68,7 +55,7 @@ TEST_CASE("the guard grid is the 3 x 3 around the recorded C and gamma", "[train
 TEST_CASE("a warm refit on unchanged data reproduces the cold fit with less work", "[trainer][warm][e2e]") {
   const std::uint64_t seed = 3;
   const hgp::SlidingMassData data = hgp::generate_sliding_mass_data(hgp::SlidingMassParams(), seed);
-  TempDir dir;
+  hgp_test::TempDir dir("hgp_warm");
   REQUIRE_FALSE(dir.path.empty());
   std::string error;
   REQUIRE(hgp::write_sliding_mass_data(data, dir.path, &error));
