@@ -14,12 +14,12 @@
 #include <sstream>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 #include <vector>
 
 #include "cluster_metrics.hpp"
 #include "dpgmm.hpp"
 #include "label_postprocess.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 
@@ -111,20 +111,8 @@ int clusters_with_at_least(const std::vector<int>& labels, int min_size) {
 // sklearn oracle: runs tests/trainer/sklearn_dpgmm_oracle.py with Debian's interpreter.
 
 // A per-process scratch directory (concurrent runs do not collide), removed at exit.
-struct ScratchDir {
-  fs::path path;
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path, ignored);
-  }
-};
-
 fs::path scratch_dir() {
-  static const ScratchDir dir = [] {
-    fs::path d = fs::temp_directory_path() / ("hgp_test_dpgmm_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return ScratchDir{d};
-  }();
+  static const hgp_test::TempDir dir("hgp_test_dpgmm");
   return dir.path;
 }
 

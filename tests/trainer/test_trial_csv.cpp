@@ -10,29 +10,17 @@
 #include <string>
 #include <system_error>
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include "trial_csv.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
 // A per-process scratch directory (concurrent runs do not collide), removed at exit.
-struct ScratchDir {
-  fs::path path;
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path, ignored);
-  }
-};
-
 fs::path scratch_dir() {
-  static const ScratchDir dir = [] {
-    fs::path d = fs::temp_directory_path() / ("hgp_test_trial_csv_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return ScratchDir{d};
-  }();
+  static const hgp_test::TempDir dir("hgp_test_trial_csv");
   return dir.path;
 }
 
