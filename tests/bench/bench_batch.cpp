@@ -13,7 +13,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -22,7 +21,9 @@
 #include <vector>
 
 #include "batch_client.hpp"
+#include "bench_timing.hpp"
 #include "clock.hpp"
+#include "private_netns.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
@@ -35,40 +36,6 @@ struct BatchBenchOptions {
   int candidates = 64, horizon = 0, repeats = 20, workers = 2, deadline_ms = 30000, mc_samples = 0;
   bool in_namespace = false;
 };
-
-bool only_loopback() {
-  std::ifstream f("/proc/net/dev");
-  std::string line;
-  int n = 0;
-  bool only_lo = true;
-  while (std::getline(f, line)) {
-    if (++n <= 2) continue;
-    std::string name = line.substr(0, line.find(':'));
-    name.erase(0, name.find_first_not_of(' '));
-    if (name != "lo") only_lo = false;
-  }
-  return n > 2 && only_lo;
-}
-
-std::string own_path() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n <= 0) return "";
-  buf[n] = 0;
-  return buf;
-}
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(p * double(v.size() - 1) + 0.5))];
-}
 
 void usage() {
   std::printf(
@@ -190,14 +157,9 @@ int bench_batch(int argc, char** argv) {
     std::fprintf(stderr, "hgp-bench batch: %s\n", error.c_str());
     return 2;
   }
-  if (!only_loopback()) {
-    std::string cmd = "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec";
-    cmd += " " + quote(own_path());
-    for (int i = 1; i < argc; ++i) cmd += " " + quote(argv[i]);
-    if (!o.in_namespace) cmd += " --in-namespace";
-    std::fflush(stdout);
-    execlp("unshare", "unshare", "--net", "sh", "-c", cmd.c_str(), (char*)nullptr);
-    std::fprintf(stderr, "hgp-bench batch: cannot run unshare --net (needs root): %s\n", std::strerror(errno));
+  if (!in_private_netns()) {
+    reexec_in_private_netns(argc, argv, o.in_namespace ? "" : "--in-namespace", &error);
+    std::fprintf(stderr, "hgp-bench batch: %s\n", error.c_str());
     return 1;
   }
   hgp::Scenario scenario;
@@ -206,10 +168,7 @@ int bench_batch(int argc, char** argv) {
     return 2;
   }
   const std::string url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
-  if (o.hgpd.empty()) {
-    const std::string self = own_path();
-    o.hgpd = self.substr(0, self.rfind('/') + 1) + "hgpd";
-  }
+  if (o.hgpd.empty()) o.hgpd = hgpd_beside_self();
   char log_path[] = "/tmp/hgp-bench-batch-hgpd-XXXXXX";
   const int log_fd = mkstemp(log_path);
   if (log_fd < 0) return 1;

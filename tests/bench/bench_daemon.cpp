@@ -42,9 +42,11 @@
 #include <thread>
 #include <vector>
 
+#include "bench_timing.hpp"
 #include "clock.hpp"
 #include "group_membership.hpp"
 #include "output_file.hpp"
+#include "private_netns.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
@@ -99,21 +101,6 @@ struct ProcSample {
   long rss_kb = -1, hwm_kb = -1;
 };
 
-bool in_private_netns() {
-  std::ifstream f("/proc/net/dev");
-  std::string line;
-  int n = 0;
-  bool only_lo = true;
-  while (std::getline(f, line)) {
-    if (++n <= 2) continue;
-    const size_t colon = line.find(':');
-    std::string name = line.substr(0, colon);
-    name.erase(0, name.find_first_not_of(' '));
-    if (name != "lo") only_lo = false;
-  }
-  return n > 2 && only_lo;
-}
-
 ProcSample sample_process(int pid) {
   ProcSample s;
   if (pid <= 0) return s;
@@ -146,13 +133,6 @@ std::string json_number(double v) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.3f", v);
   return text;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const size_t index = std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * double(v.size())))) - 1);
-  return v[index];
 }
 
 void run_client(const DaemonBenchOptions& o, const hgp::Scenario& scenario, int index, Clock::time_point start,
@@ -292,25 +272,6 @@ double time_ownership_decision(int members) {
   return ns;
 }
 
-std::string self_path() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n <= 0) return "";
-  buf[n] = 0;
-  return buf;
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'')
-      out += "'\\''";
-    else
-      out += c;
-  }
-  return out + "'";
-}
-
 const char* kUsage =
     "usage: hgp-bench daemon --model M --scenario S.json [options]\n"
     "  Starts hgpd in a private network namespace (or drives one at --lcm-url) and runs\n"
@@ -420,14 +381,8 @@ int bench_daemon(int argc, char** argv) {
     return 2;
   }
   if (start_daemon && !in_private_netns()) {
-    // Re-execute inside a private network namespace made here (see the top of the file).
-    std::string cmd = "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec";
-    cmd += " " + shell_quote(self_path());
-    for (int i = 1; i < argc; ++i) cmd += " " + shell_quote(argv[i]);
-    cmd += " --in-namespace";
-    std::fflush(stdout);
-    execlp("unshare", "unshare", "--net", "sh", "-c", cmd.c_str(), (char*)nullptr);
-    std::fprintf(stderr, "hgp-bench daemon: cannot run unshare --net (needs root): %s\n", std::strerror(errno));
+    reexec_in_private_netns(argc, argv, "--in-namespace", &error);
+    std::fprintf(stderr, "hgp-bench daemon: %s\n", error.c_str());
     return 1;
   }
   hgp::Scenario scenario;
@@ -452,10 +407,7 @@ int bench_daemon(int argc, char** argv) {
   };
   if (start_daemon) {
     o.lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
-    if (o.hgpd.empty()) {
-      std::string self = self_path();
-      o.hgpd = self.substr(0, self.rfind('/') + 1) + "hgpd";
-    }
+    if (o.hgpd.empty()) o.hgpd = hgpd_beside_self();
     const std::string workers = std::to_string(o.workers);
     const std::string deadline = std::to_string(o.deadline_ms);
     const std::string priority = std::to_string(o.realtime_priority);

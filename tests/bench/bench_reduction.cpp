@@ -5,7 +5,6 @@
 // Each figure is the fastest (and the median) of many repetitions, each starting from the
 // same arrivals; the copy that restores them is timed on its own and subtracted.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,31 +12,13 @@
 
 #include <Eigen/Core>
 
+#include "bench_timing.hpp"
 #include "mixture_reduction.hpp"
 #include "sampler.hpp"
 
 namespace hgp_bench {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-struct Timing {
-  double fastest = 0, median = 0;  // seconds per repetition
-};
-
-template <class Body>
-Timing time_repetitions(int repetitions, Body body) {
-  std::vector<double> t(static_cast<size_t>(repetitions));
-  for (int w = 0; w < 10; ++w) body();
-  for (double& seconds : t) {
-    const auto start = Clock::now();
-    body();
-    seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  }
-  std::sort(t.begin(), t.end());
-  return Timing{t.front(), t[t.size() / 2]};
-}
 
 bool parse_int(int argc, char** argv, int* i, const char* name, int low, int* value) {
   if (std::strcmp(argv[*i], name) != 0) return false;

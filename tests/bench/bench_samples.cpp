@@ -4,40 +4,17 @@
 // Each figure is the fastest of many short repetitions: on a shared core the minimum
 // is the cost of the code, the median says how noisy the machine was.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <vector>
 
+#include "bench_timing.hpp"
 #include "policy.hpp"
 #include "policy_samples_reference.hpp"
 #include "sampler.hpp"
 
 namespace hgp_bench {
-
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-struct Timing {
-  double fastest = 0, median = 0;  // seconds per repetition
-};
-
-template <class Body>
-Timing time_repetitions(int repetitions, Body body) {
-  std::vector<double> t(static_cast<size_t>(repetitions));
-  for (int w = 0; w < 10; ++w) body();  // warm-up
-  for (double& seconds : t) {
-    const auto start = Clock::now();
-    body();
-    seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  }
-  std::sort(t.begin(), t.end());
-  return Timing{t.front(), t[t.size() / 2]};
-}
-
-}  // namespace
 
 int bench_samples(int argc, char** argv) {
   int repetitions = 3000;

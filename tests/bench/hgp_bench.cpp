@@ -23,12 +23,13 @@
 #include <string>
 #include <vector>
 
+#include "bench_timing.hpp"
 #include "elapsed_time.hpp"
+#include "gp_builder.hpp"
 #include "gp_predict.hpp"
 #include "gp_reference.hpp"
 #include "guard_linear.hpp"
 #include "hgp/clock.hpp"
-#include "gp_builder.hpp"
 #include "hgp/hgp.h"
 #include "libsvm_convert.hpp"
 #include "model_internal.hpp"
@@ -49,6 +50,7 @@ int bench_reduction(int argc, char** argv);  // bench_reduction.cpp
 namespace {
 
 using hgp::seconds_since;
+using hgp_bench::percentile;
 using hgp::thread_cpu_seconds;
 using Clock = std::chrono::steady_clock;
 
@@ -111,12 +113,6 @@ void pin_to_one_core() {
   const int cpu = sched_getcpu();
   std::string ignored;
   hgpd::pin_thread(pthread_self(), cpu >= 0 ? cpu : 0, &ignored);
-}
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  const size_t index = std::min(v.size() - 1, size_t(std::ceil(q * v.size())) - 1);
-  return v[index];
 }
 
 // Eigen GEMM rate (same compiler flags as the runtime) on square matrices of size n,
