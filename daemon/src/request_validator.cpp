@@ -99,6 +99,18 @@ bool read_bounds(WireReader* in, RequestView* view, Validation* result) {
          read_array(in, uint64_t(view->n_u_bounds), &view->u_max_offset, "u_max", result);
 }
 
+// The options both request types carry after the bounds, in this order (checked by
+// check_options once the caller has seen that the message did not end in them).
+void read_rollout_options(WireReader* in, RequestView* view) {
+  view->mc_samples = in->i32();
+  view->max_components = in->i32();
+  view->deadline_us = in->i32();
+  view->seed = in->i64();
+  view->ut_alpha = in->f64();
+  view->ut_beta = in->f64();
+  view->ut_kappa = in->f64();
+}
+
 bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
                     RequestView* view, Validation* result);
 
@@ -138,13 +150,7 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
 
   if (!read_bounds(&in, view, result)) return false;
 
-  view->mc_samples = in.i32();
-  view->max_components = in.i32();
-  view->deadline_us = in.i32();
-  view->seed = in.i64();
-  view->ut_alpha = in.f64();
-  view->ut_beta = in.f64();
-  view->ut_kappa = in.f64();
+  read_rollout_options(&in, view);
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its options");
   if (!check_options(*view, limits, result)) return false;
   if (in.remaining() != 0)
@@ -188,13 +194,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   if (!read_array(&in, candidates * steps * n_u, &view->k_offset, "policy k", result)) return false;
   if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
   if (!read_bounds(&in, view, result)) return false;
-  view->mc_samples = in.i32();
-  view->max_components = in.i32();
-  view->deadline_us = in.i32();
-  view->seed = in.i64();
-  view->ut_alpha = in.f64();
-  view->ut_beta = in.f64();
-  view->ut_kappa = in.f64();
+  read_rollout_options(&in, view);
   const int8_t exact = in.i8();
   view->reply_mode = in.i8();
   view->cost_kind = in.i8();
