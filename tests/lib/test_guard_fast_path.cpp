@@ -13,68 +13,25 @@
 #include <random>
 #include <vector>
 
+#include "libsvm_cluster_guard.hpp"
 #include "libsvm_convert.hpp"
 #include "svm_guard.hpp"
 #include "test_support.hpp"
 
 namespace {
 
-void silent(const char*) {}
-
-// An n_class RBF C-SVC in n_in dimensions trained with libsvm on overlapping clusters
-// (raw inputs shifted and scaled, so standardisation matters).
-struct FastGuardFixture {
-  int n_in, n_class;
-  std::vector<double> mean, std_dev, labels;
-  std::vector<std::vector<svm_node>> nodes;
-  std::vector<svm_node*> rows;
-  svm_problem problem{};
-  svm_parameter param{};
-  svm_model* model = nullptr;
-
+// An n_class RBF C-SVC in n_in dimensions trained with libsvm on overlapping clusters, raw
+// inputs shifted by 2 i - 3 and scaled by 0.5 + 0.25 i, labels (5 c + 2) mod n_class.
+struct FastGuardFixture : hgp_test::LibsvmClusterGuard {
   FastGuardFixture(int inputs = 9, int classes = 6, double gamma = 0.3, double C = 3, int n_train = 900,
                    double centre_spread = 0.9, uint64_t seed = 23)
-      : n_in(inputs), n_class(classes) {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> normal(0, 1);
-    std::vector<std::vector<double>> centres(n_class, std::vector<double>(n_in));
-    for (auto& c : centres)
-      for (double& v : c) v = centre_spread * normal(rng);
-    mean.resize(n_in);
-    std_dev.resize(n_in);
-    for (int i = 0; i < n_in; ++i) {
-      mean[i] = 2.0 * i - 3;
-      std_dev[i] = 0.5 + 0.25 * i;
-    }
-    for (int k = 0; k < n_train; ++k) {
-      const int c = k % n_class;
-      std::vector<svm_node> n(n_in + 1);
-      for (int i = 0; i < n_in; ++i) n[i] = svm_node{i + 1, centres[c][i] + normal(rng)};
-      n[n_in].index = -1;
-      nodes.push_back(n);
-      labels.push_back((c * 5 + 2) % n_class);  // labels not in class order
-    }
-    for (auto& n : nodes) rows.push_back(n.data());
-    problem.l = n_train;
-    problem.y = labels.data();
-    problem.x = rows.data();
-    param.svm_type = C_SVC;
-    param.kernel_type = RBF;
-    param.gamma = gamma;
-    param.C = C;
-    param.cache_size = 20;
-    param.eps = 1e-3;
-    param.shrinking = 1;
-    svm_set_print_string_function(&silent);
-    model = svm_train(&problem, &param);
-  }
-  ~FastGuardFixture() { svm_free_and_destroy_model(&model); }
-
-  int libsvm_label(const double* raw) const {
-    std::vector<svm_node> n(n_in + 1);
-    for (int i = 0; i < n_in; ++i) n[i] = svm_node{i + 1, (raw[i] - mean[i]) / std_dev[i]};
-    n[n_in].index = -1;
-    return int(svm_predict(model, n.data()));
+      : LibsvmClusterGuard({inputs, classes, gamma, C, n_train, centre_spread, seed},
+                           hgp_test::arithmetic_sequence(inputs, -3, 2),
+                           hgp_test::arithmetic_sequence(inputs, 0.5, 0.25), labels_of(classes)) {}
+  static std::vector<int> labels_of(int classes) {
+    std::vector<int> label(static_cast<size_t>(classes));
+    for (int c = 0; c < classes; ++c) label[size_t(c)] = (c * 5 + 2) % classes;
+    return label;
   }
 };
 

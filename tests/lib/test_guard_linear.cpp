@@ -14,25 +14,17 @@
 #include <vector>
 
 #include "guard_linear.hpp"
+#include "libsvm_cluster_guard.hpp"
 #include "libsvm_convert.hpp"
 #include "svm_guard.hpp"
 #include "test_support.hpp"
 
 namespace {
 
-void silent(const char*) {}
-
-// An n_class RBF C-SVC trained with libsvm on Gaussian clusters (training features are
-// standardised values; the raw inputs are shifted and scaled by mean / std_dev), with the
-// guard arrays, transposed SV rows and scratch that the linearised path takes.
-struct LinearGuardFixture {
-  int n_in, n_class;
-  std::vector<double> mean, std_dev, labels;
-  std::vector<std::vector<svm_node>> nodes;
-  std::vector<svm_node*> rows;
-  svm_problem problem{};
-  svm_parameter param{};
-  svm_model* model = nullptr;
+// An n_class RBF C-SVC trained with libsvm on Gaussian clusters (raw inputs shifted by
+// 1.5 i - 4 and scaled by 0.3 + 0.2 i, labels n_class - 1 - c), with the guard arrays,
+// transposed SV rows and scratch that the linearised path takes.
+struct LinearGuardFixture : hgp_test::LibsvmClusterGuard {
   hgp::SvmSpec spec;
   std::unique_ptr<hgp_test::SvmViewHolder> holder;
   std::vector<double> sv_rows;
@@ -41,37 +33,9 @@ struct LinearGuardFixture {
 
   LinearGuardFixture(int inputs, int classes, double gamma, double C, int n_train, double spread,
                      uint64_t seed)
-      : n_in(inputs), n_class(classes) {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> normal(0, 1);
-    std::vector<std::vector<double>> centres(n_class, std::vector<double>(n_in));
-    for (auto& c : centres)
-      for (double& v : c) v = spread * normal(rng);
-    for (int i = 0; i < n_in; ++i) {
-      mean.push_back(1.5 * i - 4);
-      std_dev.push_back(0.3 + 0.2 * i);
-    }
-    for (int k = 0; k < n_train; ++k) {
-      const int c = k % n_class;
-      std::vector<svm_node> n(n_in + 1);
-      for (int i = 0; i < n_in; ++i) n[i] = svm_node{i + 1, centres[c][i] + normal(rng)};
-      n[n_in].index = -1;
-      nodes.push_back(n);
-      labels.push_back(n_class - 1 - c);  // labels not in class order
-    }
-    for (auto& n : nodes) rows.push_back(n.data());
-    problem.l = n_train;
-    problem.y = labels.data();
-    problem.x = rows.data();
-    param.svm_type = C_SVC;
-    param.kernel_type = RBF;
-    param.gamma = gamma;
-    param.C = C;
-    param.cache_size = 20;
-    param.eps = 1e-3;
-    param.shrinking = 1;
-    svm_set_print_string_function(&silent);
-    model = svm_train(&problem, &param);
+      : LibsvmClusterGuard({inputs, classes, gamma, C, n_train, spread, seed},
+                           hgp_test::arithmetic_sequence(inputs, -4, 1.5),
+                           hgp_test::arithmetic_sequence(inputs, 0.3, 0.2), reversed_labels(classes)) {
     spec = hgp::svm_spec_from_libsvm(model, n_in, mean, std_dev);
     holder.reset(new hgp_test::SvmViewHolder(spec));
     sv_rows.resize(size_t(spec.n_sv) * n_in);
@@ -79,16 +43,13 @@ struct LinearGuardFixture {
     memory.reset(new hgp_test::AlignedBuffer(hgp::guard_linear_scratch_bytes(view())));
     scratch.reset(new hgp::ScratchArena(memory->data, memory->size));
   }
-  ~LinearGuardFixture() { svm_free_and_destroy_model(&model); }
+  static std::vector<int> reversed_labels(int classes) {
+    std::vector<int> label(static_cast<size_t>(classes));
+    for (int c = 0; c < classes; ++c) label[size_t(c)] = classes - 1 - c;
+    return label;
+  }
 
   const hgp::SvmView& view() const { return holder->view; }
-
-  int libsvm_label(const double* raw) const {
-    std::vector<svm_node> n(n_in + 1);
-    for (int i = 0; i < n_in; ++i) n[i] = svm_node{i + 1, (raw[i] - mean[i]) / std_dev[i]};
-    n[n_in].index = -1;
-    return int(svm_predict(model, n.data()));
-  }
 
   // A raw point at standardised coordinates z.
   std::vector<double> raw(const std::vector<double>& z) const {
