@@ -56,7 +56,7 @@ for seed in $(seq 1 "$seeds"); do
     [[ " $methods " != *" budget "* || -f "$dir/${set}_budget.json" ]] || done_already=0
     [[ " $methods " != *" gp "* || -f "$dir/${set}_gp.json" ]] || done_already=0
     [[ $done_already == 0 ]] || continue
-    echo "seed $seed $set: fit, eval, baseline gp" >&2
+    echo "seed $seed $set: fit, then $methods" >&2
     # shellcheck disable=SC2086
     timed "$dir/${set}_fit.cpu" "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet $fit_opts
     grep "^times:" "$log" | tail -1 >"$dir/${set}_fit.times"
