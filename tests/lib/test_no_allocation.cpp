@@ -15,6 +15,26 @@
 #include "synthetic_model.hpp"
 #include "test_support.hpp"
 
+namespace {
+
+// More paced rollouts (deadline now + tight_ns) until one changes rungs, at most `tries`: on a
+// loaded machine a paced rollout can be preempted past its deadline before the pacer has
+// measured a step, or its deadline can prove generous. Every one must end OK or with
+// HGP_ERR_DEADLINE (counted in *failed otherwise).
+bool paced_within(hgp_test::RolloutRunner& r, int64_t tight_ns, int tries, int* failed) {
+  for (int i = 0; i < tries; ++i) {
+    r.request.seed = uint64_t(1000 + i);
+    r.request.pace_min_mc_samples = 8;
+    r.request.deadline_ns = hgp::monotonic_ns() + tight_ns;
+    const hgp_status status = r.run();
+    *failed += status != HGP_OK && status != HGP_ERR_DEADLINE;
+    if (r.stats.paced_at_step > 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollout][alloc]") {
   hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
@@ -59,10 +79,13 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     hgp_guard_predict(loaded.model, r.workspace, xu.data(), &mode, decisions.data());
     hgp_gp_predict(loaded.model, r.workspace, 0, -1, xu.data(), mean.data(), var.data());
   }
+  int retry_failures = 0;
+  if (paced_runs == 0) paced_runs = paced_within(r, tight_ns, 200, &retry_failures);
   Eigen::internal::set_is_malloc_allowed(true);
   allocations = counter->count();
   counter.reset();
   CHECK(ok == 100);
+  CHECK(retry_failures == 0);
   CHECK(multi_segment > 0);  // the guard really split segments
   CHECK(paced_runs > 0);     // pacing really changed rungs inside the window
   CHECK(allocations == 0);
@@ -124,10 +147,13 @@ TEST_CASE("budgeted rollouts (several components per mode) allocate nothing, pac
           break;
         }
   }
+  int retry_failures = 0;
+  if (paced_runs == 0) paced_runs = paced_within(r, tight_ns, 200, &retry_failures);
   Eigen::internal::set_is_malloc_allowed(true);
   const long allocations = counter->count();
   counter.reset();
   CHECK(ok == 30);
+  CHECK(retry_failures == 0);
   CHECK(shared_mode > 0);
   CHECK(paced_runs > 0);
   CHECK(allocations == 0);
