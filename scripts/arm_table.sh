@@ -5,7 +5,9 @@
 # hgp-train baseline gp (the sparse GP baseline), each writing its metrics JSON; fit and
 # prediction times are taken from the programs' own timings (wall) and from `time` (CPU).
 # Prints a Markdown table of mean ± std over seeds (min..max in brackets) next to the paper's
-# numbers, and writes the per-seed numbers as table.json in the work directory.
+# numbers, and writes the per-seed numbers as table.json in the work directory. A seed and set
+# whose JSONs (and fit timings) are all in the work directory already is kept (an interrupted
+# table resumes; delete WORK_DIR to start over).
 #
 # Environment:
 #   HGP_BIN    directory of hgp-sim and hgp-train (default: build/bin of this repo)
@@ -15,7 +17,9 @@
 #   GP_OPTS    options of hgp-train baseline gp (default: --inducing 64)
 #   SETS       which datasets (default: "D15 D40")
 #   METHODS    which rows (default: "gp ours"; "ours" alone skips the GP baseline, whose code
-#              a runtime or fit change does not touch)
+#              a runtime or fit change does not touch; "budget" adds ours with a component
+#              budget, the same fitted model evaluated with --components $COMPONENTS)
+#   COMPONENTS the budget row's component budget (default 8)
 #   PYTHON3    interpreter for the aggregation (default /usr/bin/python3)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -47,13 +51,24 @@ for seed in $(seq 1 "$seeds"); do
   dir="$work/seed$seed"
   [[ -f "$dir/D40_test.csv" ]] || "$bin/hgp-sim" arm --out "$dir" --seed "$seed" >>"$log"
   for set in $sets; do
-    echo "seed $seed $set: fit, eval, baseline gp" >&2
+    done_already=1
+    for f in "${set}_ours.json" "${set}_fit.times" "${set}_fit.cpu"; do [[ -f "$dir/$f" ]] || done_already=0; done
+    [[ " $methods " != *" budget "* || -f "$dir/${set}_budget.json" ]] || done_already=0
+    [[ " $methods " != *" gp "* || -f "$dir/${set}_gp.json" ]] || done_already=0
+    [[ $done_already == 0 ]] || continue
+    echo "seed $seed $set: fit, then $methods" >&2
     # shellcheck disable=SC2086
     timed "$dir/${set}_fit.cpu" "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$dir/$set.hgp" --seed "$seed" --quiet $fit_opts
     grep "^times:" "$log" | tail -1 >"$dir/${set}_fit.times"
     # shellcheck disable=SC2086
     timed "$dir/${set}_eval.cpu" "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" \
       --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_ours.json" ${EVAL_OPTS:-}
+    if [[ " $methods " == *" budget "* ]]; then
+      # shellcheck disable=SC2086
+      timed "$dir/${set}_budget_eval.cpu" "$bin/hgp-train" eval --model "$dir/$set.hgp" --test "$dir/${set}_test.csv" \
+        --scenario "$dir/scenario.json" --seed "$seed" --json "$dir/${set}_budget.json" ${EVAL_OPTS:-} \
+        --components "${COMPONENTS:-8}"
+    fi
     [[ " $methods " == *" gp "* ]] || continue
     # shellcheck disable=SC2086
     timed "$dir/${set}_gp.cpu" "$bin/hgp-train" baseline gp --data "$dir/${set}_train.csv" --test "$dir/${set}_test.csv" \
@@ -61,12 +76,14 @@ for seed in $(seq 1 "$seeds"); do
   done
 done
 
-"$python" - "$work" "$seeds" "$sets" "$methods" <<'PY'
+"$python" - "$work" "$seeds" "$sets" "$methods" "${COMPONENTS:-8}" <<'PY'
 import json, math, re, sys
 work, seeds, sets, methods = sys.argv[1], int(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
 paper = {("D15", "gp"): ("-4.6", "0.25"), ("D15", "ours"): ("-22.7", "0.17"),
-         ("D40", "gp"): ("- (did not scale)", "-"), ("D40", "ours"): ("-24", "0.15")}
-names = {"gp": "GP (sparse VFE)", "ours": "ours (hgp)"}
+         ("D40", "gp"): ("- (did not scale)", "-"), ("D40", "ours"): ("-24", "0.15"),
+         ("D15", "budget"): ("-", "-"), ("D40", "budget"): ("-", "-")}
+names = {"gp": "GP (sparse VFE)", "ours": "ours (hgp)",
+         "budget": "ours (hgp), budget of %s components" % sys.argv[5]}
 def stat(values, fmt="%.2f"):
     m = sum(values) / len(values)
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (len(values) - 1)) if len(values) > 1 else 0.0
@@ -80,7 +97,7 @@ def cpu(path):
         return float("nan")
 rows, cal_rows, dump = [], [], {}
 for data in sets:
-    for method in [m for m in ("gp", "ours") if m in methods]:
+    for method in [m for m in ("gp", "ours", "budget") if m in methods]:
         runs, fit_wall, fit_cpu, pred_wall, modes = [], [], [], [], []
         for s in range(1, seeds + 1):
             d = "%s/seed%d" % (work, s)
@@ -88,7 +105,7 @@ for data in sets:
             runs.append(r)
             t = r.get("timings", {})
             pred_wall.append(t.get("predict", float("nan")))
-            if method == "ours":
+            if method in ("ours", "budget"):  # the same fitted model
                 line = open("%s/%s_fit.times" % (d, data)).read()
                 m = re.search(r"total ([0-9.]+) s", line)
                 fit_wall.append(float(m.group(1)) if m else float("nan"))
@@ -101,7 +118,7 @@ for data in sets:
                                                  "coverage_2sigma", "crps_mean")},
                           fit_seconds=fw, fit_cpu_seconds=fc, predict_seconds=pw)
                      for r, fw, fc, pw in zip(runs, fit_wall, fit_cpu, pred_wall)]
-        cpu_note = "" if method == "ours" else " (train+predict)"
+        cpu_note = " (train+predict)" if method == "gp" else ""
         rows.append("| %s | %s | %s | %s | %s | %s | %.1f s / %.1f s CPU%s | %.2f s | %s / %s |" % (
             data, names[method], stat([r["nll_mean"] for r in runs]), stat([r["nll_std"] for r in runs]),
             stat([r["nll_diag_mean"] for r in runs]), stat([r["rmse"] for r in runs], "%.3f"),

@@ -106,12 +106,14 @@ struct EvalOptions {
   std::string scenario_path;
   int mc_samples = 2000;       // guard samples per segment and step (docs/DESIGN.md §4: 30 was far too few)
   int max_components = 0;      // segments kept per step; 0 = one per mode (the runtime's cap)
+  int component_budget = 0;    // hgp_rollout_request.component_budget: 0 one Gaussian per mode
   bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
   std::uint64_t seed = 1;      // first rollout seed
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1
   double deadline_ms = 0;      // per rollout from its start; 0 = none (a short rollout is an error)
   int pace_min_mc_samples = 0; // > 0 with a deadline: pace as hgpd does (hgp_rollout_request)
   double prune_weight = 0;     // hgp_rollout_request.prune_weight: 0 the runtime's default, < 0 none
+  bool ignore_reset_maps = false;  // hgp_rollout_request.ignore_reset_maps (baseline no-reset)
 };
 
 // Loads the model, the test trials and the scenario, runs the rollouts and scores them. *test

@@ -17,22 +17,26 @@
 
 namespace {
 
-// A 6-state, 4-mode model: small, but the guard splits segments.
-hgp_test::SyntheticSizes small_sizes() {
-  hgp_test::SyntheticSizes sizes;
-  sizes.n_x = 6;
-  sizes.n_u = 3;
-  sizes.n_modes = 4;
-  sizes.n_transitions = 6;
-  sizes.n_inducing = 24;
-  sizes.n_sv = 60;
-  return sizes;
+// More paced rollouts (deadline now + tight_ns) until one changes rungs, at most `tries`: on a
+// loaded machine a paced rollout can be preempted past its deadline before the pacer has
+// measured a step, or its deadline can prove generous. Every one must end OK or with
+// HGP_ERR_DEADLINE (counted in *failed otherwise).
+bool paced_within(hgp_test::RolloutRunner& r, int64_t tight_ns, int tries, int* failed) {
+  for (int i = 0; i < tries; ++i) {
+    r.request.seed = uint64_t(1000 + i);
+    r.request.pace_min_mc_samples = 8;
+    r.request.deadline_ns = hgp::monotonic_ns() + tight_ns;
+    const hgp_status status = r.run();
+    *failed += status != HGP_OK && status != HGP_ERR_DEADLINE;
+    if (r.stats.paced_at_step > 0) return true;
+  }
+  return false;
 }
 
 }  // namespace
 
 TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollout][alloc]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
   hgp_test::RolloutRunner r(loaded.model, hgp_limits{15, 3, 48});
   REQUIRE(r.create_status == HGP_OK);
@@ -75,10 +79,13 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     hgp_guard_predict(loaded.model, r.workspace, xu.data(), &mode, decisions.data());
     hgp_gp_predict(loaded.model, r.workspace, 0, -1, xu.data(), mean.data(), var.data());
   }
+  int retry_failures = 0;
+  if (paced_runs == 0) paced_runs = paced_within(r, tight_ns, 200, &retry_failures);
   Eigen::internal::set_is_malloc_allowed(true);
   allocations = counter->count();
   counter.reset();
   CHECK(ok == 100);
+  CHECK(retry_failures == 0);
   CHECK(multi_segment > 0);  // the guard really split segments
   CHECK(paced_runs > 0);     // pacing really changed rungs inside the window
   CHECK(allocations == 0);
@@ -98,6 +105,58 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     CHECK(seen.count() == 1);
   }
   std::free(escaped);
+}
+
+TEST_CASE("budgeted rollouts (several components per mode) allocate nothing, paced or not",
+          "[lib][rollout][budget][alloc]") {
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
+  REQUIRE(loaded.status == HGP_OK);
+  hgp_test::RolloutRunner r(loaded.model, hgp_limits{15, 8, 48});
+  REQUIRE(r.create_status == HGP_OK);
+  for (int i = 0; i < 6; ++i) r.x0_cov[i * 7] = 0.05;
+  for (int i = 0; i < 3; ++i) {
+    r.K[i * 6 + i] = -0.3;
+    r.S[i * 4] = 1e-3;
+  }
+  r.request.component_budget = 8;
+  double fastest = 1e9;
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(r.run() == HGP_OK);
+    fastest = std::min(fastest, r.stats.elapsed_seconds);
+  }
+  const int64_t tight_ns = int64_t(fastest / 3 * 1e9);
+  auto counter = std::make_unique<hgp_test::CountAllocations>(hgp_test::CountAllocations::Scope::kAllThreads);
+  Eigen::internal::set_is_malloc_allowed(false);
+  int ok = 0, shared_mode = 0, paced_runs = 0;
+  for (int i = 0; i < 30; ++i) {
+    r.request.seed = uint64_t(i);
+    r.request.initial_mode = i % 2 == 0 ? -1 : 1;
+    r.request.component_budget = i % 3 == 0 ? 4 : 8;
+    const bool paced = i % 5 == 4;  // down the ladder, through the budget's rung
+    r.request.pace_min_mc_samples = paced ? 8 : 0;
+    r.request.deadline_ns = paced ? hgp::monotonic_ns() + tight_ns : 0;
+    const hgp_status status = r.run();
+    ok += status == HGP_OK || (paced && status == HGP_ERR_DEADLINE);
+    paced_runs += r.stats.paced_at_step > 0;
+    // Some step holds two components of one mode: the budget was really used.
+    for (int t = 0; t < r.result.steps_written; ++t)
+      for (int c = 1; c < r.result.n_components[t]; ++c)
+        if (r.mode(t, c) == r.mode(t, c - 1)) {
+          ++shared_mode;
+          t = r.result.steps_written;
+          break;
+        }
+  }
+  int retry_failures = 0;
+  if (paced_runs == 0) paced_runs = paced_within(r, tight_ns, 200, &retry_failures);
+  Eigen::internal::set_is_malloc_allowed(true);
+  const long allocations = counter->count();
+  counter.reset();
+  CHECK(ok == 30);
+  CHECK(retry_failures == 0);
+  CHECK(shared_mode > 0);
+  CHECK(paced_runs > 0);
+  CHECK(allocations == 0);
 }
 
 TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]") {
@@ -126,7 +185,7 @@ TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]
 }
 
 TEST_CASE("a batch of candidates with moments and costs allocates nothing", "[lib][batch][alloc]") {
-  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(small_sizes(), 3));
+  hgp_test::LoadedModel loaded(hgp_test::synthetic_model(hgp_test::small_synthetic_sizes(), 3));
   REQUIRE(loaded.status == HGP_OK);
   const hgp_limits limits{15, 3, 48};
   hgp_test::RolloutRunner r(loaded.model, limits);

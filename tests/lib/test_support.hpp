@@ -144,6 +144,27 @@ struct LoadedModel {
   std::string error;
 };
 
+// Mode 0: x' = x + 1 (+ var 1e-4); mode 1: x' = x - 0.2 (+ var 1e-4); transition 0 -> 1
+// with reset x' = 10 (+ var 2e-3); guard: next mode 0 iff x < 0 (u does not matter).
+inline hgp::ModelSpec two_mode_spec(std::vector<double> initial = {1.0, 0.0}) {
+  hgp::ModelSpec m;
+  m.n_x = 1;
+  m.n_u = 1;
+  m.name = "two-mode closed form";
+  m.mode_gp = {hgp_test::constant_gp(2, {1.0}, 5e-5, 5e-5),
+               hgp_test::constant_gp(2, {-0.2}, 4e-5, 6e-5)};
+  m.mode_points = {10, 10};
+  m.initial_mode_prob = initial;
+  hgp::TransitionSpec t;
+  t.from = 0;
+  t.to = 1;
+  t.count = 3;
+  t.reset = hgp_test::constant_gp(2, {10.0}, 1e-3, 1e-3);
+  m.transitions = {t};
+  m.guard = hgp_test::bisector_guard({-1, 0}, {1, 0}, 0, 1, 0.01);
+  return m;
+}
+
 // Workspace + result + policy arrays of one rollout configuration.
 struct RolloutRunner {
   RolloutRunner(const hgp_model* m, hgp_limits lim) : model(m), limits(lim) {
@@ -198,5 +219,17 @@ struct RolloutRunner {
   hgp_rollout_stats stats{};
   std::vector<double> x0_mean, x0_cov, K, k, S;
 };
+
+// p(x_0) with variance 0.05 per state, a stabilising gain -0.3 from state i to input i and
+// action variance 1e-3, seed 5, the initial mode from the model's prior.
+inline void use_stable_diagonal_policy(RolloutRunner& r) {
+  for (int i = 0; i < r.n_x; ++i) r.x0_cov[size_t(i) * r.n_x + i] = 0.05;
+  for (int i = 0; i < r.n_u && i < r.n_x; ++i) {
+    r.K[size_t(i) * r.n_x + i] = -0.3;
+    r.S[size_t(i) * r.n_u + i] = 1e-3;
+  }
+  r.request.seed = 5;
+  r.request.initial_mode = -1;
+}
 
 }  // namespace hgp_test
