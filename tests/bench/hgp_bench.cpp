@@ -81,7 +81,7 @@ void usage(FILE* out) {
                "  --help   this text\n");
 }
 
-bool parse_int(int argc, char** argv, int* i, const char* name, int* value) {
+bool parse_int(int argc, char** argv, int* i, const char* name, int* value, int low = 1) {
   if (std::strcmp(argv[*i], name) != 0) return false;
   if (*i + 1 >= argc) {
     std::fprintf(stderr, "hgp-bench: %s needs a value\n", name);
@@ -89,8 +89,8 @@ bool parse_int(int argc, char** argv, int* i, const char* name, int* value) {
   }
   char* end = nullptr;
   const long v = std::strtol(argv[*i + 1], &end, 10);
-  if (!end || *end || v <= 0 || v > 100000000) {
-    std::fprintf(stderr, "hgp-bench: %s wants a positive integer, got '%s'\n", name, argv[*i + 1]);
+  if (!end || *end || v < low || v > 100000000) {
+    std::fprintf(stderr, "hgp-bench: %s wants an integer of at least %d, got '%s'\n", name, low, argv[*i + 1]);
     std::exit(2);
   }
   *value = int(v);
@@ -146,7 +146,7 @@ int bench_rollout(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--horizon")) horizon_given = true;
     if (parse_int(argc, argv, &i, "--rollouts", &rollouts) || parse_int(argc, argv, &i, "--horizon", &horizon) ||
         parse_int(argc, argv, &i, "--samples", &samples) || parse_int(argc, argv, &i, "--segments", &segments) ||
-        parse_int(argc, argv, &i, "--seed", &seed) || parse_int(argc, argv, &i, "--components", &budget))
+        parse_int(argc, argv, &i, "--seed", &seed) || parse_int(argc, argv, &i, "--components", &budget, 0))
       continue;
     std::fprintf(stderr, "hgp-bench rollout: unknown option '%s'\n", argv[i]);
     return 2;
