@@ -306,33 +306,25 @@ bool file_checksum(const std::string& path, std::string* checksum, std::string* 
   return true;
 }
 
-bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* test,
-              std::string* error) {
-  const auto start = std::chrono::steady_clock::now();
+namespace {
+
+// run_eval after its inputs are loaded: the workspace, the rollouts and their scores.
+bool predict_and_score(hgp_model* model, const Scenario& scenario, const TrialSet& test, const EvalOptions& options,
+                       std::chrono::steady_clock::time_point start, double load_seconds, PredictionReport* report,
+                       std::string* error) {
   if (options.mc_samples < 1 || options.seeds < 1 || options.max_components < 0) {
     *error = "--mc-samples and --seeds must be >= 1, --max-components >= 0";
     return false;
   }
-  char message[512] = {0};
-  hgp_model* raw_model = nullptr;
-  hgp_status status = hgp_model_load_file(options.model_path.c_str(), &raw_model, message, sizeof message);
-  if (status != HGP_OK) {
-    *error = message[0] ? std::string(message) : options.model_path + ": " + hgp_status_message(status);
-    return false;
-  }
-  std::unique_ptr<hgp_model, ModelCloser> model(raw_model);
   hgp_model_info info;
-  hgp_model_get_info(model.get(), &info);
-  Scenario scenario;
-  if (!read_scenario(options.scenario_path, &scenario, error)) return false;
-  if (!read_trial_csv(options.test_path, test, error)) return false;
-  if (scenario.n_x != info.n_x || scenario.n_u != info.n_u || test->n_x != info.n_x) {
+  hgp_model_get_info(model, &info);
+  if (scenario.n_x != info.n_x || scenario.n_u != info.n_u || test.n_x != info.n_x) {
     *error = "dimensions differ: model n_x " + std::to_string(info.n_x) + " n_u " + std::to_string(info.n_u) +
              ", scenario n_x " + std::to_string(scenario.n_x) + " n_u " + std::to_string(scenario.n_u) +
-             ", test n_x " + std::to_string(test->n_x);
+             ", test n_x " + std::to_string(test.n_x);
     return false;
   }
-  const double load_seconds = seconds_since(start);
+  hgp_status status = HGP_OK;
 
   hgp_limits limits;
   limits.max_horizon = scenario.horizon;
@@ -346,7 +338,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   }
   limits.mc_samples = options.mc_samples;
   hgp_workspace* raw_ws = nullptr;
-  status = hgp_workspace_new(model.get(), &limits, &raw_ws);
+  status = hgp_workspace_new(model, &limits, &raw_ws);
   if (status != HGP_OK) {
     *error = std::string("workspace: ") + hgp_status_message(status);
     return false;
@@ -385,7 +377,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   r.model_checksum = checksum;
   r.test_path = options.test_path;
   r.scenario_path = options.scenario_path;
-  r.n_trials = static_cast<int>(test->trials.size());
+  r.n_trials = static_cast<int>(test.trials.size());
   r.horizon = scenario.horizon;
   r.n_x = info.n_x;
   r.dt = scenario.dt;
@@ -401,7 +393,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
       request.deadline_ns = monotonic_ns() + static_cast<int64_t>(options.deadline_ms * 1e6);
       request.pace_min_mc_samples = options.pace_min_mc_samples;
     }
-    status = hgp_rollout(model.get(), workspace.get(), &request, &result, &stats);
+    status = hgp_rollout(model, workspace.get(), &request, &result, &stats);
     run.predict_seconds = seconds_since(t0);
     predict_total += run.predict_seconds;
     if (status != HGP_OK && status != HGP_ERR_DEADLINE) {
@@ -418,8 +410,8 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
     }
     run.steps = mixtures_from_rollout(result);
     const auto t1 = std::chrono::steady_clock::now();
-    if (!score_prediction(run.steps, *test, &run.scores, error)) return false;
-    if (!score_calibration(run.steps, *test, &run.calibration, error)) return false;
+    if (!score_prediction(run.steps, test, &run.scores, error)) return false;
+    if (!score_calibration(run.steps, test, &run.calibration, error)) return false;
     score_total += seconds_since(t1);
     rollout_stats.push_back({{"seed", run.seed},
                              {"segments_max", stats.segments_max},
@@ -453,6 +445,39 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
                {"total", seconds_since(start)}};
   *report = std::move(r);
   return true;
+}
+
+}  // namespace
+
+bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* test, std::string* error) {
+  const auto start = std::chrono::steady_clock::now();
+  char message[512] = {0};
+  hgp_model* raw_model = nullptr;
+  hgp_status status = hgp_model_load_file(options.model_path.c_str(), &raw_model, message, sizeof message);
+  if (status != HGP_OK) {
+    *error = message[0] ? std::string(message) : options.model_path + ": " + hgp_status_message(status);
+    return false;
+  }
+  std::unique_ptr<hgp_model, ModelCloser> model(raw_model);
+  Scenario scenario;
+  if (!read_scenario(options.scenario_path, &scenario, error)) return false;
+  if (!read_trial_csv(options.test_path, test, error)) return false;
+  return predict_and_score(model.get(), scenario, *test, options, start, seconds_since(start), report, error);
+}
+
+bool run_eval_in_memory(const std::vector<uint8_t>& model_bytes, const Scenario& scenario, const TrialSet& test,
+                        const EvalOptions& options, PredictionReport* report, std::string* error) {
+  const auto start = std::chrono::steady_clock::now();
+  char message[512] = {0};
+  hgp_model* raw_model = nullptr;
+  const hgp_status status =
+      hgp_model_load_memory(model_bytes.data(), model_bytes.size(), &raw_model, message, sizeof message);
+  if (status != HGP_OK) {
+    *error = message[0] ? std::string(message) : std::string("model in memory: ") + hgp_status_message(status);
+    return false;
+  }
+  std::unique_ptr<hgp_model, ModelCloser> model(raw_model);
+  return predict_and_score(model.get(), scenario, test, options, start, seconds_since(start), report, error);
 }
 
 }  // namespace hgp

@@ -121,6 +121,11 @@ struct EvalOptions {
 bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* test,
               std::string* error);
 
+// run_eval for a model given as its file's bytes (model_writer's write_model) and a scenario
+// and test trials already read; options' paths are only copied into the report.
+bool run_eval_in_memory(const std::vector<uint8_t>& model_bytes, const Scenario& scenario, const TrialSet& test,
+                        const EvalOptions& options, PredictionReport* report, std::string* error);
+
 // The mixtures of an hgp_rollout_result (steps 0..steps_written-1). Components of weight 0 are
 // kept (the density skips them).
 std::vector<GaussianMixture> mixtures_from_rollout(const struct hgp_rollout_result& result);

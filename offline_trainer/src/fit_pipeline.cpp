@@ -139,32 +139,21 @@ std::vector<std::vector<int32_t>> labels_per_trial(const std::vector<int>& flat,
   return out;
 }
 
-bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec* model, FitReport* report,
-                      std::string* error, const FitProgressFn& progress) {
-  const auto start = Clock::now();
-  std::mutex progress_mutex;
-  auto say = [&](const std::string& line) {
-    if (!progress) return;
-    std::lock_guard<std::mutex> lock(progress_mutex);
-    progress(line);
-  };
-  if (!validate_trial_set(data, error) || !check_trainable_values(data, error)) return false;
-  const int n_x = data.n_x, n_u = data.n_u, n_in = n_x + n_u;
-  report->n_trials = int32_t(data.trials.size());
-
-  // 1. Modes: DPGMM on the features (or the states), then the optional clean-up.
+bool fit_modes(const TrialSet& data, const FitOptions& options, FitReport* report, std::string* error,
+               const FitProgressFn& say) {
   auto stage = Clock::now();
   const Eigen::MatrixXd cluster_rows = clustering_input(data);
-  say("cluster: DPGMM on " + std::to_string(cluster_rows.rows()) + " x " + std::to_string(cluster_rows.cols()) +
-      (data.n_f > 0 ? " features" : " states") + ", kmax " + std::to_string(options.dpgmm.kmax) + ", alpha " +
-      std::to_string(options.dpgmm.alpha) + ", " + std::to_string(options.dpgmm.n_init) + " initialisations");
+  if (say)
+    say("cluster: DPGMM on " + std::to_string(cluster_rows.rows()) + " x " + std::to_string(cluster_rows.cols()) +
+        (data.n_f > 0 ? " features" : " states") + ", kmax " + std::to_string(options.dpgmm.kmax) + ", alpha " +
+        std::to_string(options.dpgmm.alpha) + ", " + std::to_string(options.dpgmm.n_init) + " initialisations");
   DpgmmOptions dpgmm = options.dpgmm;
   const WarmStart* warm = options.warm_start;
   if (warm) {  // the old guard's labels as the one initialisation
     dpgmm.initial_labels = warm->row_labels;
     for (int& label : dpgmm.initial_labels) label = std::min(label, dpgmm.kmax - 1);
     dpgmm.n_init = 1;
-    say("cluster: warm start from " + warm->path + " (" + std::to_string(warm->n_modes) + " modes)");
+    if (say) say("cluster: warm start from " + warm->path + " (" + std::to_string(warm->n_modes) + " modes)");
   }
   if (!fit_dpgmm(cluster_rows, dpgmm, &report->dpgmm, error)) {
     *error = "clustering: " + *error;
@@ -180,30 +169,44 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
   const int n_modes = *std::max_element(labels.begin(), labels.end()) + 1;
   if (warm) report->warm_mode_match = match_modes(warm->row_labels, labels, warm->n_modes, n_modes);
   report->timings.cluster = seconds_since(stage);
-  say("cluster: " + std::to_string(report->dpgmm.n_clusters) + " clusters, " + std::to_string(n_modes) +
-      " modes after clean-up (" + std::to_string(report->timings.cluster) + " s)");
+  if (say)
+    say("cluster: " + std::to_string(report->dpgmm.n_clusters) + " clusters, " + std::to_string(n_modes) +
+        " modes after clean-up (" + std::to_string(report->timings.cluster) + " s)");
 
-  // 2. Transition table: which pairs train which GP.
   stage = Clock::now();
   if (!build_transition_table(labels_per_trial(labels, lengths), n_modes, options.transitions, &report->table, error)) {
     *error = "transition table: " + *error;
     return false;
   }
-  const TransitionTable& table = report->table;
+  report->n_trials = int32_t(data.trials.size());
   report->n_modes = n_modes;
-  report->n_pairs = table.n_pairs;
-  report->n_transitions = int32_t(table.transitions.size());
+  report->n_pairs = report->table.n_pairs;
+  report->n_transitions = int32_t(report->table.transitions.size());
   report->timings.table = seconds_since(stage);
+  return true;
+}
 
-  // 3. GPs: every learnable mode and reset map in one pool, so both cores stay busy.
-  stage = Clock::now();
+bool fit_gps(const TrialSet& data, const FitOptions& options, const TransitionTable& table,
+             const std::vector<int>& warm_mode_match, FittedGps* out, std::string* error,
+             const FitProgressFn& progress) {
+  const auto start = Clock::now();
+  std::mutex progress_mutex;  // train_gps reports from its pool's threads
+  auto say = [&](const std::string& line) {
+    if (!progress) return;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    progress(line);
+  };
+  const int n_x = data.n_x, n_in = data.n_x + data.n_u;
+  const int n_modes = int(table.self_pairs.size());
+  const WarmStart* warm = options.warm_start;
   struct GpJob {
     std::vector<double> inputs, targets;
     GpDataset set;
     bool learned = true;
   };
   std::vector<GpJob> jobs(size_t(n_modes) + table.transitions.size());
-  report->mode_fixed.assign(size_t(n_modes), false);
+  out->mode_fixed.assign(size_t(n_modes), false);
+  out->warm_gps = 0;
   for (int i = 0; i < n_modes; ++i) {
     GpJob& job = jobs[size_t(i)];
     std::vector<double> next;
@@ -212,7 +215,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     job.set = GpDataset{n_in, n_x, int(table.self_pairs[size_t(i)].size()), job.inputs.data(), job.targets.data(),
                         "mode " + std::to_string(i)};
     job.learned = job.set.n >= options.min_learned_mode_pairs;
-    report->mode_fixed[size_t(i)] = !job.learned;
+    out->mode_fixed[size_t(i)] = !job.learned;
   }
   for (size_t t = 0; t < table.transitions.size(); ++t) {
     const TransitionEntry& entry = table.transitions[t];
@@ -229,8 +232,8 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     if (jobs[k].learned) {
       learned_sets.push_back(jobs[k].set);
       learned_job.push_back(k);
-      learned_warm.push_back(warm ? matched_gp(*warm, report->warm_mode_match, table, n_modes, k) : nullptr);
-      report->warm_gps += learned_warm.back() != nullptr;
+      learned_warm.push_back(warm ? matched_gp(*warm, warm_mode_match, table, n_modes, k) : nullptr);
+      out->warm_gps += learned_warm.back() != nullptr;
     }
   say("gp: training " + std::to_string(learned_sets.size()) + " GPs (" + std::to_string(n_modes) + " modes, " +
       std::to_string(table.transitions.size()) + " reset maps) x " + std::to_string(n_x) + " outputs on " +
@@ -243,10 +246,12 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
                   p.output, p.value);
     say(line);
   };
-  std::vector<TrainedGp> trained = train_gps(learned_sets, options.gp, on_gp_progress, learned_warm);
-  report->mode_gps.assign(size_t(n_modes), TrainedGp{});
-  report->reset_gps.assign(table.transitions.size(), TrainedGp{});
-  std::vector<GpSpec> specs(jobs.size());
+  std::vector<TrainedGp> trained =
+      train_gps(learned_sets, options.gp, progress ? GpProgressFn(on_gp_progress) : GpProgressFn(), learned_warm);
+  out->mode_gps.assign(size_t(n_modes), TrainedGp{});
+  out->reset_gps.assign(table.transitions.size(), TrainedGp{});
+  out->specs.assign(jobs.size(), GpSpec{});
+  std::vector<GpSpec>& specs = out->specs;
   for (size_t k = 0; k < trained.size(); ++k) {
     const size_t job = learned_job[k];
     if (!trained[k].ok()) {
@@ -260,7 +265,7 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
       *error = jobs[job].set.name + ": " + *error;
       return false;
     }
-    (job < size_t(n_modes) ? report->mode_gps[job] : report->reset_gps[job - size_t(n_modes)]) = trained[k];
+    (job < size_t(n_modes) ? out->mode_gps[job] : out->reset_gps[job - size_t(n_modes)]) = trained[k];
   }
   // Modes and resets with too few pairs: fixed hyperparameters, conditioned on what there is.
   for (size_t job = 0; job < jobs.size(); ++job) {
@@ -292,28 +297,37 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
     }
     say("gp: " + j.set.name + " has " + std::to_string(j.set.n) + " pairs: fixed data-derived hyperparameters");
   }
-  report->timings.gps = seconds_since(stage);
+  out->seconds = seconds_since(start);
+  return true;
+}
 
-  // 4. Guard: every pair (x_t, u_t) -> z_{t+1}.
-  stage = Clock::now();
+bool fit_guard(const TrialSet& data, const FitOptions& options, const TransitionTable& table, SvmSpec* guard,
+               GuardReport* report, LibsvmGuard* libsvm_guard, std::string* error, const FitProgressFn& say) {
   std::vector<double> guard_inputs;
   gather_pairs(data, table.pairs, &guard_inputs, nullptr);
-  const GuardData guard_data{n_in, table.n_pairs, guard_inputs.data(), table.next_mode.data()};
+  const GuardData guard_data{data.n_x + data.n_u, table.n_pairs, guard_inputs.data(), table.next_mode.data()};
   GuardTrainOptions guard_options = options.guard;
+  const WarmStart* warm = options.warm_start;
   if (warm) centre_guard_grid(*warm, &guard_options);
-  say("guard: grid search over C and gamma on " + std::to_string(table.n_pairs) + " pairs" +
-      (guard_options.log2_c.size() == 3 && warm ? " (around the warm start's)" : ""));
-  if (!train_guard(guard_data, guard_options, &model->guard, &report->guard, error, &report->libsvm_guard)) {
+  if (say)
+    say("guard: grid search over C and gamma on " + std::to_string(table.n_pairs) + " pairs" +
+        (guard_options.log2_c.size() == 3 && warm ? " (around the warm start's)" : ""));
+  if (!train_guard(guard_data, guard_options, guard, report, error, libsvm_guard)) {
     if (error->rfind("guard", 0) != 0) *error = "guard: " + *error;
     return false;
   }
-  report->timings.guard = seconds_since(stage);
+  return true;
+}
 
-  // 5. The model.
-  stage = Clock::now();
+void assemble_model(const TrialSet& data, const FitOptions& options, const TransitionTable& table,
+                    const std::vector<GpSpec>& specs, const GuardReport& guard, int32_t warm_gps, ModelSpec* model) {
+  const int n_x = data.n_x, n_u = data.n_u;
+  const int n_modes = int(table.self_pairs.size());
   model->n_x = n_x;
   model->n_u = n_u;
   model->name = options.name.substr(0, 63);
+  model->state_names.clear();
+  model->action_names.clear();
   for (int d = 0; d < n_x; ++d) model->state_names.push_back("x" + std::to_string(d));
   for (int d = 0; d < n_u; ++d) model->action_names.push_back("u" + std::to_string(d));
   model->mode_gp.assign(specs.begin(), specs.begin() + n_modes);
@@ -340,10 +354,47 @@ bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec
              << options.gp.joint_iterations
              << " kernel " << (options.gp.shared_kernel ? "shared" : "per-output")
              << "; min_learned_samples " << options.transitions.min_learned_samples << " min_learned_mode_pairs "
-             << options.min_learned_mode_pairs << "; guard C " << report->guard.c << " gamma " << report->guard.gamma
-             << " cv_accuracy " << report->guard.cv_accuracy;
-  if (warm) provenance << "; warm start " << warm->path << " (" << report->warm_gps << " GPs from it)";
+             << options.min_learned_mode_pairs << "; guard C " << guard.c << " gamma " << guard.gamma
+             << " cv_accuracy " << guard.cv_accuracy;
+  if (options.warm_start) provenance << "; warm start " << options.warm_start->path << " (" << warm_gps << " GPs from it)";
   model->provenance = provenance.str();
+}
+
+bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec* model, FitReport* report,
+                      std::string* error, const FitProgressFn& progress) {
+  const auto start = Clock::now();
+  std::mutex progress_mutex;
+  FitProgressFn say;
+  if (progress)
+    say = [&](const std::string& line) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(line);
+    };
+  if (!validate_trial_set(data, error) || !check_trainable_values(data, error)) return false;
+  report->n_trials = int32_t(data.trials.size());
+
+  // 1-2. Modes: DPGMM on the features (or the states), the optional clean-up, the transition
+  // table (which pairs train which GP).
+  if (!fit_modes(data, options, report, error, say)) return false;
+  const TransitionTable& table = report->table;
+
+  // 3. GPs: every learnable mode and reset map in one pool, so both cores stay busy.
+  FittedGps gps;
+  if (!fit_gps(data, options, table, report->warm_mode_match, &gps, error, say)) return false;
+  report->mode_gps = std::move(gps.mode_gps);
+  report->reset_gps = std::move(gps.reset_gps);
+  report->mode_fixed = std::move(gps.mode_fixed);
+  report->warm_gps = gps.warm_gps;
+  report->timings.gps = gps.seconds;
+
+  // 4. Guard: every pair (x_t, u_t) -> z_{t+1}.
+  auto stage = Clock::now();
+  if (!fit_guard(data, options, table, &model->guard, &report->guard, &report->libsvm_guard, error, say)) return false;
+  report->timings.guard = seconds_since(stage);
+
+  // 5. The model.
+  stage = Clock::now();
+  assemble_model(data, options, table, gps.specs, report->guard, report->warm_gps, model);
   report->timings.export_model = seconds_since(stage);
   report->timings.total = seconds_since(start);
   return true;

@@ -64,6 +64,38 @@ using FitProgressFn = std::function<void(const std::string& line)>;
 bool fit_hybrid_model(const TrialSet& data, const FitOptions& options, ModelSpec* model,
                       FitReport* report, std::string* error, const FitProgressFn& progress = {});
 
+// The stages of fit_hybrid_model, for callers that fit many models on the same data and reuse
+// what a setting does not change (model_selection.hpp: the modes depend on the DPGMM options
+// only, the guard on the modes only, the GPs on both). Each returns false with a one-line
+// reason; `progress` may be empty.
+
+// 1-2. DPGMM, label clean-up and transition table: fills report's dpgmm, postprocess, table,
+// n_trials, n_modes, n_pairs, n_transitions, warm_mode_match and timings.cluster / .table.
+bool fit_modes(const TrialSet& data, const FitOptions& options, FitReport* report, std::string* error,
+               const FitProgressFn& progress = {});
+
+// 3. The dynamics GP of every mode and the reset map of every transition of `table`.
+struct FittedGps {
+  std::vector<GpSpec> specs;        // (n_modes + n_transitions): modes, then reset maps
+  std::vector<TrainedGp> mode_gps;  // as FitReport's
+  std::vector<TrainedGp> reset_gps;
+  std::vector<bool> mode_fixed;
+  int32_t warm_gps = 0;
+  double seconds = 0;
+};
+bool fit_gps(const TrialSet& data, const FitOptions& options, const TransitionTable& table,
+             const std::vector<int>& warm_mode_match, FittedGps* out, std::string* error,
+             const FitProgressFn& progress = {});
+
+// 4. The guard on every pair (x_t, u_t) -> mode of x_t+1. report and libsvm_guard may be null.
+bool fit_guard(const TrialSet& data, const FitOptions& options, const TransitionTable& table, SvmSpec* guard,
+               GuardReport* report, LibsvmGuard* libsvm_guard, std::string* error,
+               const FitProgressFn& progress = {});
+
+// 5. Everything of *model but its guard, provenance included, from the stages' results.
+void assemble_model(const TrialSet& data, const FitOptions& options, const TransitionTable& table,
+                    const std::vector<GpSpec>& specs, const GuardReport& guard, int32_t warm_gps, ModelSpec* model);
+
 // The modes' labels per trial from a flat label vector (trials stacked in order).
 std::vector<std::vector<int32_t>> labels_per_trial(const std::vector<int>& flat,
                                                    const std::vector<int>& trial_lengths);
