@@ -13,7 +13,9 @@
 #include "parallel_for.hpp"
 #include "hgp/hgp.h"
 #include "model_inspect.hpp"
+#include "model_selection.hpp"
 #include "output_file.hpp"
+#include "scenario.hpp"
 #include "trial_csv.hpp"
 
 namespace hgp {
@@ -72,6 +74,17 @@ constexpr const char* kFitUsage =
     "                       fewer trials): its guard's labels initialise the DPGMM (one run), each\n"
     "                       new GP matched to an old one by mode starts from its hyperparameters and\n"
     "                       inducing inputs, the guard's grid is the 3 x 3 around its C and gamma\n"
+    "  --select             choose --kmax and --inducing from the data: every pair of K_max in\n"
+    "                       {2, 4, 8} (those with >= 20 rows per component in every training fold)\n"
+    "                       and inducing points in {16, 32, 64} is fitted on all folds of whole\n"
+    "                       trials but one and scored by the long-term prediction NLL of the\n"
+    "                       scenario's rollout (as hgp-train eval, 2000 guard samples) on the\n"
+    "                       held-out trials; the lowest mean over folds wins and the final model\n"
+    "                       is fitted on all trials with it. Every candidate's score is printed\n"
+    "                       and kept in the provenance (hgp-train inspect). Needs --scenario\n"
+    "  --scenario PATH      with --select: the scenario JSON (p(x0), policy, horizon) to score by;\n"
+    "                       every trial needs horizon + 1 steps\n"
+    "  --select-folds K     with --select: folds of whole trials (default 3; 2 trials per fold)\n"
     "  --seed S             seed of every random choice (default 1)\n"
     "  --threads N          worker threads (default: cores)\n"
     "  --quiet              no progress lines\n";
@@ -89,7 +102,7 @@ std::string base_name(const std::string& path) {
 }
 
 int run_fit(int argc, char** argv) {
-  hgp::FlagParser flags(argc, argv, {"quiet", "shared-kernel"});
+  hgp::FlagParser flags(argc, argv, {"quiet", "shared-kernel", "select"});
   if (flags.help_requested()) {
     std::fputs(kFitUsage, stdout);
     return 0;
@@ -100,12 +113,17 @@ int run_fit(int argc, char** argv) {
   uint64_t seed = 1;
   bool quiet = false;
   int32_t min_reset = options.transitions.min_learned_samples;
+  // kmax 0 and inducing -1: not given (--select chooses them).
+  int32_t kmax = 0, inducing = -1;
+  bool select = false;
+  std::string scenario_path;
+  hgp::SelectionOptions selection;
   if (!flags.get_string("data", &data_path) || !flags.get_string("out", &out_path) || !flags.get_string("name", &name) ||
-      !flags.get_int("kmax", 1, 100, &options.dpgmm.kmax) || !flags.get_double("alpha", 1e-6, 1e6, &options.dpgmm.alpha) ||
+      !flags.get_int("kmax", 1, 100, &kmax) || !flags.get_double("alpha", 1e-6, 1e6, &options.dpgmm.alpha) ||
       !flags.get_int("dpgmm-inits", 1, 100, &options.dpgmm.n_init) ||
       !flags.get_int("min-cluster", 0, 1 << 30, &options.postprocess.min_cluster_size) ||
       !flags.get_int("smooth-glitch", 0, 100, &options.postprocess.max_glitch_length) ||
-      !flags.get_int("inducing", 0, 4096, &options.gp.max_inducing) ||
+      !flags.get_int("inducing", 0, 4096, &inducing) ||
       !flags.get_int("gp-iterations", 1, 100000, &options.gp.max_iterations) ||
       !flags.get_int("gp-restart-iterations", 1, 100000, &options.gp.restart_iterations) ||
       !flags.get_int("gp-joint-iterations", 1, 100000, &options.gp.joint_iterations) ||
@@ -115,11 +133,19 @@ int run_fit(int argc, char** argv) {
       !flags.get_int("guard-search-points", 0, 1 << 30, &options.guard.max_search_points) ||
       !flags.get_uint64("seed", &seed) || !flags.get_int("threads", 1, 256, &threads) ||
       !flags.get_switch("quiet", &quiet) || !flags.get_switch("shared-kernel", &options.gp.shared_kernel) ||
-      !flags.get_string("warm-start", &warm_path) ||
+      !flags.get_string("warm-start", &warm_path) || !flags.get_switch("select", &select) ||
+      !flags.get_string("scenario", &scenario_path) || !flags.get_int("select-folds", 2, 100, &selection.folds) ||
       !flags.finish())
     return fail("fit", flags.error());
   if (data_path.empty()) return fail("fit", "--data TRAIN.csv is required");
   if (out_path.empty()) return fail("fit", "--out MODEL is required");
+  if (select && scenario_path.empty())
+    return fail("fit", "--select needs --scenario S.json (the rollout that scores each candidate)");
+  if (!select && !scenario_path.empty()) return fail("fit", "--scenario is used by --select only");
+  if (select && (kmax > 0 || inducing >= 0)) return fail("fit", "--select chooses --kmax and --inducing: give either");
+  if (select && !warm_path.empty()) return fail("fit", "--select and --warm-start cannot be combined");
+  if (kmax > 0) options.dpgmm.kmax = kmax;
+  if (inducing >= 0) options.gp.max_inducing = inducing;
   std::string output_error;
   if (!hgp::check_output_path(out_path, &output_error)) return fail("fit", output_error);
   options.transitions.min_learned_samples = min_reset;
@@ -151,9 +177,24 @@ int run_fit(int argc, char** argv) {
       std::fflush(stdout);
     }
   };
+  hgp::SelectionReport chosen;
+  if (select) {
+    hgp::Scenario scenario;
+    if (!hgp::read_scenario(scenario_path, &scenario, &error)) return fail("fit", error);
+    selection.seed = seed;
+    if (!hgp::select_fit_settings(data, scenario, options, selection, &chosen, &error, progress))
+      return fail("fit", error);
+    std::fputs(hgp::format_selection_report(chosen).c_str(), stdout);
+    options.dpgmm.kmax = chosen.candidates[size_t(chosen.chosen)].kmax;
+    options.gp.max_inducing = chosen.candidates[size_t(chosen.chosen)].inducing;
+  }
   if (!hgp::fit_hybrid_model(data, options, &model, &report, &error, progress)) return fail("fit", error);
+  if (select) model.provenance += "; " + hgp::selection_provenance(chosen);
   if (!hgp::save_model(model, out_path, &error)) return fail("fit", error);
   std::fputs(hgp::format_fit_report(report).c_str(), stdout);
+  if (select)
+    std::printf("fit time: selection %.2f s + final fit %.2f s = %.2f s\n", chosen.seconds, report.timings.total,
+                chosen.seconds + report.timings.total);
   std::printf("wrote %s\n", out_path.c_str());
   return 0;
 }
