@@ -52,6 +52,32 @@ std::string name_list(const char* joined) {
   return printable_text(names, 400);
 }
 
+// The part of the provenance `hgp-train fit --select` wrote (model_selection.hpp's
+// selection_provenance), one candidate a line; empty without it.
+std::string selection_lines(const std::string& provenance) {
+  const size_t at = provenance.find("; selection: ");
+  if (at == std::string::npos) return "";
+  std::string part = provenance.substr(at + 13);
+  std::string chosen;
+  const size_t chosen_at = part.find("; chosen ");
+  if (chosen_at != std::string::npos) {
+    chosen = part.substr(chosen_at + 2);
+    part.resize(chosen_at);
+  }
+  const size_t list_at = part.find(':');
+  std::ostringstream out;
+  out << "selection (fit --select): " << printable_text(part.substr(0, list_at), 200) << "\n";
+  if (list_at != std::string::npos) {
+    std::istringstream items(part.substr(list_at + 1));
+    std::string item;
+    while (std::getline(items, item, ','))
+      if (item.find_first_not_of(' ') != std::string::npos)
+        out << "  " << printable_text(item.substr(item.find_first_not_of(' ')), 100) << "\n";
+  }
+  if (!chosen.empty()) out << "  " << printable_text(chosen, 100) << "\n";
+  return out.str();
+}
+
 }  // namespace
 
 bool inspect_model_file(const std::string& path, std::string* text, std::string* error) {
@@ -74,6 +100,7 @@ bool inspect_model_file(const std::string& path, std::string* text, std::string*
   out << "state n_x " << v.n_x << " (" << name_list(v.state_names) << "), action n_u " << v.n_u << " ("
       << name_list(v.action_names) << ")\n";
   out << "provenance: " << printable_text(v.provenance, 2000) << "\n";
+  out << selection_lines(v.provenance);
   out << v.n_modes << " modes:\n";
   for (int i = 0; i < v.n_modes; ++i) {
     std::snprintf(line, sizeof(line), "  mode %d: %d points, p(z0) %.3f, GP %s\n", i, v.mode_points[i],

@@ -239,14 +239,13 @@ std::string format_selection_report(const SelectionReport& r) {
 std::string selection_provenance(const SelectionReport& r) {
   std::ostringstream out;
   char item[96];
-  out << "selection " << r.folds.size() << " folds of whole trials by held-out rollout NLL, kmax/inducing: mean sd";
+  out << "selection: " << r.folds.size() << " folds of whole trials, held-out rollout NLL mean/sd per kmax/inducing:";
   for (const SelectionCandidate& c : r.candidates) {
+    const char* comma = &c == &r.candidates.front() ? "" : ",";
     if (c.ok)
-      std::snprintf(item, sizeof item, "%s %d/%d: %.3f %.3f", &c == &r.candidates.front() ? "" : ",", c.kmax,
-                    c.inducing, c.nll_mean, c.nll_std);
+      std::snprintf(item, sizeof item, "%s %d/%d %.3f/%.3f", comma, c.kmax, c.inducing, c.nll_mean, c.nll_std);
     else
-      std::snprintf(item, sizeof item, "%s %d/%d: failed", &c == &r.candidates.front() ? "" : ",", c.kmax,
-                    c.inducing);
+      std::snprintf(item, sizeof item, "%s %d/%d failed", comma, c.kmax, c.inducing);
     out << item;
   }
   if (r.chosen >= 0)

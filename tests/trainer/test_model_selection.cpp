@@ -4,13 +4,17 @@
 // with one mode below them.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <random>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "model_inspect.hpp"
 #include "model_selection.hpp"
+#include "synthetic_model.hpp"
 
 namespace {
 
@@ -169,4 +173,35 @@ TEST_CASE("selection on a two-mode system finds two modes", "[selection]") {
   hgp::FitReport fit;
   REQUIRE(hgp::fit_hybrid_model(data, fit_options, &model, &fit, &error));
   CHECK(fit.n_modes == 2);
+}
+
+TEST_CASE("every candidate's score and the choice reach the provenance and inspect", "[selection]") {
+  const hgp::TrialSet data = two_mode_trials(6, 22, 3);
+  hgp::SelectionOptions options;
+  options.kmax_candidates = {2, 4};
+  options.inducing_candidates = {8, 16};
+  hgp::SelectionReport report;
+  std::string error;
+  REQUIRE(hgp::select_fit_settings(data, two_mode_scenario(20), two_core_options(), options, &report, &error));
+  REQUIRE(report.candidates.size() == 4);
+
+  hgp_test::SyntheticSizes sizes;
+  sizes.n_x = 1, sizes.n_u = 1, sizes.n_modes = 2, sizes.n_transitions = 1, sizes.n_inducing = 4, sizes.n_sv = 8;
+  hgp::ModelSpec spec = hgp_test::synthetic_model(sizes, 2);
+  spec.provenance = "hgp-train test; " + hgp::selection_provenance(report);
+  const std::string path = "/tmp/hgp_test_selection_" + std::to_string(getpid()) + ".hgp";
+  std::string text;
+  REQUIRE(hgp::save_model(spec, path, &error));
+  REQUIRE(hgp::inspect_model_file(path, &text, &error));
+  std::remove(path.c_str());
+  INFO(text);
+  CHECK_THAT(text, Catch::Contains("selection (fit --select): 3 folds of whole trials"));
+  for (const hgp::SelectionCandidate& c : report.candidates) {
+    char line[96];
+    std::snprintf(line, sizeof line, "\n  %d/%d %.3f/%.3f\n", c.kmax, c.inducing, c.nll_mean, c.nll_std);
+    CHECK_THAT(text, Catch::Contains(line));
+  }
+  const hgp::SelectionCandidate& chosen = report.candidates[size_t(report.chosen)];
+  CHECK_THAT(text, Catch::Contains("\n  chosen kmax " + std::to_string(chosen.kmax) + " inducing " +
+                                   std::to_string(chosen.inducing) + "\n"));
 }

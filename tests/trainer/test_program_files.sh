@@ -3,7 +3,8 @@
 # replaced (hgp-train fit --out, eval --json and --plot, hgp-sim --out DIR, hgp-client --out);
 # inputs that are devices or FIFOs are refused at once (hgp-train inspect); a CSV of a million
 # columns is refused on its header with the cap; a flag missing its value says so. Nothing here
-# sends LCM traffic: hgp-client refuses its --out before it opens LCM.
+# sends LCM traffic: hgp-client refuses its --out before it opens LCM. fit --select refuses
+# a missing scenario and too few trials for its folds.
 # usage: test_program_files.sh BIN_DIR FIXTURE_PROGRAM
 set -eu
 BIN=$1
@@ -49,6 +50,13 @@ pass "eval --json, --plot and --plot-calibration FIFO refused"
 refuses 2 "fifo: is a FIFO; refusing to replace it" "$BIN/hgp-client" --scenario "$T/scenario.json" --out "$T/fifo"
 [ -p "$T/fifo" ] || fail "hgp-client replaced the FIFO"
 pass "hgp-client --out FIFO refused"
+
+refuses 2 "--select needs --scenario S.json" "$BIN/hgp-train" fit --data "$T/data/D15_train.csv" --out "$T/sel.hgp" --select
+awk -F, 'NR == 1 || $1 < 4' "$T/data/D15_train.csv" >"$T/four_trials.csv"
+refuses 2 "needs at least 6 trials" "$BIN/hgp-train" fit --data "$T/four_trials.csv" --out "$T/sel.hgp" --select \
+  --scenario "$T/data/scenario.json"
+[ ! -e "$T/sel.hgp" ] || fail "fit --select wrote a model from bad input"
+pass "fit --select without a scenario or with too few trials refused"
 
 refuses any "/dev/zero: is a character device" "$BIN/hgp-train" inspect /dev/zero
 refuses any "fifo: is a FIFO, not a regular file" "$BIN/hgp-train" inspect "$T/fifo"
