@@ -66,8 +66,11 @@ for system in $systems; do
         # shellcheck disable=SC2086
         timed "$dir/${set}_$variant.cpu" "$bin/hgp-train" fit --data "$dir/${set}_train.csv" --out "$model" \
           --seed "$seed" --quiet $opts
-        { grep "^times:" "$log" | tail -1; grep "^fit time:\|^chosen:" "$log" | tail -2; } >"$dir/${set}_$variant.times"
-        [[ $variant == selected ]] && "$bin/hgp-train" inspect "$model" | grep -o "selection .*" >"$dir/${set}_selection.txt"
+        grep "^times:" "$log" | tail -1 >"$dir/${set}_$variant.times"
+        if [[ $variant == selected ]]; then
+          grep "^fit time:\|^chosen:" "$log" | tail -2 >>"$dir/${set}_$variant.times"
+          "$bin/hgp-train" inspect "$model" | grep -o "selection: .*" >"$dir/${set}_selection.txt"
+        fi
         "$bin/hgp-train" eval --model "$model" --test "$dir/${set}_test.csv" --scenario "$dir/scenario.json" \
           --seed "$seed" --json "$dir/${set}_$variant.json.part" >>"$log"
         mv "$dir/${set}_$variant.json.part" "$dir/${set}_$variant.json"
@@ -83,11 +86,10 @@ def stat(v, fmt="%.2f"):
     m = sum(v) / len(v)
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else 0.0
     return (fmt + " ± " + fmt + " [" + fmt + ".." + fmt + "]") % (m, sd, min(v), max(v))
-def wall(path):
+def wall(path, variant):
     text = open(path).read()
-    fit = re.search(r"fit time: selection ([\d.]+) s \+ final fit ([\d.]+) s = ([\d.]+) s", text)
-    if fit:
-        return float(fit.group(3))
+    if variant == "selected":  # the search and the final fit
+        return float(re.search(r"fit time: selection [\d.]+ s \+ final fit [\d.]+ s = ([\d.]+) s", text).group(1))
     return float(re.search(r"total ([\d.]+) s", text).group(1))
 dump = {}
 print("| system | data | seeds | hand-chosen NLL / RMSE | --select NLL / RMSE | NLL select - hand, per seed | chosen (kmax/inducing) per seed | fit wall / CPU s, hand -> select (median) |")
@@ -102,7 +104,7 @@ for system in systems:
             r = {"seed": s}
             for v in ("hand", "selected"):
                 j = json.load(open("%s/%s_%s.json" % (d, data, v)))
-                r[v] = {"nll": j["nll_mean"], "rmse": j["rmse"], "wall": wall("%s/%s_%s.times" % (d, data, v)),
+                r[v] = {"nll": j["nll_mean"], "rmse": j["rmse"], "wall": wall("%s/%s_%s.times" % (d, data, v), v),
                         "cpu": float(open("%s/%s_%s.cpu" % (d, data, v)).read())}
             chosen = re.search(r"chosen kmax (\d+) inducing (\d+)", open("%s/%s_selection.txt" % (d, data)).read())
             r["chosen"] = "%s/%s" % chosen.groups()
