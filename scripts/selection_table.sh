@@ -3,7 +3,9 @@
 #
 # For seeds 1..N (default 3) and each system of SYSTEMS: the seeded data of
 # sliding_mass_table.sh / arm_table.sh (hgp-sim sliding-mass|arm --out DIR --seed S), then per
-# data set of SETS: `hgp-train fit --select --scenario scenario.json` (no other fit flag) and
+# data set of SETS: `hgp-train fit --select --scenario S` (no other fit flag; S the scenario of
+# the training trials' controller: scenario.json on the sliding mass, train_scenario.json on
+# the arm, whose test controller differs) and
 # `hgp-train eval` of that model on the test trials, and the same for the hand-chosen
 # settings (the README's: fit defaults on the sliding mass, --kmax 4 --inducing 32 on the arm),
 # both fits timed (wall from the trainer's report, CPU from `time`). A JSON or model already in
@@ -46,20 +48,22 @@ timed() {
 
 for system in $systems; do
   case $system in
-    sliding-mass) hand_opts="" ;;
-    arm) hand_opts="--kmax 4 --inducing 32" ;;
+    # The scenario the training trials were recorded under: the sliding mass's one controller;
+    # the arm's training controller (P gains x1), not its test controller (x0.9).
+    sliding-mass) hand_opts="" select_scenario=scenario.json ;;
+    arm) hand_opts="--kmax 4 --inducing 32" select_scenario=train_scenario.json ;;
     *) echo "selection_table.sh: unknown system '$system'" >&2; exit 2 ;;
   esac
   for seed in $seeds; do
     dir="$work/$system/seed$seed"
-    [[ -f "$dir/D40_test.csv" && -f "$dir/scenario.json" ]] || "$bin/hgp-sim" "$system" --out "$dir" --seed "$seed" >>"$log"
+    [[ -f "$dir/D40_test.csv" && -f "$dir/$select_scenario" ]] || "$bin/hgp-sim" "$system" --out "$dir" --seed "$seed" >>"$log"
     for set in $sets; do
       for variant in selected hand; do
         model="$dir/${set}_$variant.hgp"
         [[ -f "$dir/${set}_$variant.json" ]] && continue
         echo "$system seed $seed $set: fit ($variant), eval" >&2
         if [[ $variant == selected ]]; then
-          opts="--select --scenario $dir/scenario.json"
+          opts="--select --scenario $dir/$select_scenario"
         else
           opts="$hand_opts"
         fi

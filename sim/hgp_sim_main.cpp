@@ -60,7 +60,9 @@ constexpr const char* kUsage =
     "  --model PATH   arm only: the MJCF to simulate (default: arm_peg.xml from\n"
     "                 PREFIX/share/hgp/models where installed, else sim/models)\n"
     "  --help         this text\n"
-    "  arm also writes tip_cost.json (the peg tip's error along the reference as a quadratic\n"
+    "  arm also writes train_scenario.json (scenario.json for D15_train's controller, P gains\n"
+    "  x1 instead of the test's x0.9: hgp-train fit --select scores held-out training trials\n"
+    "  by it), tip_cost.json (the peg tip's error along the reference as a quadratic\n"
     "  cost over the state, for hgp-plan --cost) and reference.csv (the tip path and its IK).\n"
     "\n"
     "usage: hgp-sim sliding-mass|arm --policy FILE --trials N --out DIR [--seed S] [--model PATH (arm)]\n"
@@ -366,6 +368,9 @@ int run_arm(const std::vector<std::string>& all_args) {
               data.test.size(), params.test_gain_scale);
   std::printf("  %-14s horizon %d, dt %g s, policy u = K x + k_t + e_t (the test controller)\n",
               "scenario.json", params.horizon, params.dt);
+  std::printf("  %-14s the same for D15_train's controller (gain scale 1): the one to score its trials\n"
+              "  %-14s by (hgp-train fit --select)\n",
+              "train_scenario.json", "");
   std::printf("  %-14s the peg tip's error along the reference, in cm^2, as a quadratic cost over the state\n",
               "tip_cost.json");
   std::printf("  contact steps per trial (first row after the peg touches; time in s):\n");

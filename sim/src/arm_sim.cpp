@@ -185,7 +185,8 @@ bool generate_arm_data(const ArmModel& model, const ArmParams& p, std::uint64_t 
     if (!run(kTestStream, i, p.test_gain_scale, "test", &data.test)) return false;
 
   data.scenario = arm_scenario(model, p, data.plan);
-  if (!validate_scenario(data.scenario, error)) {
+  data.train_scenario = arm_scenario(model, p, data.plan, 1.0);
+  if (!validate_scenario(data.scenario, error) || !validate_scenario(data.train_scenario, error)) {
     *error = "scenario: " + *error;
     return false;
   }
@@ -217,9 +218,9 @@ bool simulate_arm_policy(const ArmModel& model, const ArmParams& p, const Linear
   return true;
 }
 
-Scenario arm_scenario(const ArmModel& model, const ArmParams& p, const ArmPlan& plan) {
+Scenario arm_scenario(const ArmModel& model, const ArmParams& p, const ArmPlan& plan, double gain_scale) {
   const int steps = p.horizon + 1;
-  const ArmVector kp = arm_kp(p, p.test_gain_scale);
+  const ArmVector kp = arm_kp(p, gain_scale < 0 ? p.test_gain_scale : gain_scale);
   const ArmVector kd = arm_kd(p);
 
   Scenario s;
@@ -295,7 +296,8 @@ bool write_arm_data(const ArmData& data, const std::string& dir, std::string* er
       {"D40_test.csv", &data.test}};
   for (const auto& [name, trials] : files)
     if (!write_trial_csv((base / name).string(), arm_trial_set(*trials), error)) return false;
-  return write_scenario((base / "scenario.json").string(), data.scenario, error);
+  return write_scenario((base / "scenario.json").string(), data.scenario, error) &&
+         write_scenario((base / "train_scenario.json").string(), data.train_scenario, error);
 }
 
 }  // namespace hgp

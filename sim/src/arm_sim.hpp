@@ -65,6 +65,7 @@ struct ArmData {
   std::vector<ArmTrial> d40_train;  // d15_train, then 5 trials at each of d40_gain_scales
   std::vector<ArmTrial> test;       // 5 trials at test_gain_scale; D15_test.csv = D40_test.csv
   Scenario scenario;                // the test controller, linearised (arm_scenario)
+  Scenario train_scenario;          // D15_train's controller (gain scale 1), for fit --select
   double sim_seconds = 0.0;         // wall time of all simulations
 };
 
@@ -84,16 +85,19 @@ bool simulate_arm_policy(const ArmModel& model, const ArmParams& params, const L
 // entry per row t = 0..horizon:
 //   K_t = [-s Kp, -Kd] (constant), k_t = s Kp q_ref,t with the nominal IK reference (plan),
 //   S_t = s Kp G_t (var I_2) G_t^T s Kp + action_cov_floor I, the reference noise carried
-//   through the IK's linearisation G_t (plan.noise_gain) to the torque (s = test_gain_scale);
+//   through the IK's linearisation G_t (plan.noise_gain) to the torque (s = gain_scale, by
+//   default test_gain_scale);
 //   u_min / u_max = the actuators' ctrlrange;
 //   p(x_0) = N([q_home, 0], diag(initial_q_std^2, initial_qdot_std^2) + x0_cov_floor I), the
 //   distribution the trials' initial states are drawn from.
-Scenario arm_scenario(const ArmModel& model, const ArmParams& params, const ArmPlan& plan);
+Scenario arm_scenario(const ArmModel& model, const ArmParams& params, const ArmPlan& plan,
+                      double gain_scale = -1.0);
 
 // The CSV form of a set: trial ids 0, 1, 2, ...; x, u and f columns.
 TrialSet arm_trial_set(const std::vector<ArmTrial>& trials);
 
-// Writes D15_train.csv, D15_test.csv, D40_train.csv, D40_test.csv and scenario.json into dir
+// Writes D15_train.csv, D15_test.csv, D40_train.csv, D40_test.csv, scenario.json and
+// train_scenario.json into dir
 // (created if missing). False with a one-line *error on failure.
 bool write_arm_data(const ArmData& data, const std::string& dir, std::string* error);
 

@@ -317,5 +317,17 @@ TEST_CASE("the arm's files parse back to the same data", "[sim][arm]") {
   CHECK(scenario.u_min == d.scenario.u_min);
   CHECK(scenario.u_max == d.scenario.u_max);
   CHECK(scenario.x0_mean == d.scenario.x0_mean);
+  // The training controller's scenario: the same p(x_0) and D gains, P gains and offsets of
+  // gain scale 1 instead of the test's.
+  hgp::Scenario train;
+  REQUIRE(hgp::read_scenario((dir / "out" / "train_scenario.json").string(), &train, &error));
+  CHECK(train.K == d.train_scenario.K);
+  CHECK(train.x0_mean == scenario.x0_mean);
+  CHECK(train.x0_cov == scenario.x0_cov);
+  const double s = hgp::ArmParams().test_gain_scale;
+  const size_t position_gain = 0, velocity_gain = 7;  // K_0's (0, 0) and (0, 7) entries
+  CHECK(train.K[position_gain] == Approx(scenario.K[position_gain] / s));
+  CHECK(train.K[velocity_gain] == scenario.K[velocity_gain]);
+  CHECK(train.k[5] == Approx(scenario.k[5] / s));
   std::filesystem::remove_all(dir);
 }
