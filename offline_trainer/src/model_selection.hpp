@@ -3,11 +3,13 @@
 //
 // The score is the one the model is for: the long-term prediction NLL of Algorithm 2 (the
 // runtime's rollout of the scenario's p(x_0), policy and horizon, as `hgp-train eval` computes
-// it) on held-out trials. The trials are split into folds of whole trials (steps of one trial
-// are strongly correlated: holding out single steps would score a model on data it has almost
-// seen). Every candidate (K_max, M) of the grid is fitted on all folds but one and scored on
-// that one; its score is the mean over folds of the held-out NLL (mean over trials and steps),
-// its spread the standard deviation over folds. The lowest mean wins; ties go to the earlier
+// it) on held-out trials, so the scenario must be the one the training trials were recorded
+// under: scored against another controller's prediction, a held-out trial measures the
+// controller mismatch rather than the model. The trials are split into folds of whole trials
+// (steps of one trial are strongly correlated: holding out single steps would score a model on
+// data it has almost seen). Every candidate (K_max, M) of the grid is fitted on all folds but
+// one and scored on that one; its score is the mean over folds of the held-out NLL (mean over
+// trials and steps), its spread the standard deviation over folds. The lowest mean wins; ties go to the earlier
 // candidate of the grid (smaller K_max, then smaller M).
 //
 // What does not depend on a candidate is computed once per fold: the DPGMM and the transition
