@@ -21,6 +21,8 @@ struct TempDir {
     std::error_code ignored;
     if (!path.empty()) std::filesystem::remove_all(path, ignored);
   }
+  std::filesystem::path operator/(const std::string& name) const { return std::filesystem::path(path) / name; }
+  const std::string& string() const { return path; }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
 };

@@ -10,7 +10,6 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "arm_sim.hpp"
 #include "arm_tip_cost.hpp"
@@ -18,16 +17,23 @@
 #include "output_file.hpp"
 #include "linear_policy.hpp"
 #include "sliding_mass.hpp"
+#include "temp_dir.hpp"
 
 #include <nlohmann/json.hpp>
 
 namespace {
 
-std::filesystem::path temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+// The arm's model and the datasets' plan, loaded as every arm test here needs them.
+struct ArmSetup {
+  ArmSetup() {
+    std::string error;
+    REQUIRE(hgp::load_arm_model(hgp::default_arm_model_path(), &model, &error));
+    REQUIRE(hgp::make_arm_plan(model, params, &plan, &error));
+  }
+  hgp::ArmModel model;
+  const hgp::ArmParams params;
+  hgp::ArmPlan plan;
+};
 
 const hgp::PolicyShape kSlidingMass{"sliding mass", 2, 1, hgp::SlidingMassParams().horizon,
                                     hgp::SlidingMassParams().dt};
@@ -48,7 +54,7 @@ void write_sliding_policy(const std::string& path, double k0, double k1, double 
 }  // namespace
 
 TEST_CASE("a policy file that does not fit the experiment is refused with the reason", "[sim][policy]") {
-  const auto dir = temp_dir("hgp_test_policy_fit");
+  const hgp_test::TempDir dir("hgp_test_policy_fit");
   std::string error;
   hgp::LinearPolicy policy;
   hgp::Scenario s = hgp::sliding_mass_scenario(hgp::SlidingMassParams());
@@ -74,11 +80,10 @@ TEST_CASE("a policy file that does not fit the experiment is refused with the re
   CHECK_FALSE(policy.load((dir / "bad.json").string(), kSlidingMass, &error));
   CHECK(error.find("bad.json") != std::string::npos);
   CHECK_FALSE(policy.load((dir / "missing.json").string(), kSlidingMass, &error));
-  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("the sliding mass records the policy's clipped actions on the measured state", "[sim][policy]") {
-  const auto dir = temp_dir("hgp_test_policy_sm");
+  const hgp_test::TempDir dir("hgp_test_policy_sm");
   const std::string path = (dir / "p.json").string();
   write_sliding_policy(path, -3.0, -1.5, 6.0, 0.0, -1.0, 4.0);  // noise-free, bounds that act
   hgp::LinearPolicy policy;
@@ -117,17 +122,15 @@ TEST_CASE("the sliding mass records the policy's clipped actions on the measured
   // One seed, two policies: the same initial states (trial i's own stream).
   CHECK(noisy.trials[0].X_true.row(0) == set.trials[0].X_true.row(0));
   CHECK(noisy.trials[7].X_true.row(0) == set.trials[7].X_true.row(0));
-  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("the arm's linearised test controller run as a policy tracks like the controller", "[sim][policy][arm]") {
-  hgp::ArmModel model;
+  const ArmSetup arm;
+  const hgp::ArmModel& model = arm.model;
+  const hgp::ArmParams& params = arm.params;
+  const hgp::ArmPlan& plan = arm.plan;
   std::string error;
-  REQUIRE(hgp::load_arm_model(hgp::default_arm_model_path(), &model, &error));
-  const hgp::ArmParams params;
-  hgp::ArmPlan plan;
-  REQUIRE(hgp::make_arm_plan(model, params, &plan, &error));
-  const auto dir = temp_dir("hgp_test_policy_arm");
+  const hgp_test::TempDir dir("hgp_test_policy_arm");
   const std::string path = (dir / "scenario.json").string();
   REQUIRE(hgp::write_scenario(path, hgp::arm_scenario(model, params, plan), &error));
   hgp::LinearPolicy policy;
@@ -153,17 +156,15 @@ TEST_CASE("the arm's linearised test controller run as a policy tracks like the 
     CHECK(whitened / (params.horizon + 1) == Approx(7.0).margin(1.5));
   }
   CHECK(clipped == 0);
-  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("the arm's tip cost is the squared tip error in cm^2 to first order", "[sim][policy][arm]") {
-  hgp::ArmModel model;
+  const ArmSetup arm;
+  const hgp::ArmModel& model = arm.model;
+  const hgp::ArmParams& params = arm.params;
+  const hgp::ArmPlan& plan = arm.plan;
   std::string error;
-  REQUIRE(hgp::load_arm_model(hgp::default_arm_model_path(), &model, &error));
-  const hgp::ArmParams params;
-  hgp::ArmPlan plan;
-  REQUIRE(hgp::make_arm_plan(model, params, &plan, &error));
-  const auto dir = temp_dir("hgp_test_tip_cost");
+  const hgp_test::TempDir dir("hgp_test_tip_cost");
   REQUIRE(hgp::write_arm_tip_cost(model, params, plan, dir.string(), &error));
   std::string text;
   REQUIRE(hgp::read_input_file((dir / "tip_cost.json").string(), 1 << 26, &text, &error));
@@ -198,5 +199,4 @@ TEST_CASE("the arm's tip cost is the squared tip error in cm^2 to first order", 
   CHECK(exact > 100.0);  // the compliant arm lags, and contacts hold it back by centimetres
   CHECK(per_step_jacobian == Approx(exact).epsilon(0.05));
   CHECK(quadratic == Approx(exact).epsilon(0.10));
-  std::filesystem::remove_all(dir);
 }
