@@ -339,5 +339,68 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
   }
 }
 
+// Per output at the one query x (gp_predict.hpp: gp_linearise), vectorised across the
+// inducing points (GpView::inducing_by_input): the exponents -|D (z_j - x)|^2 / 2 summed
+// in ascending coordinate as kernel_of_output sums them centred on x, so the kernel, the
+// mean (ascending j) and the variance are gp_predict's bits at that point; the Jacobian
+// d mean / dx_i = sum_j w_j k_j (D^2 (z_j - x))_i in eights (dot_in_eights); the two
+// forward substitutions of the kernel column by columns of the factor (every entry still
+// subtracts in ascending j, as solve_lower_rows does).
+void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, double* mean,
+                         double* jacobian, double* variance, const GpLineariseArrays& s) {
+  const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
+  const int padded = (m + 7) / 8 * 8;
+  for (int d = 0; d < n_out; ++d) {
+    const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
+    const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
+    for (int v = 0; v < padded; v += W) simd::store(s.kernel + v, simd::zero());
+    for (int i = 0; i < n_in; ++i) {
+      const double a = 1.0 / lengthscale[i];
+      const double* z = by_input + size_t(i) * padded;
+      double* offset = s.scaled_offsets + size_t(i) * padded;
+      for (int v = 0; v < padded; v += W) {
+        const V t = (simd::load(z + v) - x[i]) * a;
+        simd::store(s.kernel + v, simd::load(s.kernel + v) + t * t);
+        simd::store(offset + v, t * a);
+      }
+    }
+    alignas(64) double table[16];
+    for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * gp.signal_var[d];
+    for (int v = 0; v < padded; v += W) {
+      const V exponent = simd::load(s.kernel + v) * -0.5;
+      simd::store(s.kernel + v, scaled_exp_nonpositive(simd::min_zero_nan_zero(exponent), table));
+    }
+    for (int j = m; j < padded; ++j) s.kernel[j] = 0;
+
+    const double* weights = gp.weights + size_t(d) * m;
+    double sum = 0;
+    for (int j = 0; j < m; ++j) {
+      s.weighted_kernel[j] = s.kernel[j] * weights[j];
+      sum += s.weighted_kernel[j];
+    }
+    for (int j = m; j < padded; ++j) s.weighted_kernel[j] = 0;
+    mean[d] = gp.output_mean[d] + sum;
+    double* gradient = jacobian + size_t(d) * n_in;
+    for (int i = 0; i < n_in; ++i)
+      gradient[i] = dot_in_eights(s.weighted_kernel, s.scaled_offsets + size_t(i) * padded, padded);
+    if (!variance) continue;
+
+    double norms[2] = {0, 0};  // |V|^2, |W|^2
+    for (int f = 0; f < 2; ++f) {
+      const double* l = (f == 0 ? gp.chol_kuu : gp.chol_b) + size_t(d) * m * m;
+      for (int i = 0; i < m; ++i) s.inverse_diagonal[i] = 1.0 / l[size_t(i) * m + i];
+      for (int j = 0; j < m; ++j) {
+        const double y = s.kernel[j] * s.inverse_diagonal[j];
+        s.kernel[j] = y;
+        norms[f] += y * y;
+        const double* column = l + size_t(j) * m;
+        for (int i = j + 1; i < m; ++i) s.kernel[i] -= column[i] * y;
+      }
+    }
+    const double latent = gp.signal_var[d] - norms[0] + norms[1];
+    variance[d] = (latent > 0 ? latent : 0.0) + (include_noise ? gp.noise_var[d] : 0.0);
+  }
+}
+
 }  // namespace HGP_ISA_NAMESPACE
 }  // namespace hgp

@@ -104,6 +104,58 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
   return true;
 }
 
+size_t gp_linearise_scratch_bytes(int n_in, int m) {
+  const size_t padded = size_t(padded_points(m));
+  return aligned_bytes<double>(n_in) + aligned_bytes<double>(size_t(n_in) * padded) +
+         aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m);
+}
+
+size_t inducing_by_input_doubles(const GpView& gp) {
+  return size_t(padded_points(gp.n_inducing)) * gp.n_in * gp.n_out;
+}
+
+void derive_inducing_by_input(GpView* gp, double* memory) {
+  const int n_in = gp->n_in, m = gp->n_inducing, padded = padded_points(m);
+  for (int d = 0; d < gp->n_out; ++d) {
+    const double* inducing = gp->inducing + size_t(d) * n_in * m;
+    double* rows = memory + size_t(d) * n_in * padded;
+    for (int i = 0; i < n_in; ++i)
+      for (int j = 0; j < padded; ++j)
+        rows[size_t(i) * padded + j] = j < m ? inducing[size_t(j) * n_in + i] : 0.0;
+  }
+  gp->inducing_by_input = memory;
+}
+
+bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
+                  double* jacobian, double* variance, ScratchArena& scratch) {
+  return gp_linearise_on(active_kernels(), gp, x, include_noise, mean, jacobian, variance, scratch);
+}
+
+bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double* x, bool include_noise,
+                     double* mean, double* jacobian, double* variance, ScratchArena& scratch) {
+  const int m = gp.n_inducing;
+  ScratchScope scope(scratch);
+  GpLineariseArrays arrays;
+  arrays.inverse_lengthscale = scratch.push<double>(gp.n_in);
+  arrays.scaled_offsets = scratch.push<double>(size_t(gp.n_in) * padded_points(m));
+  arrays.kernel = scratch.push<double>(padded_points(m));
+  arrays.weighted_kernel = scratch.push<double>(padded_points(m));
+  arrays.inverse_diagonal = scratch.push<double>(m);
+  if (!arrays.inverse_diagonal) return false;  // a failed push fails every later one
+  kernels.gp_linearise(gp, x, include_noise, mean, jacobian, variance, arrays);
+  return true;
+}
+
+double gp_linearise_flops(const GpView& gp, bool with_variance) {
+  const double m = gp.n_inducing, n_in = gp.n_in;
+  // Per output: the scaled offsets and their norms (5 per coordinate and inducing point),
+  // the exp, the weights' products and sum (3), the Jacobian's multiply-adds (2 per
+  // coordinate and point); the variance: two substitutions (m^2 each) and their norms.
+  double per_output = 5 * n_in * m + 4 * m + 2 * n_in * m;
+  if (with_variance) per_output += 2 * m * m + 4 * m;
+  return per_output * gp.n_out;
+}
+
 double gp_predict_flops(const GpView& gp, int n_points, bool with_variance, int n_variance_points) {
   const double pv = n_variance_points < 0 || n_variance_points > n_points ? n_points : n_variance_points;
   const double m = gp.n_inducing, n_in = gp.n_in, p = n_points;

@@ -63,6 +63,23 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
                             int n_points, int sigma_pairs, const double* weights, bool include_noise,
                             double* mean, double* expected_variance, ScratchArena& scratch);
 
+// The first-order view of a GP at one point x (n_in): the mean (n_out), its Jacobian
+// d mean_d / d x_i (n_out x n_in, row-major: row d is output d's gradient) and, when
+// variance is not nullptr, the predictive variance (n_out, noise included when
+// include_noise): the mean and variance are gp_predict's at x bit for bit. For the
+// linearised propagation (HGP_PROPAGATE_LINEARISED): one kernel evaluation per output
+// instead of one per sigma point. Returns false only when scratch is too small.
+size_t gp_linearise_scratch_bytes(int n_in, int m);
+// Doubles of GpView::inducing_by_input, and the array computed into memory (at load).
+size_t inducing_by_input_doubles(const GpView& gp);
+void derive_inducing_by_input(GpView* gp, double* memory);
+bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
+                  double* jacobian, double* variance, ScratchArena& scratch);
+bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double* x, bool include_noise,
+                     double* mean, double* jacobian, double* variance, ScratchArena& scratch);
+// Its floating-point operations, counted as gp_predict_flops counts.
+double gp_linearise_flops(const GpView& gp, bool with_variance);
+
 // Floating-point operations of one gp_predict call, counted analytically (a multiply-
 // add is 2, an exp 1): for the benchmark's GFLOP/s.
 // n_variance_points: as for gp_predict (-1 = all, 0 = none).

@@ -17,6 +17,8 @@ void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, in
 void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_points, int padded,
                               int pairs, const double* weights, int n_variance_points, bool include_noise,
                               double* mean, double* expected_variance, const GpPredictArrays& scratch);
+void gp_linearise_kernel(const GpView& gp, const double* query, bool include_noise, double* mean,
+                         double* jacobian, double* variance, const GpLineariseArrays& scratch);
 void guard_fast_block(const SvmView& svm, const GuardFastBlock& block, const double* points, int count);
 void guard_exp2(const double* arguments, double* values, int n);
 

@@ -40,6 +40,16 @@ struct GpPredictArrays {
   double* gram;                // (m x m) G, lower triangle
 };
 
+// Scratch of one gp_linearise call (gp_linearise_scratch_bytes), M = inducing points
+// padded to a multiple of 8.
+struct GpLineariseArrays {
+  double* inverse_lengthscale; // (n_in)
+  double* scaled_offsets;      // (M x n_in): D^2 (z_j - x), row i holding coordinate i
+  double* kernel;              // (M): the exponents, then k(x, z_j), then the substitutions
+  double* weighted_kernel;     // (M): weights_j k(x, z_j)
+  double* inverse_diagonal;    // (m)
+};
+
 // The guard's fast path for blocks of kGuardChunk points (svm_guard.cpp has the bound
 // these constants carry): per point the winning class index and whether every pair's
 // sign is certain (1.0 / 0.0).
@@ -73,6 +83,9 @@ struct KernelTable {
                             int pairs, const double* weights, int n_variance_points, bool include_noise,
                             double* mean, double* expected_variance,
                             const GpPredictArrays& scratch);
+  // Mean, Jacobian and predictive variance at one point (gp_predict.hpp: gp_linearise).
+  void (*gp_linearise)(const GpView& gp, const double* query, bool include_noise, double* mean,
+                       double* jacobian, double* variance, const GpLineariseArrays& scratch);
   // One fast-path block of `count` <= kGuardChunk raw points (n_in x count): lanes beyond
   // count repeat the last point.
   void (*guard_fast_block)(const SvmView& svm, const GuardFastBlock& block, const double* points,

@@ -18,6 +18,7 @@
 
 #include "byte_order.hpp"
 #include "crc32.hpp"
+#include "gp_predict.hpp"
 #include "hgp/hgp.h"
 #include "input_file.hpp"
 #include "model_internal.hpp"
@@ -462,22 +463,29 @@ void write_error(const std::string& message, char* error, size_t capacity) {
   std::snprintf(error, capacity, "%s", message.c_str());
 }
 
-// The derived arrays of every shared-kernel GP in one allocation owned by the handle. A
-// GP whose arrays cannot be made (out of memory, a singular factor) keeps the per-output
-// path, which computes the same prediction.
-void attach_shared_kernels(hgp_model* handle, GpView* views, size_t count) {
+// Every GP's inducing inputs by coordinate, then the arrays of every shared-kernel GP, in
+// one allocation owned by the handle; false when it cannot be made. A shared-kernel GP
+// whose arrays cannot be derived (a singular factor) keeps the per-output path, which
+// computes the same prediction.
+bool attach_derived_arrays(hgp_model* handle, GpView* views, size_t count) {
   size_t total = 0;
-  for (size_t g = 0; g < count; ++g)
+  for (size_t g = 0; g < count; ++g) {
+    total += align_up(int64_t(inducing_by_input_doubles(views[g]) * sizeof(double)));
     if (has_shared_kernel(views[g])) total += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
-  if (total == 0) return;
+  }
+  if (total == 0) return true;
   handle->derived = static_cast<double*>(std::aligned_alloc(size_t(layout::kAlignment), total));
-  if (!handle->derived) return;
+  if (!handle->derived) return false;
   auto* next = reinterpret_cast<uint8_t*>(handle->derived);
-  for (size_t g = 0; g < count; ++g)
+  for (size_t g = 0; g < count; ++g) {
+    derive_inducing_by_input(&views[g], reinterpret_cast<double*>(next));
+    next += align_up(int64_t(inducing_by_input_doubles(views[g]) * sizeof(double)));
     if (has_shared_kernel(views[g])) {
       derive_shared_kernel(&views[g], reinterpret_cast<double*>(next));
       next += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
     }
+  }
+  return true;
 }
 
 }  // namespace
@@ -548,7 +556,12 @@ extern "C" hgp_status hgp_model_load_memory(const void* bytes, size_t size, hgp_
   handle->view.transition_index = transition_index;
   handle->storage = storage;
   handle->storage_bytes = total;
-  attach_shared_kernels(handle, views, probe.gp_views.size());
+  if (!attach_derived_arrays(handle, views, probe.gp_views.size())) {
+    hgp_model_free(handle);
+    write_error("out of memory deriving the GPs' arrays of a model of " + std::to_string(size) + " bytes",
+                error, error_capacity);
+    return HGP_ERR_OUT_OF_MEMORY;
+  }
   *model = handle;
   return HGP_OK;
 }

@@ -18,6 +18,10 @@ struct GpView {
   const double* weights = nullptr;      // (m x n_out)
   const double* chol_kuu = nullptr;     // (m x m x n_out) lower
   const double* chol_b = nullptr;       // (m x m x n_out) lower
+  // Derived at load for every GP (gp_predict.hpp, gp_linearise): output d's inducing inputs
+  // by coordinate, row i holding coordinate i of every inducing point, zero-padded to M = m
+  // rounded up to 8:
+  const double* inducing_by_input = nullptr;      // (M x n_in x n_out)
   // Derived at load when the outputs share one kernel (shared_kernel.hpp), else nullptr:
   const double* shared_scaled_weights = nullptr;  // (m x n_out) signal_var[d] weights_d
   const double* shared_variance_form = nullptr;   // (m x m x n_out) N_d

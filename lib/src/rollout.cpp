@@ -45,7 +45,9 @@
 //     expectation costs the triangular solves at every point but is not overconfident
 //     where the variance changes across the split. request.variance_at_centre = 1
 //     selects the authors' choice: the solves at one point instead of 2 n_xu + 1,
-//     about half the GP cost; BENCHMARKS.md has both figures.)
+//     about half the GP cost; BENCHMARKS.md has both figures. HGP_PROPAGATE_LINEARISED
+//     takes the means and variance at the split's mean and the covariance through the
+//     GP mean's Jacobian there instead of the sigma points: linearised_propagation.hpp.)
 //  4. Everything arriving in the same mode is merged by moment matching; weights add,
 //     w_{t+1}(j) = sum_s w_s p_s(j). With request.component_budget = B > 0 the arrivals
 //     stay separate components instead, and while more than B are left the pair within
@@ -78,6 +80,7 @@
 #include "gp_predict.hpp"
 #include "guard_linear.hpp"
 #include "hgp/hgp.h"
+#include "linearised_propagation.hpp"
 #include "mixture_reduction.hpp"
 #include "model_internal.hpp"
 #include "pacing.hpp"
@@ -122,7 +125,7 @@ struct Rollout {
   UtWeights ut;
   int n = 0, nu = 0, d = 0, n_points = 0, n_samples = 0, max_segments = 0;
   int component_budget = 0;  // 0: one Gaussian per mode
-  bool centre_variance = false;
+  int propagation = HGP_PROPAGATE_UNSCENTED;  // hgp_propagation: how a split goes through a GP
   int n_segments = 0;
   Pacer pacer;
   int64_t propagations = 0;  // a component's UT through one GP: the unit of a step's work
@@ -161,10 +164,10 @@ struct Rollout {
 
 // After `done` steps at `now`: the pacer's rung for the remaining steps (pacing.hpp).
 void Rollout::keep_pace(int done, int64_t now) {
-  hgp_rung rung{n_samples, centre_variance ? 1 : 0, max_segments, component_budget};
+  hgp_rung rung{n_samples, propagation, max_segments, component_budget};
   if (!pacer.after_step(done, now, propagations, segments_max, &rung)) return;
   n_samples = rung.mc_samples;
-  centre_variance = rung.variance_at_centre != 0;
+  propagation = rung.variance_at_centre;
   max_segments = rung.max_segments;
   component_budget = rung.component_budget < max_segments ? rung.component_budget : max_segments;
 }
@@ -184,10 +187,11 @@ hgp_status Rollout::validate() {
   if (cost_out && !cost) return HGP_ERR_NULL_ARGUMENT;
   if (cost_out && (!cost_out->step_mean || !cost_out->step_sd)) return HGP_ERR_NULL_ARGUMENT;
   if (r.horizon < 1 || r.mc_samples < 0 || r.max_segments < 0 || r.deadline_ns < 0 ||
-      (r.variance_at_centre != 0 && r.variance_at_centre != 1) || r.pace_min_mc_samples < 0 ||
+      r.variance_at_centre < HGP_PROPAGATE_UNSCENTED || r.variance_at_centre > HGP_PROPAGATE_LINEARISED ||
+      r.pace_min_mc_samples < 0 ||
       (r.ignore_reset_maps != 0 && r.ignore_reset_maps != 1) || r.component_budget < 0)
     return HGP_ERR_BAD_REQUEST;
-  centre_variance = r.variance_at_centre != 0;
+  propagation = r.variance_at_centre;
   if (r.horizon > ws.limits.max_horizon) return HGP_ERR_OVER_LIMIT;
   n_samples = r.mc_samples == 0 ? ws.limits.mc_samples : r.mc_samples;
   max_segments = r.max_segments == 0 ? ws.limits.max_segments : r.max_segments;
@@ -483,28 +487,37 @@ void Rollout::write_step(int t) {
 hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
   ++propagations;
   if (!factor_covariance(d, a.split_cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
-  ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
   // The mode's own dynamics add to x; a reset map gives the next state itself. Without
   // reset maps (the ablation) a mode change takes the destination's dynamics.
   const bool reset = to_mode != from_mode && request.ignore_reset_maps == 0;
   const GpView& gp = reset ? model.reset_gp[model.transition_index[from_mode * model.n_modes + to_mode]]
                            : model.mode_gp[to_mode];
-  // The variance's UT expectation, or its value at the centre (sigma point 0).
-  const double* weights = centre_variance ? a.centre_point_weight : a.ut_point_weight;
-  if (!gp_predict_expected(gp, a.sigma_points, n_points, d, weights, true, a.gp_mean, a.expected_var,
-                           ws.scratch))
-    return HGP_ERR_NUMERICAL;
-  flops += gp_predict_expected_flops(gp, n_points, centre_variance ? 1 : n_points);
-  for (int p = 0; p < n_points; ++p) {
-    const double* x = a.sigma_points + size_t(p) * d;
-    const double* f = a.gp_mean + size_t(p) * n;
-    double* y = a.sigma_outputs + size_t(p) * n;
-    for (int i = 0; i < n; ++i) y[i] = reset ? f[i] : x[i] + f[i];
-  }
   const size_t slot = size_t(to_mode) * ws.dims.segments + a.child_count[to_mode]++;
   double* mean = a.child_mean + slot * n;
   double* cov = a.child_cov + slot * size_t(n) * n;
-  ut_moments(ut, n, a.sigma_outputs, mean, cov);
+  if (propagation == HGP_PROPAGATE_LINEARISED) {
+    if (!gp_linearise(gp, a.split_mean, true, a.gp_mean, a.gp_jacobian, a.expected_var, ws.scratch))
+      return HGP_ERR_NUMERICAL;
+    flops += gp_linearise_flops(gp, true);
+    linearised_moments(n, d, !reset, a.split_mean, a.split_factor, a.gp_mean, a.gp_jacobian,
+                       a.linearised_factor, mean, cov);
+  } else {
+    ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
+    // The variance's UT expectation, or its value at the centre (sigma point 0).
+    const bool centre = propagation == HGP_PROPAGATE_CENTRE_VARIANCE;
+    const double* weights = centre ? a.centre_point_weight : a.ut_point_weight;
+    if (!gp_predict_expected(gp, a.sigma_points, n_points, d, weights, true, a.gp_mean, a.expected_var,
+                             ws.scratch))
+      return HGP_ERR_NUMERICAL;
+    flops += gp_predict_expected_flops(gp, n_points, centre ? 1 : n_points);
+    for (int p = 0; p < n_points; ++p) {
+      const double* x = a.sigma_points + size_t(p) * d;
+      const double* f = a.gp_mean + size_t(p) * n;
+      double* y = a.sigma_outputs + size_t(p) * n;
+      for (int i = 0; i < n; ++i) y[i] = reset ? f[i] : x[i] + f[i];
+    }
+    ut_moments(ut, n, a.sigma_outputs, mean, cov);
+  }
   for (int i = 0; i < n; ++i) cov[i * n + i] += a.expected_var[i] > 0 ? a.expected_var[i] : 0.0;
   // Check (and with a negative centre weight possibly repair) the arrival's covariance;
   // split_factor is free again as scratch.
@@ -632,7 +645,7 @@ hgp_status Rollout::step(int t) {
     a.mode_total[j] = 0;
   }
   segment_steps += n_segments;
-  if (centre_variance) centre_segment_steps += n_segments;
+  if (propagation != HGP_PROPAGATE_UNSCENTED) centre_segment_steps += n_segments;
   for (int s = 0, rank = 0; s < n_segments; ++s) {
     rank = s > 0 && a.seg_mode[s] == a.seg_mode[s - 1] ? rank + 1 : 0;  // segments are by mode
     const hgp_status status = process_segment(t, policy, s, rank);
@@ -750,7 +763,7 @@ hgp_status run_rollout(const hgp_model* model, hgp_workspace* workspace, const h
     stats->elapsed_seconds = double(monotonic_ns() - start) * 1e-9;
     stats->paced_at_step = rollout.pacer.paced_at_step();
     stats->max_segments_used = rollout.max_segments;
-    stats->variance_at_centre_used = rollout.centre_variance ? 1 : 0;
+    stats->variance_at_centre_used = rollout.propagation;
     stats->guard_samples = rollout.guard_samples;
     stats->guard_exact_samples = rollout.guard_exact_samples;
   }

@@ -1,6 +1,7 @@
 // workspace.cpp - hgp_workspace_size / create / new / free.
 #include "workspace.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 
@@ -33,9 +34,9 @@ WorkspaceDims make_dims(const ModelView& model, const hgp_limits& limits) {
   D.modes = size_t(model.n_modes);
   D.guard_sv = size_t(model.guard.n_sv);
   D.guard_in = size_t(model.guard.n_in);
-  const size_t gp_bytes = gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points), int(D.n));
-  const size_t guard_bytes = guard_linear_scratch_bytes(model.guard);
-  D.scratch = gp_bytes > guard_bytes ? gp_bytes : guard_bytes;
+  const size_t gp_bytes = std::max(gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points), int(D.n)),
+                                    gp_linearise_scratch_bytes(int(D.d), model.max_inducing));
+  D.scratch = std::max(gp_bytes, guard_linear_scratch_bytes(model.guard));
   return D;
 }
 

@@ -61,6 +61,8 @@ struct WorkspaceDims {
   X(double, sigma_outputs, D.d * D.points)                          \
   X(double, gp_mean, D.n * D.points)                                \
   X(double, expected_var, D.n)                                      \
+  X(double, gp_jacobian, D.n * D.d)                                 \
+  X(double, linearised_factor, D.n * D.d)                           \
   X(double, ut_point_weight, D.points)                              \
   X(double, centre_point_weight, D.points)                          \
   X(double, sv_rows, D.guard_sv * D.guard_in)                       \

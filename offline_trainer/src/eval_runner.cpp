@@ -365,7 +365,9 @@ bool predict_and_score(hgp_model* model, const Scenario& scenario, const TrialSe
   request.mc_samples = options.mc_samples;
   request.prune_weight = options.prune_weight;
   request.max_segments = limits.max_segments;
-  request.variance_at_centre = options.variance_at_centre ? 1 : 0;
+  request.variance_at_centre = options.linearised           ? HGP_PROPAGATE_LINEARISED
+                               : options.variance_at_centre ? HGP_PROPAGATE_CENTRE_VARIANCE
+                                                            : HGP_PROPAGATE_UNSCENTED;
   request.ignore_reset_maps = options.ignore_reset_maps ? 1 : 0;
   request.component_budget = options.component_budget;
 
@@ -432,7 +434,8 @@ bool predict_and_score(hgp_model* model, const Scenario& scenario, const TrialSe
                {"max_components", limits.max_segments},
                {"component_budget", options.component_budget},
                {"mc_samples", options.mc_samples},
-               {"gp_variance", options.variance_at_centre ? "centre point" : "sigma points"},
+               {"gp_variance", options.linearised || options.variance_at_centre ? "centre point" : "sigma points"},
+               {"propagation", options.linearised ? "linearised" : "unscented"},
                {"initial_mode", "model prior (-1)"},
                {"deadline_ms", options.deadline_ms},
                {"pace_min_mc_samples", options.pace_min_mc_samples},

@@ -108,6 +108,7 @@ struct EvalOptions {
   int max_components = 0;      // segments kept per step; 0 = one per mode (the runtime's cap)
   int component_budget = 0;    // hgp_rollout_request.component_budget: 0 one Gaussian per mode
   bool variance_at_centre = false;  // GP variance at the UT centre only (the authors' choice)
+  bool linearised = false;     // first-order propagation instead of the UT (HGP_PROPAGATE_LINEARISED)
   std::uint64_t seed = 1;      // first rollout seed
   int seeds = 1;               // rollouts with seeds seed .. seed + seeds - 1
   double deadline_ms = 0;      // per rollout from its start; 0 = none (a short rollout is an error)

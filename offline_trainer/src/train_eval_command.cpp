@@ -47,6 +47,9 @@ constexpr const char* kEvalUsage =
     "  --no-pruning          keep every component (the paper's setting)\n"
     "  --centre-variance     GP variance at the UT's centre point only (the authors' choice and\n"
     "                        hgpd's cheapest degradation) instead of over the sigma points\n"
+    "  --linearised          propagate each component to first order at its mean (the GP's mean\n"
+    "                        and variance there, the covariance through the mean's Jacobian)\n"
+    "                        instead of by the UT's sigma points: the cheapest propagation\n"
     "  --deadline-ms MS      give each rollout MS milliseconds from its start (default: none);\n"
     "                        a rollout that does not finish the horizon by then is an error\n"
     "  --pace-min-mc-samples N  with --deadline-ms: pace as hgpd does (the remaining steps\n"
@@ -64,7 +67,7 @@ int fail(const std::string& message) {
 }  // namespace
 
 int run_eval_command(int argc, char** argv) {
-  FlagParser flags(argc, argv, {"centre-variance", "no-pruning"});
+  FlagParser flags(argc, argv, {"centre-variance", "linearised", "no-pruning"});
   if (flags.help_requested()) {
     std::fputs(kEvalUsage, stdout);
     return 0;
@@ -80,6 +83,7 @@ int run_eval_command(int argc, char** argv) {
       !flags.get_int("max-components", 1, 1024, &max_components) ||
       !flags.get_int("components", 1, 1024, &options.component_budget) ||
       !flags.get_switch("centre-variance", &options.variance_at_centre) ||
+      !flags.get_switch("linearised", &options.linearised) ||
       !flags.get_double("prune-weight", 1e-12, 0.999, &options.prune_weight) ||
       !flags.get_switch("no-pruning", &no_pruning) ||
       !flags.get_double("deadline-ms", 0.001, 3.6e6, &options.deadline_ms) ||
@@ -94,6 +98,8 @@ int run_eval_command(int argc, char** argv) {
     return fail("--pace-min-mc-samples needs --deadline-ms");
   if (no_pruning && options.prune_weight > 0) return fail("--prune-weight and --no-pruning contradict each other");
   if (no_pruning) options.prune_weight = -1;
+  if (options.linearised && options.variance_at_centre)
+    return fail("--linearised and --centre-variance are two propagations: give one");
   options.mc_samples = mc_samples;
   options.max_components = max_components;
   options.seeds = seeds;

@@ -61,6 +61,7 @@ void usage(FILE* out) {
                "           64 inducing points, 400 support vectors): per-rollout latency\n"
                "           --rollouts N (200) --horizon T (100) --samples N (210)\n"
                "           --segments S (4) --seed S (1) --centre-variance (authors' GP variance)\n"
+               "           --linearised (first-order propagation at each component's mean)\n"
                "           --components B: component budget (several per mode; sets --segments to B\n"
                "           when that is smaller; default 0, one Gaussian per mode)\n"
                "           --model M --scenario S.json: a model file and its scenario instead\n"
@@ -134,11 +135,12 @@ double eigen_gemm_gflops(int n) {
 
 int bench_rollout(int argc, char** argv) {
   int rollouts = 200, horizon = 100, samples = 210, segments = 4, seed = 1, budget = 0;
-  bool centre_variance = false, horizon_given = false;
+  int propagation = HGP_PROPAGATE_UNSCENTED;
+  bool horizon_given = false;
   std::string model_path, scenario_path;
   for (int i = 2; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--centre-variance")) {
-      centre_variance = true;
+    if (!std::strcmp(argv[i], "--centre-variance") || !std::strcmp(argv[i], "--linearised")) {
+      propagation = argv[i][2] == 'c' ? HGP_PROPAGATE_CENTRE_VARIANCE : HGP_PROPAGATE_LINEARISED;
       continue;
     }
     if (parse_path(argc, argv, &i, "--model", &model_path)) continue;
@@ -214,11 +216,13 @@ int bench_rollout(int argc, char** argv) {
     }
     r.request.initial_mode = 0;
   }
-  r.request.variance_at_centre = centre_variance ? 1 : 0;
+  r.request.variance_at_centre = propagation;
   r.request.component_budget = budget;
   std::printf("rollout: T %d, %d MC samples, at most %d segments (%s), %d rollouts, one core, GP variance %s\n",
               horizon, samples, segments, budget > 0 ? "component budget" : "one per mode", rollouts,
-              centre_variance ? "at the centre point (--centre-variance)" : "expected over sigma points (default)");
+              propagation == HGP_PROPAGATE_CENTRE_VARIANCE ? "at the centre point (--centre-variance)"
+              : propagation == HGP_PROPAGATE_LINEARISED   ? "and mean linearised at the centre (--linearised)"
+                                                          : "expected over sigma points (default)");
   for (int w = 0; w < 3; ++w) r.run();  // warm-up
   std::vector<double> latency, cpu;
   double flops = 0, segment_steps = 0, segments_max = 0, guard_samples = 0, guard_exact = 0, pruned = 0;

@@ -319,6 +319,6 @@ TEST_CASE("rollouts with the centre-point variance run, are deterministic and va
   CHECK(b.result.steps_written == a.result.steps_written);
   // Step 1 has the same mean (the split and GP means do not depend on the option).
   CHECK(b.mean(1, 0, 0) == a.mean(1, 0, 0));
-  b.request.variance_at_centre = 2;
+  b.request.variance_at_centre = HGP_PROPAGATE_LINEARISED + 1;  // no such propagation
   CHECK(b.run() == HGP_ERR_BAD_REQUEST);
 }

@@ -68,6 +68,7 @@ TEST_CASE("100 rollouts after workspace creation allocate nothing", "[lib][rollo
     r.request.initial_mode = i % 2 == 0 ? -1 : 1;
     r.request.policy.u_min = i % 3 == 0 ? lo : nullptr;
     r.request.policy.u_max = i % 3 == 0 ? hi : nullptr;
+    r.request.variance_at_centre = i % 7 == 3 ? HGP_PROPAGATE_LINEARISED : HGP_PROPAGATE_UNSCENTED;
     // Every fifth rollout paced against a deadline it cannot meet at full size.
     const bool paced = i % 5 == 4;
     r.request.pace_min_mc_samples = paced ? 8 : 0;
@@ -173,13 +174,14 @@ TEST_CASE("an arm-size rollout allocates nothing either", "[lib][rollout][alloc]
     hgp_test::CountAllocations counter(hgp_test::CountAllocations::Scope::kAllThreads);
     Eigen::internal::set_is_malloc_allowed(false);
     int ok = 0;
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < 4; ++i) {
       r.request.seed = uint64_t(i + 1);
+      r.request.variance_at_centre = i % 2 == 1 ? HGP_PROPAGATE_LINEARISED : HGP_PROPAGATE_UNSCENTED;
       ok += r.run() == HGP_OK;
     }
     Eigen::internal::set_is_malloc_allowed(true);
     allocations = counter.count();
-    CHECK(ok == 3);
+    CHECK(ok == 4);
   }
   CHECK(allocations == 0);
 }

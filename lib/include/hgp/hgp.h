@@ -34,9 +34,10 @@ extern "C" {
  * headers must be rebuilt (libhgp.so.2): component_budget to hgp_rollout_request and to
  * hgp_rung (several components per mode, reduced by Runnalls' rule) and ignore_reset_maps
  * to hgp_rollout_request (the ablation without reset maps). 0 in each, what
- * hgp_rollout_request_init and a zeroed struct give, is the 1.1 behaviour. */
+ * hgp_rollout_request_init and a zeroed struct give, is the 1.1 behaviour.
+ * 2.1 added a third propagation, variance_at_centre = HGP_PROPAGATE_LINEARISED. */
 #define HGP_API_VERSION_MAJOR 2
-#define HGP_API_VERSION_MINOR 0
+#define HGP_API_VERSION_MINOR 1
 #define HGP_API_VERSION ((HGP_API_VERSION_MAJOR << 16) | HGP_API_VERSION_MINOR)
 
 /* Status codes; hgp_status_message() gives a fixed English sentence for each. */
@@ -155,6 +156,20 @@ typedef struct hgp_ut_params {
   double kappa;
 } hgp_ut_params;
 
+/* How a component goes through a GP (hgp_rollout_request.variance_at_centre and
+ * hgp_rung.variance_at_centre; the field's name is that of its first two values). */
+typedef enum hgp_propagation {
+  HGP_PROPAGATE_UNSCENTED = 0,       /* the UT's 2 (n_x + n_u) + 1 sigma points through the GP
+                                        mean, the predictive variance averaged over them */
+  HGP_PROPAGATE_CENTRE_VARIANCE = 1, /* the same, the variance at the centre point only (the
+                                        paper's authors; ~2x cheaper GP step, can be
+                                        overconfident) */
+  HGP_PROPAGATE_LINEARISED = 2       /* first order at the centre: mean and variance there, the
+                                        covariance through the mean's Jacobian (extended Kalman
+                                        filter); one kernel evaluation instead of one per sigma
+                                        point, blind to the mean's curvature over a component */
+} hgp_propagation;
+
 typedef struct hgp_rollout_request {
   int32_t horizon;          /* steps to predict, 1..max_horizon */
   const double* x0_mean;    /* (n_x) */
@@ -171,9 +186,9 @@ typedef struct hgp_rollout_request {
   uint64_t seed;            /* the random stream of this request */
   hgp_ut_params ut;
   int64_t deadline_ns;      /* CLOCK_MONOTONIC time at which to stop; 0 = none */
-  int32_t variance_at_centre; /* 0 (default): GP predictive variance averaged over the UT
-                                 sigma points; 1: at the centre point only (the paper's
-                                 authors; ~2x cheaper GP step, can be overconfident) */
+  int32_t variance_at_centre; /* hgp_propagation: 0 (default) the UT, variance averaged over
+                                 its sigma points; 1 the UT, variance at the centre;
+                                 2 linearised */
   int32_t pace_min_mc_samples; /* with a deadline, > 0: when the steps so far say the
                                  horizon will not be done by deadline_ns, the remaining
                                  steps are made cheaper instead of the rollout stopping at
@@ -249,7 +264,7 @@ typedef struct hgp_rollout_stats {
   double elapsed_seconds;       /* wall time of the call */
   int32_t paced_at_step;        /* first step run cheaper by pacing (1..horizon); 0 = none */
   int32_t max_segments_used;    /* component cap at the end (below the request's when paced) */
-  int32_t variance_at_centre_used; /* 1 when the last step took the variance at the centre */
+  int32_t variance_at_centre_used; /* the last step's hgp_propagation */
   int64_t guard_samples;        /* Monte Carlo samples the guard classified */
   int64_t guard_exact_samples;  /* of which the linearised guard could not certify: they took
                                    the guard's own (libsvm-identical) path */
@@ -332,7 +347,8 @@ typedef struct hgp_batch_stats {
   hgp_rollout_stats rollout;
   int32_t initial_mode_used;    /* base.initial_mode, or with -2 the mode taken */
   int64_t segment_steps;        /* components summed over the steps predicted (the work done) */
-  int64_t centre_segment_steps; /* of which with the GP variance at the centre point */
+  int64_t centre_segment_steps; /* of which with the GP variance at the centre point
+                                   (HGP_PROPAGATE_CENTRE_VARIANCE or _LINEARISED) */
 } hgp_batch_stats;
 
 /* Rolls out each candidate policy from the same p(x0) with common random numbers: every
@@ -353,7 +369,7 @@ hgp_status hgp_rollout_batch(const hgp_model* model, hgp_workspace* workspace,
 /* What a rollout is computed with, from the most accurate to the cheapest. */
 typedef struct hgp_rung {
   int32_t mc_samples;          /* guard samples per segment and step */
-  int32_t variance_at_centre;  /* 0: GP variance over the sigma points; 1: at the centre */
+  int32_t variance_at_centre;  /* hgp_propagation */
   int32_t max_segments;        /* component cap */
   int32_t component_budget;    /* hgp_rollout_request.component_budget; 0: one per mode */
 } hgp_rung;

@@ -1,0 +1,19 @@
+// linearised_propagation.hpp - the first-order (extended Kalman filter) propagation of a
+// Gaussian N(mu, L L^T) over xu = [x; u] (d) through a GP's mean, for
+// HGP_PROPAGATE_LINEARISED: y = g(xu) ~ g(mu) + G (xu - mu), so
+//   E y = g(mu),   Cov y = (G L)(G L)^T  (+ the GP's predictive variance at mu, by the caller),
+// with g = x + f (a mode's dynamics: G = [I 0] + J) or g = r (a reset map: G = J), J the
+// GP mean's Jacobian at mu (gp_linearise). Exact when the mean is linear over the
+// component's spread; where it curves, the UT's sigma points see the curvature and this
+// does not (README: the propagation's accuracy on both experiments).
+#pragma once
+
+namespace hgp {
+
+// mean (n) and cov (n x n, symmetric PSD by construction) of y. factor: L (d x d lower,
+// column-major); gp_mean (n) and jacobian (n x d, row-major) at mu; product: n x d scratch.
+void linearised_moments(int n, int d, bool adds_state, const double* mu, const double* factor,
+                        const double* gp_mean, const double* jacobian, double* product, double* mean,
+                        double* cov);
+
+}  // namespace hgp
