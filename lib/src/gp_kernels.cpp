@@ -349,7 +349,9 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
 void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, double* mean,
                          double* jacobian, double* variance, const GpLineariseArrays& s) {
   const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
-  const int padded = (m + 7) / 8 * 8;
+  const int padded = (m + 7) / 8 * 8, outputs = (n_out + 7) / 8 * 8;
+  if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite
+    for (size_t e = 0; e < size_t(m) * outputs; ++e) s.kernel_by_output[e] = 0;
   for (int d = 0; d < n_out; ++d) {
     const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
@@ -384,6 +386,10 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     for (int i = 0; i < n_in; ++i)
       gradient[i] = dot_in_eights(s.weighted_kernel, s.scaled_offsets + size_t(i) * padded, padded);
     if (!variance) continue;
+    if (gp.factors_by_output) {  // the substitutions of every output at once, below
+      for (int j = 0; j < m; ++j) s.kernel_by_output[size_t(j) * outputs + d] = s.kernel[j];
+      continue;
+    }
 
     double norms[2] = {0, 0};  // |V|^2, |W|^2
     for (int f = 0; f < 2; ++f) {
@@ -398,6 +404,32 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
       }
     }
     const double latent = gp.signal_var[d] - norms[0] + norms[1];
+    variance[d] = (latent > 0 ? latent : 0.0) + (include_noise ? gp.noise_var[d] : 0.0);
+  }
+  if (!variance || !gp.factors_by_output) return;
+  // Row by row, a vector of outputs per entry: output d's lane subtracts in ascending j
+  // and scales by its reciprocal diagonal exactly as the column-wise loop above does.
+  const size_t triangle = size_t(m) * (m + 1) / 2;
+  for (int f = 0; f < 2; ++f) {
+    const double* l = gp.factors_by_output + f * triangle * outputs;
+    const double* inverse = gp.inverse_diagonal_by_output + size_t(f) * m * outputs;
+    double* norms = s.norms_by_output + size_t(f) * outputs;
+    for (int v = 0; v < outputs; v += W) simd::store(norms + v, simd::zero());
+    for (int i = 0; i < m; ++i) {
+      const double* row = l + size_t(i) * (i + 1) / 2 * outputs;
+      double* yi = s.kernel_by_output + size_t(i) * outputs;
+      for (int v = 0; v < outputs; v += W) {
+        V acc = simd::load(yi + v);
+        for (int j = 0; j < i; ++j)
+          acc -= simd::load(row + size_t(j) * outputs + v) * simd::load(s.kernel_by_output + size_t(j) * outputs + v);
+        acc *= simd::load(inverse + size_t(i) * outputs + v);
+        simd::store(yi + v, acc);
+        simd::store(norms + v, simd::load(norms + v) + acc * acc);
+      }
+    }
+  }
+  for (int d = 0; d < n_out; ++d) {
+    const double latent = gp.signal_var[d] - s.norms_by_output[d] + s.norms_by_output[outputs + d];
     variance[d] = (latent > 0 ? latent : 0.0) + (include_noise ? gp.noise_var[d] : 0.0);
   }
 }

@@ -104,19 +104,28 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
   return true;
 }
 
-size_t gp_linearise_scratch_bytes(int n_in, int m) {
-  const size_t padded = size_t(padded_points(m));
+size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out) {
+  const size_t padded = size_t(padded_points(m)), outputs = size_t(padded_points(n_out));
   return aligned_bytes<double>(n_in) + aligned_bytes<double>(size_t(n_in) * padded) +
-         aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m);
+         aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
+         aligned_bytes<double>(size_t(m) * outputs) + aligned_bytes<double>(2 * outputs);
 }
 
-size_t inducing_by_input_doubles(const GpView& gp) {
-  return size_t(padded_points(gp.n_inducing)) * gp.n_in * gp.n_out;
+namespace {
+inline size_t triangle(int m) { return size_t(m) * (m + 1) / 2; }
+inline bool has_factors_by_output(const GpView& gp) { return gp.n_inducing <= kFactorsByOutputMaxInducing; }
+}  // namespace
+
+size_t linearise_arrays_doubles(const GpView& gp) {
+  const size_t by_input = size_t(padded_points(gp.n_inducing)) * gp.n_in * gp.n_out;
+  if (!has_factors_by_output(gp)) return by_input;
+  const size_t outputs = size_t(padded_points(gp.n_out));
+  return by_input + (2 * triangle(gp.n_inducing) + 2 * size_t(gp.n_inducing)) * outputs;
 }
 
-void derive_inducing_by_input(GpView* gp, double* memory) {
-  const int n_in = gp->n_in, m = gp->n_inducing, padded = padded_points(m);
-  for (int d = 0; d < gp->n_out; ++d) {
+void derive_linearise_arrays(GpView* gp, double* memory) {
+  const int n_in = gp->n_in, m = gp->n_inducing, padded = padded_points(m), n_out = gp->n_out;
+  for (int d = 0; d < n_out; ++d) {
     const double* inducing = gp->inducing + size_t(d) * n_in * m;
     double* rows = memory + size_t(d) * n_in * padded;
     for (int i = 0; i < n_in; ++i)
@@ -124,6 +133,21 @@ void derive_inducing_by_input(GpView* gp, double* memory) {
         rows[size_t(i) * padded + j] = j < m ? inducing[size_t(j) * n_in + i] : 0.0;
   }
   gp->inducing_by_input = memory;
+  if (!has_factors_by_output(*gp)) return;
+  const int outputs = padded_points(n_out);
+  double* factors = memory + size_t(padded) * n_in * n_out;
+  double* inverse_diagonal = factors + 2 * triangle(m) * outputs;
+  for (int f = 0; f < 2; ++f)
+    for (int i = 0; i < m; ++i)
+      for (int d = 0; d < outputs; ++d) {
+        const double* l = d < n_out ? (f == 0 ? gp->chol_kuu : gp->chol_b) + size_t(d) * m * m : nullptr;
+        for (int j = 0; j <= i; ++j)
+          factors[(f * triangle(m) + triangle(i) + j) * outputs + d] =
+              l ? l[size_t(j) * m + i] : (i == j ? 1.0 : 0.0);
+        inverse_diagonal[(size_t(f) * m + i) * outputs + d] = l ? 1.0 / l[size_t(i) * m + i] : 1.0;
+      }
+  gp->factors_by_output = factors;
+  gp->inverse_diagonal_by_output = inverse_diagonal;
 }
 
 bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
@@ -140,6 +164,8 @@ bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double*
   arrays.scaled_offsets = scratch.push<double>(size_t(gp.n_in) * padded_points(m));
   arrays.kernel = scratch.push<double>(padded_points(m));
   arrays.weighted_kernel = scratch.push<double>(padded_points(m));
+  arrays.kernel_by_output = scratch.push<double>(size_t(m) * padded_points(gp.n_out));
+  arrays.norms_by_output = scratch.push<double>(2 * size_t(padded_points(gp.n_out)));
   arrays.inverse_diagonal = scratch.push<double>(m);
   if (!arrays.inverse_diagonal) return false;  // a failed push fails every later one
   kernels.gp_linearise(gp, x, include_noise, mean, jacobian, variance, arrays);

@@ -69,10 +69,13 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
 // include_noise): the mean and variance are gp_predict's at x bit for bit. For the
 // linearised propagation (HGP_PROPAGATE_LINEARISED): one kernel evaluation per output
 // instead of one per sigma point. Returns false only when scratch is too small.
-size_t gp_linearise_scratch_bytes(int n_in, int m);
-// Doubles of GpView::inducing_by_input, and the array computed into memory (at load).
-size_t inducing_by_input_doubles(const GpView& gp);
-void derive_inducing_by_input(GpView* gp, double* memory);
+size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out);
+// GpView's derived arrays for gp_linearise (inducing_by_input, and factors_by_output with
+// its inverse diagonals up to this many inducing points: above, the substitutions run one
+// output at a time): their doubles, and the arrays computed into memory (at load).
+constexpr int kFactorsByOutputMaxInducing = 64;
+size_t linearise_arrays_doubles(const GpView& gp);
+void derive_linearise_arrays(GpView* gp, double* memory);
 bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
                   double* jacobian, double* variance, ScratchArena& scratch);
 bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double* x, bool include_noise,

@@ -98,8 +98,8 @@ inline void kernel_tile(const double* sv_rows, const double* sv_scaled_norm, int
 
 template <int NIN>
 void kernel_rows(const double* sv_rows, const double* sv_scaled_norm, int n_sv, int n_in,
-                 const double* s_block, const double* s_scaled_norm, double* kernel) {
-  for (int vg = 0; vg < kVectors; vg += kDotVectors) {
+                 const double* s_block, const double* s_scaled_norm, int vectors, double* kernel) {
+  for (int vg = 0; vg < vectors; vg += kDotVectors) {
     int k = 0;
     for (; k + 4 <= n_sv; k += 4)
       kernel_tile<4, NIN>(sv_rows, sv_scaled_norm, n_in, k, vg, s_block, s_scaled_norm, kernel);
@@ -131,16 +131,18 @@ inline void partial_tile(const double* coef0, int n_sv, int n_c, const double* k
     for (int v = 0; v < VG; ++v) store(out0 + size_t(r) * kBlock + (vg + v) * W, acc[r][v]);
 }
 
+constexpr int kPartialVectors = kVectors < 4 ? kVectors : 4;  // vectors of points per partial_tile
+static_assert(kVectors % kPartialVectors == 0, "whole tiles");
+
 template <int ROWS>
-inline void partial_rows(const double* coef0, int n_sv, int n_c, const double* kernel_rows,
+inline void partial_rows(const double* coef0, int n_sv, int n_c, const double* kernel_rows, int vectors,
                          double* out0) {
-  constexpr int VG = kVectors < 4 ? kVectors : 4;
-  static_assert(kVectors % VG == 0, "whole tiles");
-  for (int vg = 0; vg < kVectors; vg += VG)
+  constexpr int VG = kPartialVectors;
+  for (int vg = 0; vg < vectors; vg += VG)
     partial_tile<ROWS, VG>(coef0, n_sv, n_c, kernel_rows, vg, out0);
 }
 
-void class_partials(const SvmView& svm, const double* kernel, double* partial) {
+void class_partials(const SvmView& svm, const double* kernel, int vectors, double* partial) {
   // Rows per tile: up to 6 with 32 vector registers (24 accumulators), else 2.
   constexpr int kMaxRows = W == 8 ? 6 : 2;
   const int n_coef = svm.n_class - 1, n_sv = svm.n_sv;
@@ -154,12 +156,12 @@ void class_partials(const SvmView& svm, const double* kernel, double* partial) {
       const double* coef = svm.sv_coef + size_t(j) * n_sv + start;
       double* o = out + size_t(j) * kBlock;
       switch (take) {
-        case 6: partial_rows<kMaxRows >= 6 ? 6 : 1>(coef, n_sv, n_c, rows, o); break;
-        case 5: partial_rows<kMaxRows >= 5 ? 5 : 1>(coef, n_sv, n_c, rows, o); break;
-        case 4: partial_rows<kMaxRows >= 4 ? 4 : 1>(coef, n_sv, n_c, rows, o); break;
-        case 3: partial_rows<kMaxRows >= 3 ? 3 : 1>(coef, n_sv, n_c, rows, o); break;
-        case 2: partial_rows<2>(coef, n_sv, n_c, rows, o); break;
-        default: partial_rows<1>(coef, n_sv, n_c, rows, o); break;
+        case 6: partial_rows<kMaxRows >= 6 ? 6 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 5: partial_rows<kMaxRows >= 5 ? 5 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 4: partial_rows<kMaxRows >= 4 ? 4 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 3: partial_rows<kMaxRows >= 3 ? 3 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 2: partial_rows<2>(coef, n_sv, n_c, rows, vectors, o); break;
+        default: partial_rows<1>(coef, n_sv, n_c, rows, vectors, o); break;
       }
       j += take;
     }
@@ -172,13 +174,13 @@ void class_partials(const SvmView& svm, const double* kernel, double* partial) {
 // the first class with most votes wins. NC = n_class (votes in registers), 0: any.
 template <int NC>
 void vote_block(const SvmView& svm, const double* partial, const double* alpha, const double* beta,
-                const double* point_ok, const double* kernel_error, double* votes_memory,
+                const double* point_ok, const double* kernel_error, int vectors, double* votes_memory,
                 double* best_class, double* certain) {
   using namespace simd;
   const int n_class = NC > 0 ? NC : svm.n_class;
   const int n_coef = n_class - 1;
   const V one = set1(1.0), zero = set1(0.0);
-  for (int v = 0; v < kVectors; ++v) {
+  for (int v = 0; v < vectors; ++v) {
     V local[NC > 0 ? NC : 1];
     V* votes = NC > 0 ? local : reinterpret_cast<V*>(votes_memory);
     for (int c = 0; c < n_class; ++c) votes[c] = zero;
@@ -216,20 +218,26 @@ void guard_fast_block(const SvmView& svm, const GuardFastBlock& b, const double*
   double *s_block = b.s_block, *s_scaled_norm = b.s_scaled_norm, *kernel_error = b.kernel_error;
   double *point_ok = b.point_ok, *best_class = b.best_class, *certain = b.certain;
   double *kernel = b.kernel, *partial = b.partial, *votes = b.votes;
+  // Only the tiles that hold the count points are computed: a short block (a rollout's
+  // few samples per component) costs what its points cost.
+  constexpr int kTileVectors = kDotVectors > kPartialVectors ? kDotVectors : kPartialVectors;
+  static_assert(kTileVectors % kDotVectors == 0 && kTileVectors % kPartialVectors == 0, "whole tiles");
+  const int vectors = ((count + W * kTileVectors - 1) / (W * kTileVectors)) * kTileVectors;
+  const int lanes = vectors * W;
   // Gather the block as [feature][point] (lanes beyond count repeat the last point),
   // then standardise exactly as the exact path does (same expression, same doubles).
-  for (int p = 0; p < kBlock; ++p) {
+  for (int p = 0; p < lanes; ++p) {
     const double* xp = x + size_t(p < count ? p : count - 1) * n_in;
     for (int i = 0; i < n_in; ++i) s_block[size_t(i) * kBlock + p] = xp[i];
   }
   for (int i = 0; i < n_in; ++i) {
     const V mean = set1(svm.input_mean[i]), sd = set1(svm.input_std[i]);
     double* row = s_block + size_t(i) * kBlock;
-    for (int v = 0; v < kVectors; ++v) store(row + v * W, div(sub(load(row + v * W), mean), sd));
+    for (int v = 0; v < vectors; ++v) store(row + v * W, div(sub(load(row + v * W), mean), sd));
   }
   // Per point: |s|^2, the finiteness test and the kernel error bound; then the scaled
   // coordinates s' = 2 c s (in place) and gs = -c |s|^2 for kernel_rows.
-  for (int v = 0; v < kVectors; ++v) {
+  for (int v = 0; v < vectors; ++v) {
     V sn = set1(0.0), sa = set1(0.0);
     for (int i = 0; i < n_in; ++i) {
       const V s = load(s_block + size_t(i) * kBlock + v * W);
@@ -249,22 +257,22 @@ void guard_fast_block(const SvmView& svm, const GuardFastBlock& b, const double*
     }
   }
   switch (n_in) {  // the feature loop unrolled for the small guards
-    case 1: kernel_rows<1>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, kernel); break;
-    case 2: kernel_rows<2>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, kernel); break;
-    case 3: kernel_rows<3>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, kernel); break;
-    case 4: kernel_rows<4>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, kernel); break;
-    default: kernel_rows<0>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, kernel);
+    case 1: kernel_rows<1>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, vectors, kernel); break;
+    case 2: kernel_rows<2>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, vectors, kernel); break;
+    case 3: kernel_rows<3>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, vectors, kernel); break;
+    case 4: kernel_rows<4>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, vectors, kernel); break;
+    default: kernel_rows<0>(sv_rows, sv_scaled_norm, n_sv, n_in, s_block, s_scaled_norm, vectors, kernel);
   }
-  class_partials(svm, kernel, partial);
+  class_partials(svm, kernel, vectors, partial);
   switch (n_class) {  // votes in registers for the usual class counts
-    case 2: vote_block<2>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 3: vote_block<3>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 4: vote_block<4>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 5: vote_block<5>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 6: vote_block<6>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 7: vote_block<7>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    case 8: vote_block<8>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain); break;
-    default: vote_block<0>(svm, partial, alpha, beta, point_ok, kernel_error, votes, best_class, certain);
+    case 2: vote_block<2>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 3: vote_block<3>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 4: vote_block<4>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 5: vote_block<5>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 6: vote_block<6>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 7: vote_block<7>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    case 8: vote_block<8>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain); break;
+    default: vote_block<0>(svm, partial, alpha, beta, point_ok, kernel_error, vectors, votes, best_class, certain);
   }
 }
 

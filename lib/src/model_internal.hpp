@@ -12,6 +12,6 @@ struct hgp_model {
   hgp::ModelView view;
   void* storage = nullptr;        // owns file bytes + views + derived tables (one allocation)
   size_t storage_bytes = 0;
-  double* derived = nullptr;      // every GP's inducing_by_input, then the shared-kernel arrays of
+  double* derived = nullptr;      // every GP's gp_linearise arrays, then the shared-kernel arrays of
                                   // the GPs that have them (shared_kernel.hpp)
 };

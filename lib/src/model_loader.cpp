@@ -463,14 +463,14 @@ void write_error(const std::string& message, char* error, size_t capacity) {
   std::snprintf(error, capacity, "%s", message.c_str());
 }
 
-// Every GP's inducing inputs by coordinate, then the arrays of every shared-kernel GP, in
+// Every GP's arrays for gp_linearise, then the arrays of every shared-kernel GP, in
 // one allocation owned by the handle; false when it cannot be made. A shared-kernel GP
 // whose arrays cannot be derived (a singular factor) keeps the per-output path, which
 // computes the same prediction.
 bool attach_derived_arrays(hgp_model* handle, GpView* views, size_t count) {
   size_t total = 0;
   for (size_t g = 0; g < count; ++g) {
-    total += align_up(int64_t(inducing_by_input_doubles(views[g]) * sizeof(double)));
+    total += align_up(int64_t(linearise_arrays_doubles(views[g]) * sizeof(double)));
     if (has_shared_kernel(views[g])) total += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
   }
   if (total == 0) return true;
@@ -478,8 +478,8 @@ bool attach_derived_arrays(hgp_model* handle, GpView* views, size_t count) {
   if (!handle->derived) return false;
   auto* next = reinterpret_cast<uint8_t*>(handle->derived);
   for (size_t g = 0; g < count; ++g) {
-    derive_inducing_by_input(&views[g], reinterpret_cast<double*>(next));
-    next += align_up(int64_t(inducing_by_input_doubles(views[g]) * sizeof(double)));
+    derive_linearise_arrays(&views[g], reinterpret_cast<double*>(next));
+    next += align_up(int64_t(linearise_arrays_doubles(views[g]) * sizeof(double)));
     if (has_shared_kernel(views[g])) {
       derive_shared_kernel(&views[g], reinterpret_cast<double*>(next));
       next += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));

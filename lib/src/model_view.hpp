@@ -22,6 +22,13 @@ struct GpView {
   // by coordinate, row i holding coordinate i of every inducing point, zero-padded to M = m
   // rounded up to 8:
   const double* inducing_by_input = nullptr;      // (M x n_in x n_out)
+  // and, for m <= kFactorsByOutputMaxInducing, the two factors' lower triangles with the
+  // outputs interleaved (one vector of outputs per entry), P = n_out rounded up to 8:
+  //   factors_by_output[((f T + i (i + 1) / 2 + j) P + d] = L_f(i, j) of output d, j <= i,
+  //   f = 0 chol_kuu, 1 chol_b, T = m (m + 1) / 2; the padding outputs an identity factor;
+  //   inverse_diagonal_by_output[(f m + i) P + d] = 1 / L_f(i, i) of output d.
+  const double* factors_by_output = nullptr;      // (2 T x P)
+  const double* inverse_diagonal_by_output = nullptr;  // (2 m x P)
   // Derived at load when the outputs share one kernel (shared_kernel.hpp), else nullptr:
   const double* shared_scaled_weights = nullptr;  // (m x n_out) signal_var[d] weights_d
   const double* shared_variance_form = nullptr;   // (m x m x n_out) N_d

@@ -1,7 +1,8 @@
 // Tests of the linearised propagation (HGP_PROPAGATE_LINEARISED): gp_linearise gives
 // gp_predict's mean and variance at the point bit for bit and the Jacobian of that mean
 // (against central differences), the same bits on every kernel path, with inducing counts
-// that are and are not a multiple of the vector padding; linearised_moments gives the
+// that are and are not a multiple of the vector padding, the outputs' substitutions
+// interleaved (m <= kFactorsByOutputMaxInducing) or one at a time; linearised_moments gives the
 // exact moments of a linear map; a rollout through GPs with constant means (where the
 // first order is exact) equals the UT's with the variance at the centre, resets and guard
 // splits included; the request's propagation is validated and reported.
@@ -19,15 +20,15 @@
 
 namespace {
 
-// spec's view with the inducing inputs by coordinate the loader derives (64-byte aligned,
-// as the loader's).
+// spec's view with the arrays for gp_linearise the loader derives (64-byte aligned, as the
+// loader's).
 struct LinearisableView {
   explicit LinearisableView(const hgp::GpSpec& spec)
-      : view(hgp_test::gp_view(spec)), by_input(hgp::inducing_by_input_doubles(view) * sizeof(double)) {
-    hgp::derive_inducing_by_input(&view, reinterpret_cast<double*>(by_input.data));
+      : view(hgp_test::gp_view(spec)), derived(hgp::linearise_arrays_doubles(view) * sizeof(double)) {
+    hgp::derive_linearise_arrays(&view, reinterpret_cast<double*>(derived.data));
   }
   hgp::GpView view;
-  hgp_test::AlignedBuffer by_input;
+  hgp_test::AlignedBuffer derived;
 };
 
 }  // namespace
@@ -37,13 +38,15 @@ TEST_CASE("gp_linearise: gp_predict's mean and variance bit for bit, and the mea
   struct Shape {
     int n_in, n_out, m;
   };
-  for (const Shape shape : {Shape{5, 3, 12}, Shape{21, 14, 32}, Shape{2, 2, 3}}) {
+  for (const Shape shape : {Shape{5, 3, 12}, Shape{21, 14, 32}, Shape{2, 2, 3}, Shape{3, 2, 70}}) {
     INFO("n_in " << shape.n_in << ", n_out " << shape.n_out << ", m " << shape.m);
+    const bool interleaved = shape.m <= hgp::kFactorsByOutputMaxInducing;  // else one output at a time
     const hgp::GpSpec spec = hgp_test::random_gp_spec(shape.n_in, shape.n_out, shape.m, 42);
     const LinearisableView linearisable(spec);
     const hgp::GpView& view = linearisable.view;
+    CHECK((view.factors_by_output != nullptr) == interleaved);
     const size_t bytes = std::max(hgp::gp_predict_scratch_bytes(shape.n_in, shape.m, 3),
-                                  hgp::gp_linearise_scratch_bytes(shape.n_in, shape.m));
+                                  hgp::gp_linearise_scratch_bytes(shape.n_in, shape.m, shape.n_out));
     hgp_test::AlignedBuffer memory(bytes);
     hgp::ScratchArena scratch(memory.data, memory.size);
     std::mt19937_64 rng(7);
@@ -90,7 +93,7 @@ TEST_CASE("gp_linearise reports too-small scratch instead of overrunning", "[lib
   const hgp::GpSpec spec = hgp_test::random_gp_spec(3, 2, 8, 1);
   const LinearisableView linearisable(spec);
   const hgp::GpView& view = linearisable.view;
-  hgp_test::AlignedBuffer memory(hgp::gp_linearise_scratch_bytes(3, 8) - 64);
+  hgp_test::AlignedBuffer memory(hgp::gp_linearise_scratch_bytes(3, 8, 2) - 64);
   hgp::ScratchArena scratch(memory.data, memory.size);
   std::vector<double> x(3, 0.1), mean(2), jacobian(6), var(2);
   CHECK_FALSE(hgp::gp_linearise(view, x.data(), true, mean.data(), jacobian.data(), var.data(), scratch));
