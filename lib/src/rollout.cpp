@@ -138,6 +138,7 @@ struct Rollout {
   int64_t centre_segment_steps = 0;  // of which at the centre-point variance
   long guard_samples = 0, guard_exact_samples = 0;
   int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
+  int linear_rest_length = 0;               // of the next rest; 0: the shortest
 
   Rollout(const ModelView& m, hgp_workspace& w, const hgp_rollout_request& r,
           hgp_rollout_result* res, hgp_moments* mom, const hgp_cost* c, hgp_cost_summary* co)
@@ -551,9 +552,11 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int 
   draw_policy_samples(policy, x_mean, a.x_factor, a.noise_factor, a.normals, N, a.samples);
   // The linearised guard where it has been certifying samples; after kLinearMisses
   // batches in a row in which it certified fewer than half (a large gamma, wide
-  // components: then it costs more than it saves), the next kLinearRest go to the guard's
-  // own path directly. Labels are libsvm's either way.
-  constexpr int kLinearMisses = 4, kLinearRest = 16;
+  // components: then it costs more than it saves), the next batches go to the guard's
+  // own path directly: kLinearRest of them, twice as many after each rest that ended in
+  // misses again (up to kLongestLinearRest), so a guard it never certifies (the arm's)
+  // is rarely tried. Labels are libsvm's either way.
+  constexpr int kLinearMisses = 4, kLinearRest = 16, kLongestLinearRest = 1024;
   GuardLinearCounts counts;
   if (linear_rest > 0) {
     --linear_rest;
@@ -564,10 +567,13 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int 
     if (!guard_classify_linearised(model.guard, a.sv_rows, a.joint_mean, a.samples, N, a.sample_label,
                                    &counts, ws.scratch))
       return HGP_ERR_NUMERICAL;
-    linear_misses = 2 * counts.linear < N ? linear_misses + 1 : 0;
+    const bool missed = 2 * counts.linear < N;
+    linear_misses = missed ? linear_misses + 1 : 0;
+    if (!missed) linear_rest_length = 0;
     if (linear_misses >= kLinearMisses) {
       linear_misses = 0;
-      linear_rest = kLinearRest;
+      linear_rest_length = linear_rest_length == 0 ? kLinearRest : std::min(2 * linear_rest_length, kLongestLinearRest);
+      linear_rest = linear_rest_length;
     }
   }
   guard_samples += counts.linear + counts.exact;
