@@ -271,6 +271,20 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
   return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
 }
 
+// sum_j weights[j] (z[j] - x) over `rows` (a multiple of 8), in eights as dot_in_eights.
+inline double offsets_dot_in_eights(const double* __restrict weights, const double* __restrict z, double x,
+                                    int rows) {
+  constexpr int kVectorsPerEight = 8 / W;
+  V part[kVectorsPerEight];
+  for (int v = 0; v < kVectorsPerEight; ++v) part[v] = simd::zero();
+  for (int p = 0; p < rows; p += 8)
+    for (int v = 0; v < kVectorsPerEight; ++v)
+      part[v] += simd::load(weights + p + v * W) * (simd::load(z + p + v * W) - x);
+  alignas(64) double lanes[8];
+  for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
+  return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
+}
+
 }  // namespace
 
 void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded, int pairs,
@@ -343,7 +357,7 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
 // inducing points (GpView::inducing_by_input): the exponents -|D (z_j - x)|^2 / 2 summed
 // in ascending coordinate as kernel_of_output sums them centred on x, so the kernel, the
 // mean (ascending j) and the variance are gp_predict's bits at that point; the Jacobian
-// d mean / dx_i = sum_j w_j k_j (D^2 (z_j - x))_i in eights (dot_in_eights); the two
+// d mean / dx_i = D_ii^2 sum_j w_j k_j (z_ji - x_i) in eights; the two
 // forward substitutions of the kernel column by columns of the factor (every entry still
 // subtracts in ascending j, as solve_lower_rows does).
 void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, double* mean,
@@ -355,16 +369,19 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
   for (int d = 0; d < n_out; ++d) {
     const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
-    for (int v = 0; v < padded; v += W) simd::store(s.kernel + v, simd::zero());
-    for (int i = 0; i < n_in; ++i) {
-      const double a = 1.0 / lengthscale[i];
-      const double* z = by_input + size_t(i) * padded;
-      double* offset = s.scaled_offsets + size_t(i) * padded;
-      for (int v = 0; v < padded; v += W) {
-        const V t = (simd::load(z + v) - x[i]) * a;
-        simd::store(s.kernel + v, simd::load(s.kernel + v) + t * t);
-        simd::store(offset + v, t * a);
+    for (int i = 0; i < n_in; ++i) s.inverse_lengthscale[i] = 1.0 / lengthscale[i];
+    constexpr int kVectorsPerEight = 8 / W;
+    for (int g = 0; g < padded; g += 8) {  // eight inducing points at a time, in registers
+      V norm[kVectorsPerEight];
+      for (int v = 0; v < kVectorsPerEight; ++v) norm[v] = simd::zero();
+      for (int i = 0; i < n_in; ++i) {
+        const double* z = by_input + size_t(i) * padded + g;
+        for (int v = 0; v < kVectorsPerEight; ++v) {
+          const V t = (simd::load(z + v * W) - x[i]) * s.inverse_lengthscale[i];
+          norm[v] += t * t;
+        }
       }
+      for (int v = 0; v < kVectorsPerEight; ++v) simd::store(s.kernel + g + v * W, norm[v]);
     }
     alignas(64) double table[16];
     for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * gp.signal_var[d];
@@ -383,8 +400,10 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     for (int j = m; j < padded; ++j) s.weighted_kernel[j] = 0;
     mean[d] = gp.output_mean[d] + sum;
     double* gradient = jacobian + size_t(d) * n_in;
-    for (int i = 0; i < n_in; ++i)
-      gradient[i] = dot_in_eights(s.weighted_kernel, s.scaled_offsets + size_t(i) * padded, padded);
+    for (int i = 0; i < n_in; ++i) {
+      const double a = s.inverse_lengthscale[i];
+      gradient[i] = a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
+    }
     if (!variance) continue;
     if (gp.factors_by_output) {  // the substitutions of every output at once, below
       for (int j = 0; j < m; ++j) s.kernel_by_output[size_t(j) * outputs + d] = s.kernel[j];

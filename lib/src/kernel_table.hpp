@@ -44,8 +44,7 @@ struct GpPredictArrays {
 // padded to a multiple of 8.
 struct GpLineariseArrays {
   double* inverse_lengthscale; // (n_in)
-  double* scaled_offsets;      // (M x n_in): D^2 (z_j - x), row i holding coordinate i
-  double* kernel;              // (M): the exponents, then k(x, z_j), then the substitutions
+  double* kernel;              // (M): |D (z_j - x)|^2, then k(x, z_j), then the substitutions
   double* weighted_kernel;     // (M): weights_j k(x, z_j)
   double* kernel_by_output;    // (m x P): k_d(x, z_j) of every output d, then the substitutions
   double* norms_by_output;     // (2 x P): |V|^2, |W|^2 of every output

@@ -24,6 +24,7 @@
 #include "model_internal.hpp"
 #include "model_layout.hpp"
 #include "shared_kernel.hpp"
+#include "svm_guard.hpp"
 
 namespace hgp {
 namespace {
@@ -463,12 +464,14 @@ void write_error(const std::string& message, char* error, size_t capacity) {
   std::snprintf(error, capacity, "%s", message.c_str());
 }
 
-// Every GP's arrays for gp_linearise, then the arrays of every shared-kernel GP, in
+// The guard's fast-path tables, every GP's arrays for gp_linearise, then the arrays of every shared-kernel GP, in
 // one allocation owned by the handle; false when it cannot be made. A shared-kernel GP
 // whose arrays cannot be derived (a singular factor) keeps the per-output path, which
 // computes the same prediction.
 bool attach_derived_arrays(hgp_model* handle, GpView* views, size_t count) {
-  size_t total = 0;
+  SvmView& guard = handle->view.guard;
+  const bool guard_tables = guard.n_class > 1 && guard.n_sv > 0;
+  size_t total = guard_tables ? align_up(int64_t(guard_fast_tables_doubles(guard) * sizeof(double))) : 0;
   for (size_t g = 0; g < count; ++g) {
     total += align_up(int64_t(linearise_arrays_doubles(views[g]) * sizeof(double)));
     if (has_shared_kernel(views[g])) total += align_up(int64_t(shared_kernel_doubles(views[g]) * sizeof(double)));
@@ -477,6 +480,11 @@ bool attach_derived_arrays(hgp_model* handle, GpView* views, size_t count) {
   handle->derived = static_cast<double*>(std::aligned_alloc(size_t(layout::kAlignment), total));
   if (!handle->derived) return false;
   auto* next = reinterpret_cast<uint8_t*>(handle->derived);
+  if (guard_tables) {
+    guard_fast_tables(guard, guard.support_vectors, 1, guard.n_sv, reinterpret_cast<double*>(next),
+                      &guard.fast_tables);
+    next += align_up(int64_t(guard_fast_tables_doubles(guard) * sizeof(double)));
+  }
   for (size_t g = 0; g < count; ++g) {
     derive_linearise_arrays(&views[g], reinterpret_cast<double*>(next));
     next += align_up(int64_t(linearise_arrays_doubles(views[g]) * sizeof(double)));

@@ -34,6 +34,15 @@ struct GpView {
   const double* shared_variance_form = nullptr;   // (m x m x n_out) N_d
 };
 
+// The guard fast path's per-guard tables (svm_guard.hpp, guard_fast_tables).
+struct GuardFastTables {
+  const double* sv_scaled_norm = nullptr;  // (n_sv) -c |v|^2, c = gamma log2(e)
+  const double* alpha = nullptr;           // (n_pairs) bound coefficients
+  const double* beta = nullptr;            // (n_pairs)
+  double sv_max = 0, c = 0, norm_factor = 0;
+  bool usable = false;                     // false: gamma or an SV out of the fast path's range
+};
+
 struct SvmView {
   int32_t n_in = 0, n_sv = 0, n_class = 0;
   double gamma = 0;
@@ -46,6 +55,7 @@ struct SvmView {
   const double* support_vectors = nullptr;  // (n_sv x n_in)
   const double* sv_coef = nullptr;          // (n_sv x (n_class - 1))
   const double* rho = nullptr;              // (n_class (n_class - 1) / 2)
+  GuardFastTables fast_tables;              // derived at load (sv_scaled_norm nullptr: not derived)
 };
 
 struct ModelView {

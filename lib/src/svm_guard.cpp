@@ -65,6 +65,63 @@ double svm_fast_flops_per_point(const SvmView& svm) {
          2.0 * svm_pair_count(svm);
 }
 
+size_t guard_fast_tables_doubles(const SvmView& svm) { return size_t(svm.n_sv) + 2 * size_t(svm_pair_count(svm)); }
+
+void guard_fast_tables(const SvmView& svm, const double* support_vectors, int sv_stride, int feature_stride,
+                       double* memory, GuardFastTables* tables) {
+  const int n_in = svm.n_in, n_sv = svm.n_sv, n_class = svm.n_class;
+  double* sv_scaled_norm = memory;
+  double* alpha = memory + n_sv;
+  double* beta = alpha + svm_pair_count(svm);
+  const double u = kUnitRoundoff;
+  constexpr double kLog2e = 0x1.71547652b82fep0;
+  const double c = svm.gamma * kLog2e;
+  // V >= max_k |v_k|: the computed sqrt(fl(|v|^2)) is >= |v| / (1 + gamma_{n+2}), so
+  // times (1 + 2 gamma_{n+2}), rounded, it is >= |v| (2 gamma (1 - u) - u >= gamma).
+  // The same factor makes |s| <= fl(sqrt(fl(|s|^2)) (1 + 2 gamma_{n+2})) per point.
+  const double norm_factor = 1 + 2 * rounding_gamma(n_in + 2);
+  double sv_max = 0;
+  bool sv_bounded = true;
+  for (int k = 0; k < n_sv; ++k) {
+    const double* v = support_vectors + size_t(k) * sv_stride;
+    double sum = 0, abs_sum = 0;
+    for (int i = 0; i < n_in; ++i) {
+      const double vi = v[size_t(i) * feature_stride];
+      sum += vi * vi;
+      abs_sum += std::fabs(vi);
+    }
+    sv_bounded &= abs_sum <= 1e10;  // false for NaN, inf
+    sv_scaled_norm[k] = -c * sum;
+    const double norm = std::sqrt(sum) * norm_factor;
+    sv_max = norm > sv_max ? norm : sv_max;
+  }
+  // Per pair: A = sum |coef| over its SVs (an upper bound: times 1 + gamma_{n_sv+1}), then
+  // alpha, beta (<= 8 more roundings of nonnegative terms: margin 1 + 2 gamma_12, which
+  // also covers the two roundings of alpha + beta e in the vote loop).
+  const double gamma_sum = rounding_gamma(n_sv + 2);
+  const double bound_margin = 1 + 2 * rounding_gamma(12);
+  int q = 0;
+  for (int a = 0; a < n_class; ++a)
+    for (int b = a + 1; b < n_class; ++b, ++q) {
+      double sum = 0;
+      const double* coef_a = svm.sv_coef + size_t(b - 1) * n_sv;
+      const double* coef_b = svm.sv_coef + size_t(a) * n_sv;
+      for (int k = 0; k < svm.n_sv_per_class[a]; ++k) sum += std::fabs(coef_a[svm.sv_start[a] + k]);
+      for (int k = 0; k < svm.n_sv_per_class[b]; ++k) sum += std::fabs(coef_b[svm.sv_start[b] + k]);
+      const double A = sum * (1 + rounding_gamma(n_sv + 1));
+      const double rho = std::fabs(svm.rho[q]);
+      alpha[q] = (2 * (2 * gamma_sum * A + 2 * u * (A + rho)) + 1e-300) * bound_margin;
+      beta[q] = 2 * A * (1 + 2 * gamma_sum + 2 * u) * bound_margin;
+    }
+  tables->sv_scaled_norm = sv_scaled_norm;
+  tables->alpha = alpha;
+  tables->beta = beta;
+  tables->sv_max = sv_max;
+  tables->c = c;
+  tables->norm_factor = norm_factor;
+  tables->usable = svm.gamma > 0 && svm.gamma <= 1e10 && sv_bounded;  // also catches NaN
+}
+
 namespace {
 
 // Two doubles operated on lane by lane (one SSE2 register, the baseline of x86-64).
@@ -227,12 +284,15 @@ constexpr int kBlock = kGuardChunk;  // points per block of the fast path
 // The kernel values of a point that falls back (its lane) are never used.
 bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double* sv_rows,
                    const double* inputs, int n_points, int32_t* labels, ScratchArena& scratch) {
-  const int n_in = svm.n_in, n_sv = svm.n_sv, n_class = svm.n_class, n_pairs = svm_pair_count(svm);
+  const int n_in = svm.n_in, n_sv = svm.n_sv, n_class = svm.n_class;
   const int n_coef = n_class - 1;
   ScratchScope scope(scratch);
-  double* sv_scaled_norm = scratch.push<double>(n_sv);
-  double* alpha = scratch.push<double>(n_pairs);
-  double* beta = scratch.push<double>(n_pairs);
+  GuardFastTables tables = svm.fast_tables;
+  if (!tables.sv_scaled_norm) {  // a view the loader did not make (tests): the same tables now
+    double* memory = scratch.push<double>(guard_fast_tables_doubles(svm));
+    if (!memory) return false;
+    guard_fast_tables(svm, sv_rows, n_in, 1, memory, &tables);
+  }
   GuardFastBlock block;
   block.s_block = scratch.push<double>(size_t(n_in) * kBlock);
   block.s_scaled_norm = scratch.push<double>(kBlock);
@@ -245,49 +305,10 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
   block.votes = scratch.push<double>(size_t(n_class) * 8);
   if (!block.votes) return false;
   // The fallback's exact-path scratch is pushed after ours (svm_scratch_bytes has both).
+  if (!tables.usable) return svm_classify_exact(svm, sv_rows, inputs, n_points, labels, nullptr, scratch);
   const double u = kUnitRoundoff;
-  constexpr double kLog2e = 0x1.71547652b82fep0;
-  const double c = svm.gamma * kLog2e;
-  // V >= max_k |v_k|: the computed sqrt(fl(|v|^2)) is >= |v| / (1 + gamma_{n+2}), so
-  // times (1 + 2 gamma_{n+2}), rounded, it is >= |v| (2 gamma (1 - u) - u >= gamma).
-  // The same factor makes |s| <= fl(sqrt(fl(|s|^2)) (1 + 2 gamma_{n+2})) per point.
-  const double norm_factor = 1 + 2 * rounding_gamma(n_in + 2);
-  double sv_max = 0;
-  bool sv_bounded = true;
-  for (int k = 0; k < n_sv; ++k) {
-    const double* v = sv_rows + size_t(k) * n_in;
-    double sum = 0, abs_sum = 0;
-    for (int i = 0; i < n_in; ++i) {
-      sum += v[i] * v[i];
-      abs_sum += std::fabs(v[i]);
-    }
-    sv_bounded &= abs_sum <= 1e10;  // false for NaN, inf
-    sv_scaled_norm[k] = -c * sum;
-    const double norm = std::sqrt(sum) * norm_factor;
-    sv_max = norm > sv_max ? norm : sv_max;
-  }
-  if (!(svm.gamma > 0 && svm.gamma <= 1e10 && sv_bounded))  // also catches NaN
-    return svm_classify_exact(svm, sv_rows, inputs, n_points, labels, nullptr, scratch);
-  // Per pair: A = sum |coef| over its SVs (an upper bound: times 1 + gamma_{n_sv+1}), then
-  // alpha, beta (<= 8 more roundings of nonnegative terms: margin 1 + 2 gamma_12, which
-  // also covers the two roundings of alpha + beta e in the vote loop).
-  const double gamma_sum = rounding_gamma(n_sv + 2);
-  const double bound_margin = 1 + 2 * rounding_gamma(12);
-  {
-    int q = 0;
-    for (int a = 0; a < n_class; ++a)
-      for (int b = a + 1; b < n_class; ++b, ++q) {
-        double sum = 0;
-        const double* coef_a = svm.sv_coef + size_t(b - 1) * n_sv;
-        const double* coef_b = svm.sv_coef + size_t(a) * n_sv;
-        for (int k = 0; k < svm.n_sv_per_class[a]; ++k) sum += std::fabs(coef_a[svm.sv_start[a] + k]);
-        for (int k = 0; k < svm.n_sv_per_class[b]; ++k) sum += std::fabs(coef_b[svm.sv_start[b] + k]);
-        const double A = sum * (1 + rounding_gamma(n_sv + 1));
-        const double rho = std::fabs(svm.rho[q]);
-        alpha[q] = (2 * (2 * gamma_sum * A + 2 * u * (A + rho)) + 1e-300) * bound_margin;
-        beta[q] = 2 * A * (1 + 2 * gamma_sum + 2 * u) * bound_margin;
-      }
-  }
+  const double c = tables.c;
+  const double norm_factor = tables.norm_factor;
   // Kernel error per point: e = 4 x + error_const, x = x_scale R^2 (margins: the
   // <= 2 n + 12 roundings of x and e from the exact inputs).
   const double error_margin = 1 + 2 * rounding_gamma(2 * n_in + 16);
@@ -296,10 +317,10 @@ bool classify_fast(const KernelTable& kernels, const SvmView& svm, const double*
   long fallbacks = 0;
 
   block.sv_rows = sv_rows;
-  block.sv_scaled_norm = sv_scaled_norm;
-  block.alpha = alpha;
-  block.beta = beta;
-  block.sv_max = sv_max;
+  block.sv_scaled_norm = tables.sv_scaled_norm;
+  block.alpha = tables.alpha;
+  block.beta = tables.beta;
+  block.sv_max = tables.sv_max;
   block.norm_factor = norm_factor;
   block.x_scale = x_scale;
   block.error_margin = error_margin;

@@ -85,6 +85,15 @@ bool svm_classify(const SvmView& svm, const double* support_vector_rows,
                   const double* inputs, int n_points, int32_t* labels,
                   double* decision_values, ScratchArena& scratch);
 
+// The fast path's tables of a guard (its doubles, and the tables computed into memory):
+// the SVs' scaled norms and the bound coefficients of each pair, which depend on the
+// model only. SV k's coordinate i is support_vectors[k sv_stride + i feature_stride].
+// The loader derives them once (SvmView::fast_tables); a view without them has them
+// computed per call into scratch.
+size_t guard_fast_tables_doubles(const SvmView& svm);
+void guard_fast_tables(const SvmView& svm, const double* support_vectors, int sv_stride, int feature_stride,
+                       double* memory, GuardFastTables* tables);
+
 // rows (n_in x n_sv) = the transpose of svm.support_vectors (n_sv x n_in).
 void transpose_support_vectors(const SvmView& svm, double* rows);
 
