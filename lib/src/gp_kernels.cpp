@@ -271,6 +271,24 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
   return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
 }
 
+// Row i of the substitution of every output at once (gp_linearise_kernel), G vectors of
+// outputs from lane `first`: G independent subtraction chains over j < i.
+template <int G>
+inline void substitute_row(const double* __restrict row, double* y, const double* __restrict inverse,
+                           double* __restrict norms, int i, int outputs, int first) {
+  double* yi = y + size_t(i) * outputs + first;
+  V acc[G];
+  for (int g = 0; g < G; ++g) acc[g] = simd::load(yi + g * W);
+  const double* yj = y + first;
+  for (const double* lj = row + first; yj != yi; lj += outputs, yj += outputs)  // j = 0 .. i - 1
+    for (int g = 0; g < G; ++g) acc[g] -= simd::load(lj + g * W) * simd::load(yj + g * W);
+  for (int g = 0; g < G; ++g) {
+    acc[g] *= simd::load(inverse + first + g * W);
+    simd::store(yi + g * W, acc[g]);
+    simd::store(norms + first + g * W, simd::load(norms + first + g * W) + acc[g] * acc[g]);
+  }
+}
+
 // sum_j weights[j] (z[j] - x) over `rows` (a multiple of 8), in eights as dot_in_eights.
 inline double offsets_dot_in_eights(const double* __restrict weights, const double* __restrict z, double x,
                                     int rows) {
@@ -434,16 +452,17 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     const double* inverse = gp.inverse_diagonal_by_output + size_t(f) * m * outputs;
     double* norms = s.norms_by_output + size_t(f) * outputs;
     for (int v = 0; v < outputs; v += W) simd::store(norms + v, simd::zero());
+    const int vectors = outputs / W;
     for (int i = 0; i < m; ++i) {
       const double* row = l + size_t(i) * (i + 1) / 2 * outputs;
-      double* yi = s.kernel_by_output + size_t(i) * outputs;
-      for (int v = 0; v < outputs; v += W) {
-        V acc = simd::load(yi + v);
-        for (int j = 0; j < i; ++j)
-          acc -= simd::load(row + size_t(j) * outputs + v) * simd::load(s.kernel_by_output + size_t(j) * outputs + v);
-        acc *= simd::load(inverse + size_t(i) * outputs + v);
-        simd::store(yi + v, acc);
-        simd::store(norms + v, simd::load(norms + v) + acc * acc);
+      const double* inverse_i = inverse + size_t(i) * outputs;
+      int v = 0;
+      for (; v + 4 <= vectors; v += 4) substitute_row<4>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W);
+      switch (vectors - v) {
+        case 3: substitute_row<3>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
+        case 2: substitute_row<2>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
+        case 1: substitute_row<1>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
+        default: break;
       }
     }
   }
