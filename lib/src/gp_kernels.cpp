@@ -417,10 +417,10 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     }
     for (int j = m; j < padded; ++j) s.weighted_kernel[j] = 0;
     mean[d] = gp.output_mean[d] + sum;
-    double* gradient = jacobian + size_t(d) * n_in;
     for (int i = 0; i < n_in; ++i) {
       const double a = s.inverse_lengthscale[i];
-      gradient[i] = a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
+      jacobian[size_t(i) * n_out + d] =
+          a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
     }
     if (!variance) continue;
     if (gp.factors_by_output) {  // the substitutions of every output at once, below

@@ -64,7 +64,8 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
                             double* mean, double* expected_variance, ScratchArena& scratch);
 
 // The first-order view of a GP at one point x (n_in): the mean (n_out), its Jacobian
-// d mean_d / d x_i (n_out x n_in, row-major: row d is output d's gradient) and, when
+// d mean_d / d x_i (n_in x n_out, row-major: row i is the derivative of every output by x_i)
+// and, when
 // variance is not nullptr, the predictive variance (n_out, noise included when
 // include_noise): the mean and variance are gp_predict's at x bit for bit. For the
 // linearised propagation (HGP_PROPAGATE_LINEARISED): one kernel evaluation per output

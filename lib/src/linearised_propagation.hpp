@@ -11,7 +11,8 @@
 namespace hgp {
 
 // mean (n) and cov (n x n, symmetric PSD by construction) of y. factor: L (d x d lower,
-// column-major); gp_mean (n) and jacobian (n x d, row-major) at mu; product: n x d scratch.
+// column-major); gp_mean (n) and jacobian (d x n, row-major: row k is d mean / dx_k of every
+// output) at mu; product: d x n scratch.
 void linearised_moments(int n, int d, bool adds_state, const double* mu, const double* factor,
                         const double* gp_mean, const double* jacobian, double* product, double* mean,
                         double* cov);

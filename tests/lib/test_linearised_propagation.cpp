@@ -82,7 +82,7 @@ TEST_CASE("gp_linearise: gp_predict's mean and variance bit for bit, and the mea
           REQUIRE(hgp::gp_predict(view, minus.data(), 1, false, mean_minus.data(), nullptr, scratch));
           const double numeric = (mean_plus[d] - mean_minus[d]) / (2 * h);
           const double scale = std::sqrt(spec.signal_var[d]) / spec.lengthscale[size_t(d) * n_in + i];
-          CHECK_THAT(first_jacobian[size_t(d) * n_in + i], Catch::Matchers::WithinAbs(numeric, 1e-6 * scale));
+          CHECK_THAT(first_jacobian[size_t(i) * n_out + d], Catch::Matchers::WithinAbs(numeric, 1e-6 * scale));
         }
       }
     }
@@ -113,14 +113,14 @@ TEST_CASE("linearised_moments are the exact moments of a linear map", "[lib][lin
   Eigen::VectorXd mu(d), gp_mean(n);
   for (int r = 0; r < d; ++r) mu(r) = z(rng);
   for (int r = 0; r < n; ++r) gp_mean(r) = z(rng);
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_rows = jacobian;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_rows = jacobian.transpose();
   for (const bool adds_state : {true, false}) {
     INFO("adds_state " << adds_state);
     Eigen::MatrixXd g = jacobian;
     if (adds_state) g.leftCols(n) += Eigen::MatrixXd::Identity(n, n);
     const Eigen::MatrixXd expected_cov = g * covariance * g.transpose();
     const Eigen::VectorXd expected_mean = adds_state ? Eigen::VectorXd(mu.head(n) + gp_mean) : gp_mean;
-    std::vector<double> product(size_t(n) * d), mean(n), cov(size_t(n) * n);
+    std::vector<double> product(size_t(d) * n), mean(n), cov(size_t(n) * n);
     hgp::linearised_moments(n, d, adds_state, mu.data(), factor.data(), gp_mean.data(), jacobian_rows.data(),
                             product.data(), mean.data(), cov.data());
     for (int r = 0; r < n; ++r) {
