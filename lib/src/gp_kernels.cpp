@@ -271,6 +271,23 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
   return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
 }
 
+// out (V vectors of inducing points) = |D (z_j - x)|^2, summed in ascending coordinate;
+// z: their first coordinate, the next `stride` doubles on.
+template <int V_>
+inline void squared_distances(const double* __restrict z, int stride, const double* __restrict x,
+                              const double* __restrict inverse_lengthscale, int n_in, double* __restrict out) {
+  V norm[V_];
+  for (int v = 0; v < V_; ++v) norm[v] = simd::zero();
+  for (int i = 0; i < n_in; ++i) {
+    const double* zi = z + size_t(i) * stride;
+    for (int v = 0; v < V_; ++v) {
+      const V t = (simd::load(zi + v * W) - x[i]) * inverse_lengthscale[i];
+      norm[v] += t * t;
+    }
+  }
+  for (int v = 0; v < V_; ++v) simd::store(out + v * W, norm[v]);
+}
+
 // Row i of the substitution of every output at once (gp_linearise_kernel), G vectors of
 // outputs from lane `first`: G independent subtraction chains over j < i.
 template <int G>
@@ -388,19 +405,9 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
     for (int i = 0; i < n_in; ++i) s.inverse_lengthscale[i] = 1.0 / lengthscale[i];
-    constexpr int kVectorsPerEight = 8 / W;
-    for (int g = 0; g < padded; g += 8) {  // eight inducing points at a time, in registers
-      V norm[kVectorsPerEight];
-      for (int v = 0; v < kVectorsPerEight; ++v) norm[v] = simd::zero();
-      for (int i = 0; i < n_in; ++i) {
-        const double* z = by_input + size_t(i) * padded + g;
-        for (int v = 0; v < kVectorsPerEight; ++v) {
-          const V t = (simd::load(z + v * W) - x[i]) * s.inverse_lengthscale[i];
-          norm[v] += t * t;
-        }
-      }
-      for (int v = 0; v < kVectorsPerEight; ++v) simd::store(s.kernel + g + v * W, norm[v]);
-    }
+    int g = 0;  // 32 inducing points at a time in registers, then eights
+    for (; g + 32 <= padded; g += 32) squared_distances<32 / W>(by_input + g, padded, x, s.inverse_lengthscale, n_in, s.kernel + g);
+    for (; g < padded; g += 8) squared_distances<8 / W>(by_input + g, padded, x, s.inverse_lengthscale, n_in, s.kernel + g);
     alignas(64) double table[16];
     for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * gp.signal_var[d];
     for (int v = 0; v < padded; v += W) {
