@@ -45,9 +45,11 @@ namespace hgp {
 constexpr int kGuardBlock = 8;
 // Points per block of the fast path (kernel matrix n_sv x kGuardChunk in scratch; a
 // multiple of 8, the AVX-512 width; 256-point rollout calls are 8 blocks), and the
-// smallest batch that takes it.
+// smallest batch that takes it: a short block computes only the tiles it fills (16 lanes
+// with AVX2), each lane several times cheaper than an exact point's scalar exps, so from
+// a few points on the fast path costs less.
 constexpr int kGuardChunk = 32;
-constexpr int kGuardFastMin = 16;
+constexpr int kGuardFastMin = 4;
 // svm_classify takes the fast path wherever it pays: every x86-64 build. With the SSE2
 // baseline (2 lanes, no FMA) it is still 1.4-1.6x the exact lane-wise path on the served
 // guards, whose cost is dominated by one scalar std::exp per (point, SV) (BENCHMARKS.md
