@@ -12,6 +12,7 @@
 set -eu
 cd "$(dirname "$0")/.."
 B=$(pwd)/${BUILD_DIR:-build}/bin
+. scripts/hgpd_netns.sh
 OUT=$(realpath -m "${OUT:-out/cem_plan}")
 PYTHON=${PYTHON:-/usr/bin/python3}
 mkdir -p "$OUT"
@@ -26,21 +27,19 @@ if [ -z "$MODEL" ]; then
   SCENARIO=$OUT/data/scenario.json
 fi
 [ -n "$SCENARIO" ] || { echo "cem_plan.sh: MODEL needs a SCENARIO" >&2; exit 2; }
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
-unshare --net sh -c "
+# $SCALE_RANGE unquoted: empty or a flag and its value.
+run_in_private_netns sh -c '
   set -e
-  ip link set lo up && ip route add 224.0.0.0/4 dev lo
-  '$B/hgpd' --model '$MODEL' --lcm-url '$URL' --workers 2 --deadline-ms 30000 2>'$OUT/hgpd.log' &
-  pid=\$!
-  for i in \$(seq 1 200); do grep -q 'serving on' '$OUT/hgpd.log' 2>/dev/null && break; sleep 0.05; done
-  # The first request after hgpd joins the group is lost now and then (daemon/README.md): a
-  # plain request first, retried, as a client would.
-  j=0; until '$B/hgp-client' --lcm-url '$URL' --scenario '$SCENARIO' --timeout-ms 10000 >/dev/null 2>&1; do
-    j=\$((j + 1)); [ \$j -lt 5 ] || { echo 'hgpd does not answer' >&2; kill \$pid; exit 1; }; done
-  '$B/hgp-plan' --scenario '$SCENARIO' --lcm-url '$URL' --target $TARGET,0 $SCALE_RANGE \
-    --policy-out '$OUT/policy.json' --report '$OUT/report.json' || { kill \$pid; exit 1; }
-  kill \$pid; wait \$pid || true
-"
+  . scripts/hgpd_netns.sh
+  BIN=$1 OUT=$2 MODEL=$3 SCENARIO=$4 TARGET=$5
+  shift 5
+  trap hgpd_kill EXIT
+  hgpd_start "$OUT/hgpd.log" --model "$MODEL" --workers 2 --deadline-ms 30000
+  hgpd_answers --scenario "$SCENARIO" --timeout-ms 10000 || { echo "hgpd does not answer" >&2; exit 1; }
+  "$BIN/hgp-plan" --scenario "$SCENARIO" --lcm-url "$HGP_LCM_URL" --target "$TARGET,0" "$@" \
+    --policy-out "$OUT/policy.json" --report "$OUT/report.json" || exit 1
+  hgpd_stop || true
+' sh "$B" "$OUT" "$MODEL" "$SCENARIO" "$TARGET" $SCALE_RANGE
 # The hand-tuned controller is the scenario's own policy; one seed: the same initial states.
 "$B/hgp-sim" sliding-mass --policy "$SCENARIO" --trials 2000 --seed 7 --out "$OUT/sim_hand"
 "$B/hgp-sim" sliding-mass --policy "$OUT/policy.json" --trials 2000 --seed 7 --out "$OUT/sim_planned"

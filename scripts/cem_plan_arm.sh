@@ -14,6 +14,7 @@
 set -eu
 cd "$(dirname "$0")/.."
 B=$(pwd)/${BUILD_DIR:-build}/bin
+. scripts/hgpd_netns.sh
 OUT=$(realpath -m "${OUT:-out/cem_plan_arm}")
 PYTHON=${PYTHON:-/usr/bin/python3}
 TRIALS=${TRIALS:-200}
@@ -33,23 +34,21 @@ if [ -z "$MODEL" ]; then
 fi
 [ -n "$DATA" ] || { echo "cem_plan_arm.sh: MODEL needs a DATA_DIR (hgp-sim arm --out)" >&2; exit 2; }
 DATA=$(realpath "$DATA")
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
-unshare --net sh -c "
+# $SCALE_RANGE unquoted: empty or a flag and its value. 30 s for hgpd to start: its start-up
+# calibration alone may take 10 s on the arm model.
+run_in_private_netns env HGPD_START_SECONDS=30 sh -c '
   set -e
-  ip link set lo up && ip route add 224.0.0.0/4 dev lo
-  '$B/hgpd' --model '$MODEL' --lcm-url '$URL' --workers 2 --deadline-ms 60000 2>'$OUT/hgpd.log' &
-  pid=\$!
-  for i in \$(seq 1 600); do grep -q 'serving on' '$OUT/hgpd.log' 2>/dev/null && break; sleep 0.05; done
-  # The first request after hgpd joins the group is lost now and then (daemon/README.md): a
-  # plain request first, retried, as a client would.
-  j=0; until '$B/hgp-client' --lcm-url '$URL' --scenario '$DATA/scenario.json' --timeout-ms 10000 >/dev/null 2>&1; do
-    j=\$((j + 1)); [ \$j -lt 5 ] || { echo 'hgpd does not answer' >&2; kill \$pid; exit 1; }; done
-  '$B/hgp-plan' --scenario '$DATA/scenario.json' --cost '$DATA/tip_cost.json' --lcm-url '$URL' \
-    --candidates 32 --elite 6 --iterations $ITERATIONS --knots 3 --scale-sd 0.15 --offset-sd 0.02 $SCALE_RANGE \
-    --mc-samples 64 --deadline-ms 60000 --policy-out '$OUT/policy.json' --report '$OUT/report.json' \
-    || { kill \$pid; exit 1; }
-  kill \$pid; wait \$pid || true
-"
+  . scripts/hgpd_netns.sh
+  BIN=$1 OUT=$2 MODEL=$3 DATA=$4 ITERATIONS=$5
+  shift 5
+  trap hgpd_kill EXIT
+  hgpd_start "$OUT/hgpd.log" --model "$MODEL" --workers 2 --deadline-ms 60000
+  hgpd_answers --scenario "$DATA/scenario.json" --timeout-ms 10000 || { echo "hgpd does not answer" >&2; exit 1; }
+  "$BIN/hgp-plan" --scenario "$DATA/scenario.json" --cost "$DATA/tip_cost.json" --lcm-url "$HGP_LCM_URL" \
+    --candidates 32 --elite 6 --iterations "$ITERATIONS" --knots 3 --scale-sd 0.15 --offset-sd 0.02 "$@" \
+    --mc-samples 64 --deadline-ms 60000 --policy-out "$OUT/policy.json" --report "$OUT/report.json" || exit 1
+  hgpd_stop || true
+' sh "$B" "$OUT" "$MODEL" "$DATA" "$ITERATIONS" $SCALE_RANGE
 "$B/hgp-sim" arm --policy "$DATA/scenario.json" --trials "$TRIALS" --seed 7 --out "$OUT/sim_hand"
 "$B/hgp-sim" arm --policy "$OUT/policy.json" --trials "$TRIALS" --seed 7 --out "$OUT/sim_planned"
 "$PYTHON" scripts/plot_plan.py "$OUT/report.json" "$OUT/sim_hand/policy_trials.csv" \

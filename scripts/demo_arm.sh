@@ -12,7 +12,7 @@ OUT=$(realpath -m "${1:-build/demo/arm}")
 for f in hgp-sim hgp-train hgpd; do
   [ -x "$BIN/$f" ] || { echo "demo_arm: missing $BIN/$f (build first)" >&2; exit 2; }
 done
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+. scripts/hgpd_netns.sh
 
 if [ "${HGP_IN_NETNS:-}" != 1 ]; then
   mkdir -p "$OUT"
@@ -28,33 +28,24 @@ if [ "${HGP_IN_NETNS:-}" != 1 ]; then
   echo "== arm: plots (Fig. 6a tip position through FK by the UT, Fig. 6c joint velocity)"
   "$BIN/hgp-sim" arm-plot --rollout "$OUT/D15_eval.json" --test "$OUT/D15_test.csv" --out "$OUT/arm_fig6.png"
   echo "== arm: --play against hgpd in a private network namespace"
-  SUDO=""
-  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-  exec $SUDO env HGP_IN_NETNS=1 BUILD_DIR="$BIN/.." unshare --net \
-    bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$0" "$@"' "$0" "$OUT"
+  run_in_private_netns env BUILD_DIR="$BIN/.." "$0" "$OUT"
+  exit
 fi
 
-"$BIN/hgpd" --model "$OUT/D15.hgp" --lcm-url "$URL" --workers 1 2>"$OUT/hgpd.log" &
-HGPD=$!
 LOGGER=
-trap 'kill "$HGPD" 2>/dev/null || true; [ -n "$LOGGER" ] && kill "$LOGGER" 2>/dev/null || true' EXIT
-for _ in $(seq 200); do
-  grep -q "serving on" "$OUT/hgpd.log" && break
-  kill -0 "$HGPD" 2>/dev/null || { cat "$OUT/hgpd.log" >&2; exit 1; }
-  sleep 0.05
-done
+trap 'hgpd_kill; [ -n "$LOGGER" ] && kill "$LOGGER" 2>/dev/null || true' EXIT
+hgpd_start "$OUT/hgpd.log" --model "$OUT/D15.hgp" --workers 1
 if command -v lcm-logger >/dev/null 2>&1; then
-  lcm-logger --lcm-url="$URL" --quiet --force "$OUT/play.lcmlog" >/dev/null 2>&1 &
+  lcm-logger --lcm-url="$HGP_LCM_URL" --quiet --force "$OUT/play.lcmlog" >/dev/null 2>&1 &
   LOGGER=$!
 fi
 # Real time (dt = 0.05 s per step, 5 s for the trial); requests before, between and after the contacts.
-"$BIN/hgp-sim" arm --play --lcm-url "$URL" --request-at 0,20,40,60 --hgp-model "$OUT/D15.hgp" \
+"$BIN/hgp-sim" arm --play --lcm-url "$HGP_LCM_URL" --request-at 0,20,40,60 --hgp-model "$OUT/D15.hgp" \
   --deadline-ms 5000 --log "$OUT/play.csv"
 if [ -n "$LOGGER" ]; then
   sleep 0.3; kill "$LOGGER"; wait "$LOGGER" 2>/dev/null || true; LOGGER=
-  echo "recorded the session to $OUT/play.lcmlog (replay: lcm-logplayer --lcm-url='$URL' $OUT/play.lcmlog)"
+  echo "recorded the session to $OUT/play.lcmlog (replay: lcm-logplayer --lcm-url='$HGP_LCM_URL' $OUT/play.lcmlog)"
 fi
-kill -TERM "$HGPD"
-wait "$HGPD" || { echo "demo_arm: hgpd did not exit cleanly" >&2; exit 1; }
+hgpd_stop || { echo "demo_arm: hgpd did not exit cleanly" >&2; exit 1; }
 trap - EXIT
 echo "demo_arm: results in $OUT (D15_eval.json, arm_fig6.png, play.csv, hgpd.log)"

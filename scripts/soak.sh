@@ -17,42 +17,38 @@ for p in hgpd hgp-client hgpd_test_fixture hgpd_fault_tool; do
   [ -x "$BIN/$p" ] || cmake --build "$BUILD" -j2 --target "$p"
 done
 BIN=$(cd "$BIN" && pwd)
-exec env SOAK_SECONDS="${SOAK_SECONDS:-}" unshare --net bash -s "$BIN" "$MINUTES" "$RATE" <<'INNER'
+. scripts/hgpd_netns.sh
+run_in_private_netns env SOAK_SECONDS="${SOAK_SECONDS:-}" bash -s "$BIN" "$MINUTES" "$RATE" <<'INNER'
 set -euo pipefail
 BIN=$1 MINUTES=$2 RATE=$3
-ip link set lo up
-ip route add 224.0.0.0/4 dev lo
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+. scripts/hgpd_netns.sh
 T=$(mktemp -d)
-PID=
-trap '[ -n "$PID" ] && kill $PID 2>/dev/null; rm -rf "$T"' EXIT
+trap 'hgpd_kill; rm -rf "$T"' EXIT
 "$BIN/hgpd_test_fixture" "$T/model.hgp" "$T/scenario.json" 1
-"$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 2 2>"$T/hgpd.log" &
-PID=$!
-for i in $(seq 200); do grep -q "serving on" "$T/hgpd.log" && break; sleep 0.05; done
-rss() { awk '/^VmRSS/ { print $2 }' /proc/$PID/status; }
+hgpd_start "$T/hgpd.log" --model "$T/model.hgp" --workers 2
+rss() { awk '/^VmRSS/ { print $2 }' /proc/$HGPD_PID/status; }
 SECONDS_TOTAL=${SOAK_SECONDS:-}; [ -n "$SECONDS_TOTAL" ] || SECONDS_TOTAL=$((MINUTES * 60))
-echo "soak: hgpd pid $PID, ${MINUTES} min at ${RATE} Hz, extra faults every 30 s"
-"$BIN/hgpd_fault_tool" load "$URL" "$T/scenario.json" 10 "$RATE" >/dev/null || true
+echo "soak: hgpd pid $HGPD_PID, ${MINUTES} min at ${RATE} Hz, extra faults every 30 s"
+"$BIN/hgpd_fault_tool" load "$HGP_LCM_URL" "$T/scenario.json" 10 "$RATE" >/dev/null || true
 rss_start=$(rss)
 echo "soak: VmRSS after warm-up: $rss_start kB"
-"$BIN/hgpd_fault_tool" load "$URL" "$T/scenario.json" "$SECONDS_TOTAL" "$RATE" | sed 's/^/  /' &
+"$BIN/hgpd_fault_tool" load "$HGP_LCM_URL" "$T/scenario.json" "$SECONDS_TOTAL" "$RATE" | sed 's/^/  /' &
 LOAD=$!
 start=$(date +%s)
 faults=0
 while kill -0 $LOAD 2>/dev/null; do
   sleep 30
   kill -0 $LOAD 2>/dev/null || break
-  "$BIN/hgpd_fault_tool" burst "$URL" "$T/scenario.json" 2000 20000 >"$T/burst" || echo "  burst: $(cat "$T/burst")"
-  "$BIN/hgpd_fault_tool" lc03-crash "$URL" >/dev/null
-  "$BIN/hgpd_fault_tool" nonfinite "$URL" "$T/scenario.json" >"$T/nf" || echo "  nonfinite: $(cat "$T/nf")"
+  "$BIN/hgpd_fault_tool" burst "$HGP_LCM_URL" "$T/scenario.json" 2000 20000 >"$T/burst" || echo "  burst: $(cat "$T/burst")"
+  "$BIN/hgpd_fault_tool" lc03-crash "$HGP_LCM_URL" >/dev/null
+  "$BIN/hgpd_fault_tool" nonfinite "$HGP_LCM_URL" "$T/scenario.json" >"$T/nf" || echo "  nonfinite: $(cat "$T/nf")"
   faults=$((faults + 1))
-  kill -0 $PID || { echo "soak: FAIL: hgpd died"; exit 1; }
+  kill -0 "$HGPD_PID" || { echo "soak: FAIL: hgpd died"; exit 1; }
   echo "  t=$(( $(date +%s) - start )) s: VmRSS $(rss) kB, fault rounds $faults"
 done
 wait $LOAD || echo "soak: the load client reported lost replies"
 rss_end=$(rss)
-kill -TERM $PID; wait $PID; PID=
+hgpd_stop
 echo "soak: VmRSS start $rss_start kB, end $rss_end kB ($((rss_end - rss_start)) kB)"
 grep "stopped:" "$T/hgpd.log" | sed 's/^/soak: /'
 INNER

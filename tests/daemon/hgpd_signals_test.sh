@@ -33,9 +33,7 @@ set -e
 [ $rc -eq 3 ] && grep -q "no reply within 300 ms" "$T/err" || fail "timeout: rc $rc, $(cat "$T/err")"
 pass "client timeout"
 
-"$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 2>"$T/hgpd.log" &
-PID=$!
-wait_log "serving on"
+hgpd_start "$T/hgpd.log" --model "$T/model.hgp" --workers 1 || fail "hgpd did not start"
 client --scenario "$T/scenario.json" --out "$T/first.csv" 2>"$T/c1" || fail "first request: $(cat "$T/c1")"
 [ "$(wc -l <"$T/first.csv")" -gt 20 ] || fail "CSV too short"
 head -1 "$T/first.csv" | grep -q "^step,component,mode,weight,mean0,mean1,cov0_0" || fail "CSV header"
@@ -54,7 +52,7 @@ pass "error status"
 # SIGHUP with a truncated file: refused, logged, the old model keeps serving.
 cp "$T/model.hgp" "$T/model.good"
 head -c 700 "$T/model.good" >"$T/model.hgp"
-kill -HUP "$PID"
+kill -HUP "$HGPD_PID"
 wait_log "reload refused"
 client --scenario "$T/scenario.json" 2>"$T/c2" >/dev/null || fail "after a bad reload: $(cat "$T/c2")"
 [ "$(crc_of "$T/c2")" = "$old_crc" ] || fail "model changed after a bad reload"
@@ -62,7 +60,7 @@ pass "SIGHUP with a corrupted file keeps crc32 $old_crc serving"
 
 # SIGHUP with a good new model: replies name it.
 cp "$T/model2.hgp" "$T/model.hgp"
-kill -HUP "$PID"
+kill -HUP "$HGPD_PID"
 wait_log "reloaded"
 client --scenario "$T/scenario.json" 2>"$T/c3" >/dev/null || fail "after a good reload"
 new_crc=$(crc_of "$T/c3")
@@ -70,11 +68,11 @@ new_crc=$(crc_of "$T/c3")
 pass "SIGHUP with a good file serves crc32 $new_crc"
 
 # SIGTERM drains and exits 0.
-kill -TERM "$PID"
+kill -TERM "$HGPD_PID"
 set +e
-wait "$PID"; rc=$?
+wait "$HGPD_PID"; rc=$?
 set -e
-PID=
+HGPD_PID=
 [ $rc -eq 0 ] || fail "hgpd exit $rc after SIGTERM"
 grep -q "SIGTERM: draining" "$T/hgpd.log" || fail "no drain message"
 pass "SIGTERM: exit 0"
@@ -84,11 +82,11 @@ pass "SIGTERM: exit 0"
 # is lost now and then right after the multicast group is joined (daemon/README.md).
 start_hgpd
 client --scenario "$T/scenario.json" >/dev/null 2>&1 || fail "second daemon"
-kill -INT "$PID"
+kill -INT "$HGPD_PID"
 set +e
-wait "$PID"; rc=$?
+wait "$HGPD_PID"; rc=$?
 set -e
-PID=
+HGPD_PID=
 [ $rc -eq 0 ] || fail "hgpd exit $rc after SIGINT"
 pass "SIGINT: exit 0"
 # --realtime-priority: the two workers at SCHED_FIFO 5, the receive thread at 6, the other
@@ -96,7 +94,7 @@ pass "SIGINT: exit 0"
 start_hgpd --workers 2 --pin-workers --realtime-priority 5
 grep -q "workers at SCHED_FIFO priority 5, the receive thread at 6" "$T/hgpd.log" || fail "no SCHED_FIFO log line"
 # /proc/PID/task/TID/stat after "(comm) ": field 38 rt_priority, 39 policy (1 = SCHED_FIFO).
-fifo=$(for f in /proc/"$PID"/task/*/stat; do sed 's/^.*) //' "$f"; done | awk '$39 == 1 { print $38 }' | sort | tr '\n' ' ')
+fifo=$(for f in /proc/"$HGPD_PID"/task/*/stat; do sed 's/^.*) //' "$f"; done | awk '$39 == 1 { print $38 }' | sort | tr '\n' ' ')
 [ "$fifo" = "5 5 6 " ] || fail "SCHED_FIFO threads' priorities: '$fifo', expected '5 5 6 '"
 client --scenario "$T/scenario.json" >/dev/null 2>"$T/c4" || fail "realtime hgpd: $(cat "$T/c4")"
 stop_hgpd
@@ -107,19 +105,19 @@ pass "--realtime-priority 5: workers FIFO 5, receive thread 6, served, SIGTERM e
 # only once the calibration had finished. The calibration gives up after 10 s at the latest,
 # and a cancel is seen between its timed rollouts, so 15 s is a bound, not a speed figure.
 : >"$T/hgpd.log"
-"$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --mc-samples 1000000 \
+"$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$HGP_LCM_URL" --workers 1 --mc-samples 1000000 \
   --max-horizon 1000 2>>"$T/hgpd.log" &
-PID=$!
+HGPD_PID=$!
 sleep 1
-kill -TERM "$PID"
+kill -TERM "$HGPD_PID"
 i=0
-while kill -0 "$PID" 2>/dev/null; do
+while kill -0 "$HGPD_PID" 2>/dev/null; do
   i=$((i + 1)); [ $i -gt 300 ] && fail "hgpd still running 15 s after SIGTERM during start-up"; sleep 0.05
 done
 set +e
-wait "$PID"; rc=$?
+wait "$HGPD_PID"; rc=$?
 set -e
-PID=
+HGPD_PID=
 [ $rc -eq 0 ] || fail "hgpd exit $rc after SIGTERM during start-up"
 grep -q "SIGTERM during start-up: stopping" "$T/hgpd.log" || fail "no start-up stop message"
 pass "SIGTERM during start-up calibration: exit 0"

@@ -27,7 +27,7 @@ for damage in 0 1 63 64 700 half minus1 zeros fifo devzero; do
   esac
   mv "$T/model.new" "$T/model.hgp"  # atomically, as a deploy would
   n=$((n + 1))
-  kill -HUP "$PID"
+  kill -HUP "$HGPD_PID"
   i=0
   while [ "$(grep -c 'reload refused' "$T/hgpd.log")" -lt $n ]; do
     i=$((i + 1)); [ $i -gt 200 ] && fail "reload $damage not refused"; sleep 0.05
@@ -35,12 +35,12 @@ for damage in 0 1 63 64 700 half minus1 zeros fifo devzero; do
   client --scenario "$T/scenario.json" >/dev/null 2>"$T/c" || fail "after reload ($damage): $(cat "$T/c")"
   [ "$(crc_of "$T/c")" = "$crc" ] || fail "model changed after a bad reload ($damage)"
 done
-kill -0 "$PID" || fail "hgpd died"
+kill -0 "$HGPD_PID" || fail "hgpd died"
 pass "$n damaged reloads refused, crc32 $crc still serving"
 grep 'reload refused' "$T/hgpd.log" | sed 's/^/  /' | head -3
 rm -f "$T/model.hgp"  # a link to /dev/zero must not be written through
 cp "$T/model.good" "$T/model.hgp"
-kill -HUP "$PID"
+kill -HUP "$HGPD_PID"
 wait_log "reloaded"
 client --scenario "$T/scenario.json" >/dev/null 2>"$T/c" || fail "after a good reload"
 stop_hgpd

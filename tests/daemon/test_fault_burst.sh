@@ -15,18 +15,18 @@ N=${HGP_BURST_REQUESTS:-10000}
 # that reaches hgpd is answered. 64 MB asked (128 MB granted): with 32 MB an ASan run
 # still lost 1,243 of 10,000 (hgpd hears its own replies on this URL too, and a small
 # loopback datagram costs 2-4 KB of buffer accounting).
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=67108864'
+HGP_LCM_URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=67108864'
 # On a failure, the namespace's UDP counters and the softnet backlog say which queue dropped.
 udp_counters() { grep Udp: /proc/net/snmp | tr '\n' ' '; echo; sed 's/^/softnet: /' /proc/net/softnet_stat; }
 
 start_hgpd
 # A warm-up burst brings every buffer and LCM's own state to its working size.
-"$TOOL" burst "$URL" "$T/scenario.json" 1000 20000 >"$T/warm" || fail "warm-up: $(cat "$T/warm")"
-before=$(rss_kb "$PID")
-"$TOOL" burst "$URL" "$T/scenario.json" "$N" 60000 >"$T/burst" || fail "burst: $(cat "$T/burst"); $(udp_counters)"
+"$TOOL" burst "$HGP_LCM_URL" "$T/scenario.json" 1000 20000 >"$T/warm" || fail "warm-up: $(cat "$T/warm")"
+before=$(rss_kb "$HGPD_PID")
+"$TOOL" burst "$HGP_LCM_URL" "$T/scenario.json" "$N" 60000 >"$T/burst" || fail "burst: $(cat "$T/burst"); $(udp_counters)"
 cat "$T/burst"
-kill -0 "$PID" 2>/dev/null || fail "hgpd died in the burst"
-after=$(rss_kb "$PID")
+kill -0 "$HGPD_PID" 2>/dev/null || fail "hgpd died in the burst"
+after=$(rss_kb "$HGPD_PID")
 growth=$((after - before))
 echo "info: VmRSS before $before kB, after $after kB ($growth kB)"
 # Flat: within 4 MB or 10 %, whichever is larger (page-granular noise, allocator caches).

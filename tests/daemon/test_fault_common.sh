@@ -4,10 +4,9 @@
 # Each test runs in its own private network namespace (see CMakeLists.txt); every LCM URL
 # has ttl=0. Everything is bounded: each wait has a timeout.
 set -eu
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+. "$(dirname "$0")/../../scripts/hgpd_netns.sh"
 T=$(mktemp -d)
-PID=
-cleanup() { [ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$T"; }
+cleanup() { hgpd_kill; rm -rf "$T"; }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; [ -f "$T/hgpd.log" ] && sed 's/^/  hgpd.log: /' "$T/hgpd.log"; exit 1; }
 pass() { echo "ok: $*"; }
@@ -18,31 +17,18 @@ wait_log() {
     i=$((i + 1)); [ $i -gt 200 ] && fail "no '$1' in the log"; sleep 0.05
   done
 }
-client() { "$BIN/hgp-client" --lcm-url "$URL" --timeout-ms 3000 "$@"; }
-# Starts hgpd with extra flags; the log goes to $T/hgpd.log (appended).
+client() { "$BIN/hgp-client" --lcm-url "$HGP_LCM_URL" --timeout-ms 3000 "$@"; }
+# Starts hgpd with extra flags (log $T/hgpd.log) and sees it answer.
 start_hgpd() {
-  : >"$T/hgpd.log"
-  "$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 "$@" 2>>"$T/hgpd.log" &
-  PID=$!
-  wait_log "serving on"
-  # The first request right after a fresh start is lost now and then (~10 %, also before
-  # issue 9's receive path: a kernel/LCM loopback-multicast effect right after the group
-  # is first joined, see daemon/README.md); a client retries, so the tests do too, and say so.
-  j=0
-  until "$BIN/hgp-client" --lcm-url "$URL" --scenario "$T/scenario.json" --timeout-ms 2000 >/dev/null 2>&1; do
-    j=$((j + 1)); [ $j -ge 5 ] && fail "hgpd does not answer after a start"
-    echo "info: first request after the start unanswered, retry $j"
-  done
+  hgpd_start "$T/hgpd.log" --model "$T/model.hgp" --workers 1 "$@" || fail "hgpd did not start"
+  hgpd_answers --scenario "$T/scenario.json" --timeout-ms 2000 || fail "hgpd does not answer after a start"
 }
 stop_hgpd() {
-  kill -TERM "$PID"
-  set +e
-  wait "$PID"; rc=$?
-  set -e
-  PID=
+  rc=0
+  hgpd_stop || rc=$?
   [ $rc -eq 0 ] || fail "hgpd exit $rc after SIGTERM"
 }
 rss_kb() { awk '/^VmRSS/ { print $2 }' "/proc/$1/status"; }
 
-[ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
+in_private_netns || fail "not in a private network namespace"
 "$FIXTURE" "$T/model.hgp" "$T/scenario.json" 1

@@ -7,10 +7,10 @@
 BIN=$1 FIXTURE=$2 TOOL=$3
 . "$(dirname "$0")/test_fault_common.sh"
 
-"$TOOL" subscribe "$URL" 3 >"$T/probe.out" 2>&1 &
+"$TOOL" subscribe "$HGP_LCM_URL" 3 >"$T/probe.out" 2>&1 &
 probe=$!
 i=0; while ! grep -q subscribed "$T/probe.out"; do i=$((i + 1)); [ $i -gt 100 ] && fail "probe"; sleep 0.05; done
-"$TOOL" lc03-crash "$URL" >/dev/null || fail "sending the packets"
+"$TOOL" lc03-crash "$HGP_LCM_URL" >/dev/null || fail "sending the packets"
 set +e
 wait $probe; rc=$?
 set -e
@@ -23,10 +23,10 @@ fi
 start_hgpd
 client --scenario "$T/scenario.json" >/dev/null 2>"$T/c0" || fail "before the packets: $(cat "$T/c0")"
 for round in 1 2 3; do
-  "$TOOL" lc03-crash "$URL" >/dev/null || fail "sending the packets"
+  "$TOOL" lc03-crash "$HGP_LCM_URL" >/dev/null || fail "sending the packets"
 done
 sleep 0.1
-kill -0 "$PID" 2>/dev/null || fail "hgpd died after the LC03 packets"
+kill -0 "$HGPD_PID" 2>/dev/null || fail "hgpd died after the LC03 packets"
 client --scenario "$T/scenario.json" --out "$T/after.json" 2>"$T/c1" || fail "after the packets: $(cat "$T/c1")"
 grep -q '"status":"ok"' "$T/after.json" || fail "reply after the packets is not ok"
 pass "hgpd survived 3 LC03 crash pairs and answered ok"

@@ -6,8 +6,8 @@ BIN=$1 FIXTURE=$2 TOOL=$3
 . "$(dirname "$0")/test_fault_common.sh"
 
 start_hgpd
-"$TOOL" nonfinite "$URL" "$T/scenario.json" >"$T/out" || fail "$(cat "$T/out")"
+"$TOOL" nonfinite "$HGP_LCM_URL" "$T/scenario.json" >"$T/out" || fail "$(cat "$T/out")"
 cat "$T/out"
-kill -0 "$PID" 2>/dev/null || fail "hgpd died"
+kill -0 "$HGPD_PID" 2>/dev/null || fail "hgpd died"
 stop_hgpd
 echo "test_fault_nonfinite: all passed"

@@ -12,7 +12,7 @@ client_loop() {
   while [ ! -f "$T/stop" ] && [ $n -lt 400 ]; do
     n=$((n + 1))
     set +e
-    "$BIN/hgp-client" --lcm-url "$URL" --scenario "$T/scenario.json" --timeout-ms 1000 \
+    "$BIN/hgp-client" --lcm-url "$HGP_LCM_URL" --scenario "$T/scenario.json" --timeout-ms 1000 \
       >/dev/null 2>"$T/err.$1.$n"
     echo $? >>"$T/loop.$1"
     set -e
@@ -34,7 +34,7 @@ client_loop 2 & L2=$!
 wait_outcomes 1 3 0 0; wait_outcomes 2 3 0 0
 pass "two client loops served"
 
-kill -KILL "$PID"; wait "$PID" 2>/dev/null || true; PID=
+kill -KILL "$HGPD_PID"; wait "$HGPD_PID" 2>/dev/null || true; HGPD_PID=
 killed_at_1=$(lines 1); killed_at_2=$(lines 2)
 wait_outcomes 1 1 3 "$killed_at_1"; wait_outcomes 2 1 3 "$killed_at_2"
 timeout_err=$(grep -l "no reply within 1000 ms" "$T"/err.1.* | head -1)

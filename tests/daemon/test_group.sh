@@ -10,29 +10,25 @@
 # usage: test_group.sh BIN_DIR FIXTURE_PROGRAM GROUP_TOOL  (inside a private network namespace)
 set -eu
 BIN=$1 FIXTURE=$2 TOOL=$3
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+. "$(dirname "$0")/../../scripts/hgpd_netns.sh"
 T=$(mktemp -d)
 PIDS=
-cleanup() { for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$T"; }
+cleanup() { hgpd_kill; for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$T"; }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; for f in "$T"/d*.log; do sed "s|^|  $(basename "$f"): |" "$f"; done; exit 1; }
 pass() { echo "ok: $*"; }
-[ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
+in_private_netns || fail "not in a private network namespace"
 "$FIXTURE" "$T/model.hgp" "$T/scenario.json" 1
 
 # Starts daemon $1 (log $T/d$1.log; more flags after it) and waits up to 10 s for "serving on".
 start_daemon() {
   n=$1; shift
-  "$BIN/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 --status-period 0.2 "$@" 2>"$T/d$n.log" &
-  eval "PID$n=$!"; PIDS="$PIDS $!"
-  i=0
-  while ! grep -q "serving on" "$T/d$n.log"; do
-    i=$((i + 1)); [ $i -gt 200 ] && fail "daemon $n did not start"; sleep 0.05
-  done
+  hgpd_start "$T/d$n.log" --model "$T/model.hgp" --workers 1 --status-period 0.2 "$@" || fail "daemon $n did not start"
+  eval "PID$n=$HGPD_PID"; PIDS="$PIDS $HGPD_PID"
 }
 id_of() { sed -n 's/^hgpd: daemon id \([0-9a-f]*\)$/\1/p' "$T/d$1.log"; }
 # Runs the tool; its key=value lines go to $T/$1.out.
-traffic() { out=$1; shift; "$TOOL" "$URL" "$T/scenario.json" "$@" >"$T/$out.out" || fail "group tool: $out"; }
+traffic() { out=$1; shift; "$TOOL" "$HGP_LCM_URL" "$T/scenario.json" "$@" >"$T/$out.out" || fail "group tool: $out"; }
 get() { sed -n "s/^$2=//p" "$T/$1.out"; }
 share() { v=$(get "$1" "share.$2"); echo "${v:-0}"; }
 
@@ -42,12 +38,12 @@ i=0
 until [ "$(grep -l 'members serving this model: 3' "$T"/d1.log "$T"/d2.log "$T"/d3.log | wc -l)" -eq 3 ]; do
   i=$((i + 1)); [ $i -gt 100 ] && fail "the three daemons do not see each other"; sleep 0.05
 done
-"$BIN/hgp-client" --status --lcm-url "$URL" --timeout-ms 2000 >"$T/status.txt" || fail "hgp-client --status"
+"$BIN/hgp-client" --status --lcm-url "$HGP_LCM_URL" --timeout-ms 2000 >"$T/status.txt" || fail "hgp-client --status"
 [ "$(grep -c ' serving model ' "$T/status.txt")" -eq 3 ] || fail "hgp-client --status: $(cat "$T/status.txt")"
 grep -q "group on HGP_ROLLOUT_REQUEST (status HGP_STATUS): 3 daemons" "$T/status.txt" || fail "status header"
 pass "hgp-client --status lists the 3 members"
 
-"$TOOL" junk-status "$URL" >/dev/null || fail "junk-status"
+"$TOOL" junk-status "$HGP_LCM_URL" >/dev/null || fail "junk-status"
 traffic stable 1000 500
 [ "$(get stable answered)" -eq 1000 ] || fail "stable: $(cat "$T/stable.out")"
 [ "$(get stable duplicates)" -eq 0 ] || fail "stable: duplicates: $(cat "$T/stable.out")"
@@ -111,13 +107,13 @@ pass "daemon 4 left mid-run (SIGTERM): 1000 requests, each answered once"
 # A second group on its own request channel, announcing on the same status channel: the
 # first group ignores it, a client of it reaches only it, --status lists both groups.
 start_daemon 5 --request-channel ROBOT2_REQ
-"$BIN/hgp-client" --lcm-url "$URL" --scenario "$T/scenario.json" --request-channel ROBOT2_REQ \
+"$BIN/hgp-client" --lcm-url "$HGP_LCM_URL" --scenario "$T/scenario.json" --request-channel ROBOT2_REQ \
   --timeout-ms 3000 2>"$T/robot2.err" >/dev/null || fail "ROBOT2_REQ: $(cat "$T/robot2.err")"
 grep -q "daemon $(id_of 5)\$" "$T/robot2.err" || fail "ROBOT2_REQ answered by another daemon: $(cat "$T/robot2.err")"
 traffic two_groups 200 500
 [ "$(get two_groups answered)" -eq 200 ] && [ "$(get two_groups duplicates)" -eq 0 ] &&
   [ "$(share two_groups "$(id_of 5)")" -eq 0 ] || fail "two groups: $(cat "$T/two_groups.out")"
-"$BIN/hgp-client" --status --lcm-url "$URL" --timeout-ms 2000 >"$T/status2.txt" || fail "hgp-client --status"
+"$BIN/hgp-client" --status --lcm-url "$HGP_LCM_URL" --timeout-ms 2000 >"$T/status2.txt" || fail "hgp-client --status"
 grep -q "group on ROBOT2_REQ (status HGP_STATUS): 1 daemons" "$T/status2.txt" &&
   grep -q "group on HGP_ROLLOUT_REQUEST (status HGP_STATUS): 2 daemons" "$T/status2.txt" ||
   fail "status of two groups: $(cat "$T/status2.txt")"
@@ -125,5 +121,5 @@ pass "a second group on --request-channel ROBOT2_REQ: served apart, the first gr
 
 for p in $PID2 $PID3 $PID5; do kill -TERM "$p"; done
 for p in $PID2 $PID3 $PID5; do wait "$p" || fail "a daemon did not exit 0 after SIGTERM"; done
-PIDS=
+PIDS= HGPD_PID=
 echo "test_group: all passed"

@@ -9,7 +9,7 @@ BIN=$1 FIXTURE=$2
 . "$(dirname "$0")/test_fault_common.sh"
 
 start_hgpd --deadline-ms 30000
-plan() { "$BIN/hgp-plan" --scenario "$T/scenario.json" --lcm-url "$URL" "$@"; }
+plan() { "$BIN/hgp-plan" --scenario "$T/scenario.json" --lcm-url "$HGP_LCM_URL" "$@"; }
 plan --candidates 8 --elite 2 --iterations 2 --knots 2 --target 0.2,0 --policy-out "$T/policy.json" \
   --report "$T/report.json" >"$T/out" 2>&1 || fail "hgp-plan: $(cat "$T/out")"
 grep -q '^iteration 2: best expected cost' "$T/out" || fail "no iteration 2: $(cat "$T/out")"

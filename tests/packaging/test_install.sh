@@ -6,13 +6,13 @@
 # usage: test_install.sh BUILD_DIR SOURCE_DIR FIXTURE_PROGRAM VENV_PYTHON
 set -eu
 BUILD=$1 SRC=$2 FIXTURE=$3 PYTHON=$4
+. "$SRC/scripts/hgpd_netns.sh"
 T=$(mktemp -d)
-PID=
-cleanup() { [ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$T"; }
+cleanup() { hgpd_kill; rm -rf "$T"; }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 pass() { echo "ok: $*"; }
-[ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
+in_private_netns || fail "not in a private network namespace"
 P=$T/prefix
 cmake --install "$BUILD" --prefix "$P" >"$T/install.log" || { cat "$T/install.log"; fail "cmake --install"; }
 for f in include/hgp/hgp.h include/hgp/rollout_request_t.hpp lib/libhgp.a lib/pkgconfig/hgp.pc \
@@ -66,18 +66,12 @@ done
 pass "installed programs answer --help; the installed hgp-sim simulates the arm from the prefix"
 
 # The Python client against the installed hgpd.
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
-"$P/bin/hgpd" --model "$T/model.hgp" --lcm-url "$URL" --workers 1 2>"$T/hgpd.log" &
-PID=$!
-i=0
-until grep -q "serving on" "$T/hgpd.log"; do i=$((i + 1)); [ $i -gt 200 ] && fail "hgpd did not start"; sleep 0.05; done
-j=0
-until "$P/bin/hgp-client" --lcm-url "$URL" --scenario "$T/scenario.json" --seed 7 --timeout-ms 2000 --quiet \
-      --out "$T/reply.json" >/dev/null 2>&1; do
-  j=$((j + 1)); [ $j -ge 5 ] && fail "hgpd does not answer hgp-client"
-done
+BIN=$P/bin
+hgpd_start "$T/hgpd.log" --model "$T/model.hgp" --workers 1 || fail "hgpd did not start"
+hgpd_answers --scenario "$T/scenario.json" --seed 7 --timeout-ms 2000 --quiet --out "$T/reply.json" ||
+  fail "hgpd does not answer hgp-client"
 PYTHONPATH="$P/lib/python3/dist-packages" "$PYTHON" "$SRC/tests/packaging/check_python_client.py" \
-  "$T/scenario.json" "$T/reply.json" "$URL" || fail "the Python client"
+  "$T/scenario.json" "$T/reply.json" "$HGP_LCM_URL" || fail "the Python client"
 PYTHONPATH="$P/lib/python3/dist-packages" "$PYTHON" "$SRC/examples/python_client/rollout.py" "$T/scenario.json" \
-  --url "$URL" --modes >"$T/py.out" || fail "examples/python_client/rollout.py"
+  --url "$HGP_LCM_URL" --modes >"$T/py.out" || fail "examples/python_client/rollout.py"
 pass "examples/python_client/rollout.py: $(head -1 "$T/py.out")"

@@ -8,12 +8,11 @@
 # usage: test_arm_play.sh BIN_DIR
 set -eu
 BIN=$1
-URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+. "$(dirname "$0")/../../scripts/hgpd_netns.sh"
 T=$(mktemp -d)
-PID=
 LOGGER=
 cleanup() {
-  [ -n "$PID" ] && kill "$PID" 2>/dev/null
+  hgpd_kill
   [ -n "$LOGGER" ] && kill "$LOGGER" 2>/dev/null
   rm -rf "$T"
 }
@@ -21,7 +20,7 @@ trap cleanup EXIT
 fail() { echo "FAIL: $*"; [ -f "$T/hgpd.log" ] && sed 's/^/  hgpd.log: /' "$T/hgpd.log"; exit 1; }
 pass() { echo "ok: $*"; }
 
-[ "$(awk -F: 'NR > 2 { gsub(/ /, "", $1); print $1 }' /proc/net/dev)" = "lo" ] || fail "not in a private network namespace"
+in_private_netns || fail "not in a private network namespace"
 
 "$BIN/hgp-sim" arm --out "$T" --seed 3 >/dev/null || fail "hgp-sim arm"
 # A reduced fit: 3 modes, 16 inducing points, few iterations (the test's time goes here).
@@ -29,24 +28,19 @@ pass() { echo "ok: $*"; }
   --gp-iterations 20 --guard-search-points 300 --threads 2 --quiet >"$T/fit.log" || fail "fit: $(tail -1 "$T/fit.log")"
 pass "fit: $(grep "^times:" "$T/fit.log")"
 
-"$BIN/hgpd" --model "$T/arm.hgp" --lcm-url "$URL" --workers 1 2>"$T/hgpd.log" &
-PID=$!
-i=0
-while ! grep -q "serving on" "$T/hgpd.log" 2>/dev/null; do
-  i=$((i + 1)); [ $i -gt 200 ] && fail "hgpd did not start"; sleep 0.05
-done
+hgpd_start "$T/hgpd.log" --model "$T/arm.hgp" --workers 1 || fail "hgpd did not start"
 if command -v lcm-logger >/dev/null 2>&1; then
-  lcm-logger --lcm-url="$URL" --quiet "$T/session.lcmlog" >/dev/null 2>&1 &
+  lcm-logger --lcm-url="$HGP_LCM_URL" --quiet "$T/session.lcmlog" >/dev/null 2>&1 &
   LOGGER=$!
 fi
 
 # Flags.
-if "$BIN/hgp-sim" arm --play --request-at 0,200 --lcm-url "$URL" 2>"$T/err"; then fail "accepted step 200"; fi
+if "$BIN/hgp-sim" arm --play --request-at 0,200 --lcm-url "$HGP_LCM_URL" 2>"$T/err"; then fail "accepted step 200"; fi
 grep -q "outside 0..99" "$T/err" || fail "request step message: $(cat "$T/err")"
 if "$BIN/hgp-sim" arm --play --speed fast 2>"$T/err"; then fail "accepted --speed fast"; fi
 pass "flags"
 
-"$BIN/hgp-sim" arm --play --lcm-url "$URL" --speed 10 --request-at 0,30,60 --hgp-model "$T/arm.hgp" \
+"$BIN/hgp-sim" arm --play --lcm-url "$HGP_LCM_URL" --speed 10 --request-at 0,30,60 --hgp-model "$T/arm.hgp" \
   --deadline-ms 5000 --log "$T/play.csv" --seed 2 >"$T/play.out" 2>&1 || fail "play: $(cat "$T/play.out")"
 cat "$T/play.out"
 [ "$(grep -c ': mode .*, ok' "$T/play.out")" -eq 3 ] || fail "not three ok replies"
@@ -66,5 +60,5 @@ if [ -n "$LOGGER" ]; then
   grep -q HGP_ROBOT_STATE "$T/session.lcmlog" || fail "no HGP_ROBOT_STATE in the log"
   pass "lcm-logger recorded the session ($(wc -c <"$T/session.lcmlog") bytes)"
 fi
-kill -TERM "$PID"; wait "$PID" || fail "hgpd exit $?"; PID=
+hgpd_stop || fail "hgpd exit $?"
 echo "test_arm_play: all passed"
