@@ -14,6 +14,7 @@
 
 #include "bench_timing.hpp"
 #include "mixture_reduction.hpp"
+#include "reduction_buffers.hpp"
 #include "sampler.hpp"
 
 namespace hgp_bench {
@@ -52,8 +53,11 @@ int bench_reduction(int argc, char** argv) {
   // Arrivals dealt round-robin to the modes; random means (spread 1) and covariances.
   const int stride = (arrivals + modes - 1) / modes;
   const size_t slots = size_t(modes) * stride, nn = size_t(n) * n;
-  std::vector<double> weight(slots), mean(slots * n), cov(slots * nn);
-  std::vector<int32_t> count(modes, 0);
+  hgp_test::ReductionBuffers buffers(n, modes, stride);
+  std::vector<double>& weight = buffers.weight;
+  std::vector<double>& mean = buffers.mean;
+  std::vector<double>& cov = buffers.cov;
+  std::vector<int32_t>& count = buffers.count;
   hgp::Rng rng(2020, 7);
   Eigen::MatrixXd a(n, n);
   for (int k = 0; k < arrivals; ++k) {
@@ -67,21 +71,8 @@ int bench_reduction(int argc, char** argv) {
   }
   const std::vector<double> weight0 = weight, mean0 = mean, cov0 = cov;
   const std::vector<int32_t> count0 = count;
-  std::vector<double> pair_cost(slots * stride), log_det(slots), pair_weight(2), pair_mean(2 * n),
-      pair_cov(2 * nn), merged_mean(n), merged_cov(nn), factor(nn);
-  hgp::GroupedMixture mixture;
-  mixture.n = n;
-  mixture.groups = modes;
-  mixture.stride = stride;
-  mixture.weight = weight.data();
-  mixture.mean = mean.data();
-  mixture.cov = cov.data();
-  mixture.count = count.data();
-  hgp::ReductionScratch scratch;
-  scratch.pair_cost = pair_cost.data();
-  scratch.log_det = log_det.data();
-  scratch.pair = hgp::PairScratch{pair_weight.data(), pair_mean.data(), pair_cov.data(),
-                                  merged_mean.data(), merged_cov.data(), factor.data()};
+  const hgp::GroupedMixture mixture = buffers.mixture();
+  const hgp::ReductionScratch scratch = buffers.scratch();
   auto restore = [&] {
     std::memcpy(weight.data(), weight0.data(), sizeof(double) * slots);
     std::memcpy(mean.data(), mean0.data(), sizeof(double) * slots * n);

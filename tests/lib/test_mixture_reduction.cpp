@@ -9,22 +9,15 @@
 
 #include "gaussian_merge.hpp"
 #include "mixture_reduction.hpp"
+#include "reduction_buffers.hpp"
 #include "sampler.hpp"
 
 namespace {
 
-// A mixture of `groups` groups of up to `stride` components of dimension n, with the
-// reduction's scratch.
-struct TestMixture {
-  int n, groups, stride;
-  std::vector<double> weight, mean, cov, pair_cost, log_det, pair_weight, pair_mean, pair_cov, merged_mean,
-      merged_cov, factor;
-  std::vector<int32_t> count;
-  TestMixture(int n_, int groups_, int stride_)
-      : n(n_), groups(groups_), stride(stride_), weight(size_t(groups) * stride), mean(weight.size() * n),
-        cov(weight.size() * n * n), pair_cost(size_t(groups) * stride * stride), log_det(weight.size()),
-        pair_weight(2), pair_mean(2 * n), pair_cov(2 * n * n), merged_mean(n), merged_cov(n * n),
-        factor(n * n), count(groups, 0) {}
+// A mixture of `groups` groups of up to `stride` components of dimension n, filled by
+// add(), with the reduction's scratch.
+struct TestMixture : hgp_test::ReductionBuffers {
+  using ReductionBuffers::ReductionBuffers;
   void add(int g, double w, const Eigen::VectorXd& m, const Eigen::MatrixXd& c) {
     const size_t slot = size_t(g) * stride + count[g]++;
     weight[slot] = w;
@@ -36,25 +29,7 @@ struct TestMixture {
   Eigen::MatrixXd c(int g, int k) const {
     return Eigen::Map<const Eigen::MatrixXd>(cov.data() + slot(g, k) * n * n, n, n);
   }
-  hgp::PairScratch pair() {
-    return hgp::PairScratch{pair_weight.data(), pair_mean.data(), pair_cov.data(), merged_mean.data(),
-                            merged_cov.data(), factor.data()};
-  }
-  int reduce(int budget) {
-    hgp::GroupedMixture g;
-    g.n = n;
-    g.groups = groups;
-    g.stride = stride;
-    g.weight = weight.data();
-    g.mean = mean.data();
-    g.cov = cov.data();
-    g.count = count.data();
-    hgp::ReductionScratch s;
-    s.pair_cost = pair_cost.data();
-    s.log_det = log_det.data();
-    s.pair = pair();
-    return hgp::reduce_mixture(g, budget, s);
-  }
+  int reduce(int budget) { return hgp::reduce_mixture(mixture(), budget, scratch()); }
   double bound(int g, int i, int j) {
     const double ld_i = hgp::log_det_psd(n, cov.data() + slot(g, i) * n * n, factor.data());
     const double ld_j = hgp::log_det_psd(n, cov.data() + slot(g, j) * n * n, factor.data());
