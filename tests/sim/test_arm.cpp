@@ -6,12 +6,11 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "arm_sim.hpp"
+#include "temp_dir.hpp"
 
 using hgp::ArmParams;
 using hgp::ArmTrial;
@@ -285,8 +284,7 @@ TEST_CASE("the scenario's linear policy reproduces the recorded torques of the t
 
 TEST_CASE("the arm's files parse back to the same data", "[sim][arm]") {
   const hgp::ArmData& d = shared_data();
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("hgp_test_arm_" + std::to_string(::getpid()));
+  const hgp_test::TempDir dir("hgp_test_arm");
   std::string error;
   REQUIRE(hgp::write_arm_data(d, (dir / "out").string(), &error));
   const std::pair<const char*, const std::vector<ArmTrial>*> files[] = {
@@ -329,5 +327,4 @@ TEST_CASE("the arm's files parse back to the same data", "[sim][arm]") {
   CHECK(train.K[position_gain] == Approx(scenario.K[position_gain] / s));
   CHECK(train.K[velocity_gain] == scenario.K[velocity_gain]);
   CHECK(train.k[5] == Approx(scenario.k[5] / s));
-  std::filesystem::remove_all(dir);
 }

@@ -9,19 +9,13 @@
 #include <limits>
 #include <string>
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include "scenario.hpp"
+#include "temp_dir.hpp"
 
 using hgp::Scenario;
 
 namespace {
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("hgp_test_scenario_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
 
 // A valid 2-state, 1-action scenario with a placeholder for one replaced piece.
 std::string scenario_json(const std::string& policy = R"("K": [[-2, -1]], "k": [4], "S": [[0.25]])",
@@ -103,14 +97,14 @@ TEST_CASE("write then read reproduces every double bit for bit", "[sim][scenario
   s.u_min = {-1.5, -0.1};
   s.u_max = {1.5, 0.1};
 
-  const std::string path = temp_path("round_trip.json");
+  const hgp_test::TempDir dir("hgp_test_scenario");
+  const std::string path = (dir / "round_trip.json").string();
   std::string error;
   REQUIRE(hgp::write_scenario(path, s, &error));
   Scenario back;
   REQUIRE(hgp::read_scenario(path, &back, &error));
   require_same(s, back);
   CHECK(std::signbit(back.x0_mean[2]));  // -0.0 survives
-  std::remove(path.c_str());
 }
 
 TEST_CASE("time-varying policies: lists, broadcast and round trip", "[sim][scenario]") {
@@ -313,9 +307,10 @@ TEST_CASE("file errors and invalid in-memory scenarios", "[sim][scenario]") {
   CHECK_THAT(error, Catch::Contains("policy.K has 1 values, expected 2"));
   bad = s;
   bad.x0_mean[0] = std::numeric_limits<double>::quiet_NaN();
-  CHECK_FALSE(hgp::write_scenario(temp_path("never.json"), bad, &error));
+  const hgp_test::TempDir dir("hgp_test_scenario");
+  CHECK_FALSE(hgp::write_scenario((dir / "never.json").string(), bad, &error));
   CHECK_THAT(error, Catch::Contains("x0_mean[0] is not finite"));
-  CHECK_FALSE(std::filesystem::exists(temp_path("never.json")));
+  CHECK_FALSE(std::filesystem::exists(dir / "never.json"));
   bad = s;
   bad.dt = 0.0;
   CHECK_FALSE(hgp::validate_scenario(bad, &error));
@@ -334,14 +329,13 @@ TEST_CASE("a key with a NUL or escape bytes is named whole and escaped", "[sim][
 }
 
 TEST_CASE("a scenario path that is a FIFO or a device is refused at once", "[sim][scenario]") {
-  const std::string fifo = temp_path("scenario.fifo");
-  std::remove(fifo.c_str());
+  const hgp_test::TempDir dir("hgp_test_scenario");
+  const std::string fifo = (dir / "scenario.fifo").string();
   REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   Scenario s;
   std::string error;
   CHECK_FALSE(hgp::read_scenario(fifo, &s, &error));
   CHECK_THAT(error, Catch::Contains("is a FIFO, not a regular file"));
-  std::remove(fifo.c_str());
   CHECK_FALSE(hgp::read_scenario("/dev/zero", &s, &error));
   CHECK_THAT(error, Catch::Contains("is a character device"));
 }

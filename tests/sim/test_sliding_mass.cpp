@@ -2,12 +2,11 @@
 // set, agreement with the scenario, and the files it writes.
 #include <catch2/catch.hpp>
 
-#include <filesystem>
 #include <random>
 #include <string>
-#include <unistd.h>
 
 #include "sliding_mass.hpp"
+#include "temp_dir.hpp"
 
 using hgp::SlidingMassParams;
 using hgp::SlidingMassPhase;
@@ -210,8 +209,7 @@ TEST_CASE("the recorded actions follow the scenario's policy", "[sim][sliding_ma
 TEST_CASE("the written files parse back to the same data", "[sim][sliding_mass]") {
   const SlidingMassParams p;
   const hgp::SlidingMassData d = hgp::generate_sliding_mass_data(p, 5);
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("hgp_test_sliding_mass_" + std::to_string(::getpid()));
+  const hgp_test::TempDir dir("hgp_test_sliding_mass");
   std::string error;
   REQUIRE(hgp::write_sliding_mass_data(d, (dir / "out").string(), &error));
 
@@ -244,5 +242,4 @@ TEST_CASE("the written files parse back to the same data", "[sim][sliding_mass]"
   CHECK(scenario.S == d.scenario.S);
   CHECK(scenario.horizon == 75);
   CHECK(scenario.dt == 0.05);
-  std::filesystem::remove_all(dir);
 }
