@@ -7,7 +7,8 @@
 namespace hgpd {
 BatchValues::BatchValues(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
-  const size_t steps = size_t(limits.max_horizon), candidates = size_t(kMaxCandidates);
+  const size_t steps = size_t(max_policy_steps(limits)), candidates = size_t(kMaxCandidates);
+  const size_t targets = size_t(limits.max_horizon) + 1;
   // No more doubles than a batch request of kMaxBatchRequestBytes can carry.
   const size_t most = kMaxBatchRequestBytes / 8;
   x0_mean_.resize(n_x);
@@ -17,9 +18,9 @@ BatchValues::BatchValues(const RequestLimits& limits) {
   S_.resize(std::max<size_t>(1, steps * n_u * n_u));
   u_min_.resize(std::max<size_t>(1, n_u));
   u_max_.resize(std::max<size_t>(1, n_u));
-  x_target_.resize(std::max<size_t>(1, (steps + 1) * n_x));
+  x_target_.resize(std::max<size_t>(1, targets * n_x));
   x_weight_.resize(std::max<size_t>(1, n_x * n_x));
-  u_target_.resize(std::max<size_t>(1, (steps + 1) * n_u));
+  u_target_.resize(std::max<size_t>(1, targets * n_u));
   u_weight_.resize(std::max<size_t>(1, n_u * n_u));
   const size_t n = std::max(n_x, n_u);
   scratch_.resize(std::max<size_t>(1, n * n));

@@ -20,7 +20,7 @@ class BatchValues {
               Validation* result);
 
   // Candidate c's policy: with one gain per candidate and a time-varying policy, its gain
-  // repeated per step in `gains` (max_horizon x n_u x n_x, the caller's: threads helping
+  // repeated per step in `gains` (max_policy_steps x n_u x n_x, the caller's: threads helping
   // with one batch each use their own).
   hgp_policy candidate(int c, double* gains) const;
 

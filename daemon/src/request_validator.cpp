@@ -82,10 +82,11 @@ bool check_initial_mode(const RequestView& view, const RequestLimits& limits, Va
 
 // policy_steps: 1 (time-invariant) or one per step, at least the horizon.
 bool check_policy_steps(const RequestView& view, const RequestLimits& limits, Validation* result) {
-  if (view.policy_steps == 1 || in_range(view.policy_steps, view.horizon, limits.max_horizon)) return true;
+  const int32_t most = max_policy_steps(limits);
+  if (view.policy_steps == 1 || in_range(view.policy_steps, view.horizon, most)) return true;
   return reject(result, RejectReason::kCountOverLimit,
-                "policy_steps %d must be 1 or in horizon..max-horizon (%d..%d)", view.policy_steps,
-                view.horizon, limits.max_horizon);
+                "policy_steps %d must be 1 or in horizon..max-horizon + 1 (%d..%d)", view.policy_steps,
+                view.horizon, most);
 }
 
 // n_u_bounds (0, or n_u) and the u_min, u_max arrays.
@@ -263,19 +264,19 @@ bool is_batch_request(const uint8_t* data, size_t size) {
 
 size_t max_request_bytes(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
-  const size_t steps = size_t(limits.max_horizon);
+  const size_t steps = size_t(max_policy_steps(limits));
   return 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 3 * 4 + 8 * (n_x + n_x * n_x) + 2 * 4 +
          8 * steps * (n_u * n_x + n_u + n_u * n_u) + 4 + 8 * 2 * n_u + 3 * 4 + 8 + 3 * 8;
 }
 
 size_t max_queued_request_bytes(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
-  const size_t steps = size_t(limits.max_horizon);
+  const size_t steps = size_t(max_policy_steps(limits)), targets = size_t(limits.max_horizon) + 1;
   const size_t single = max_request_bytes(limits);
   const size_t candidates = size_t(kMaxCandidates);
   const size_t batch = 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 4 * 4 + 8 * (n_x + n_x * n_x) +
                        4 * 4 + 8 * steps * (candidates * (n_u * n_x + n_u) + n_u * n_u) + 4 +
-                       8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 4 + 4 + 8 * (steps + 1) * (n_x + n_u) +
+                       8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 4 + 4 + 8 * targets * (n_x + n_u) +
                        8 * n_x * n_x + 4 + 4 + 8 * n_u * n_u;
   return std::max(single, std::min(batch, kMaxBatchRequestBytes));
 }

@@ -21,10 +21,14 @@ struct RequestLimits {
   int32_t n_x = 0;             // model state dimension
   int32_t n_u = 0;             // model action dimension
   int32_t n_modes = 0;         // model modes (initial_mode must be -2, -1 or below this)
-  int32_t max_horizon = 0;     // --max-horizon; also the largest policy_steps
+  int32_t max_horizon = 0;     // --max-horizon
   int32_t max_components = 0;  // --max-components
   int32_t max_mc_samples = 0;  // --mc-samples
 };
+
+// The largest policy_steps: a policy may hold one entry per state x_0..x_H, as hgp-plan
+// writes it; the runtime reads entries 0..horizon-1 (hgp_policy.n_steps >= horizon).
+inline int32_t max_policy_steps(const RequestLimits& limits) { return limits.max_horizon + 1; }
 
 constexpr size_t kMaxBatchRequestBytes = size_t(1) << 20;  // a queue slot holds one
 

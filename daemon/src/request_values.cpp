@@ -22,7 +22,7 @@ bool copy_finite(const uint8_t* source, size_t count, double* out, size_t* bad_i
 
 RequestValues::RequestValues(const RequestLimits& limits) {
   const size_t n_x = size_t(limits.n_x), n_u = size_t(limits.n_u);
-  const size_t steps = size_t(limits.max_horizon);
+  const size_t steps = size_t(max_policy_steps(limits));
   x0_mean_.resize(n_x);
   x0_cov_.resize(n_x * n_x);
   K_.resize(std::max<size_t>(1, steps * n_u * n_x));

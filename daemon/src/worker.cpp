@@ -72,7 +72,7 @@ Worker::Worker(const WorkerOptions& options, const RequestLimits& limits,
     : options_(options), limits_(limits), models_(models), sink_(sink), stats_(stats),
       values_(limits), batch_values_(limits), costs_(size_t(kMaxCandidates)),
       batch_stats_(size_t(kMaxCandidates)), batch_status_(size_t(kMaxCandidates), HGP_OK),
-      gains_(std::max<size_t>(1, size_t(limits.max_horizon) * size_t(limits.n_u) * size_t(limits.n_x))),
+      gains_(std::max<size_t>(1, size_t(max_policy_steps(limits)) * size_t(limits.n_u) * size_t(limits.n_x))),
       reply_buffer_(batch_reply_capacity(limits)) {
   const size_t cost_doubles = hgp_cost_summary_size(limits.max_horizon) / sizeof(double);
   cost_memory_.resize(cost_doubles * size_t(kMaxCandidates));

@@ -338,6 +338,29 @@ TEST_CASE("one gain per candidate serves as that gain repeated at every step", "
   CHECK(one.cost_mean[0] != one.cost_mean[3]);
 }
 
+TEST_CASE("a batch policy of horizon + 1 entries at --max-horizon costs what its first horizon entries do",
+          "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());  // --max-horizon 30
+  hgp::rollout_batch_request_t r = batch_request(4, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  r.policy_steps = 31;  // one gain per candidate, expanded to 31 steps
+  r.S.assign(31, r.S[0]);
+  for (auto& offsets : r.k) {
+    const double base = offsets[0][0];
+    offsets.assign(31, {0.0});
+    for (int t = 0; t < 31; ++t) offsets[size_t(t)][0] = base + 0.002 * t;
+  }
+  hgp::rollout_batch_request_t horizon_entries = r;
+  horizon_entries.policy_steps = 30;
+  horizon_entries.S.pop_back();
+  for (auto& offsets : horizon_entries.k) offsets.pop_back();
+  const hgpd::BatchResponse longer = server.one(r), exact = server.one(horizon_entries);
+  INFO(longer.message << " / " << exact.message);
+  REQUIRE(longer.status == ResponseStatus::kOk);
+  REQUIRE(exact.status == ResponseStatus::kOk);
+  REQUIRE(longer.n_candidates == 4);
+  for (int c = 0; c < 4; ++c) CHECK(same_double(longer.cost_mean[size_t(c)], exact.cost_mean[size_t(c)]));
+}
+
 TEST_CASE("a batch spread over two workers gives the same bits as the library", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model(), 2);
   std::vector<std::thread> threads;

@@ -44,19 +44,30 @@ TEST_CASE("a well-formed request validates and its view points at the values", "
   CHECK(bytes.size() <= hgpd::max_request_bytes(limits()));
 }
 
-TEST_CASE("a time-varying policy at the largest horizon fits a queue slot", "[daemon][validator]") {
+// One entry per state x_0..x_50, as hgp-plan writes a policy: the runtime takes
+// n_steps >= horizon (hgp.h), so the daemon does.
+TEST_CASE("a time-varying policy of horizon + 1 entries at the largest horizon fits a queue slot",
+          "[daemon][validator]") {
   hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 50);
-  r.policy_steps = 50;
-  r.K.assign(50, r.K[0]);
-  r.k.assign(50, r.k[0]);
-  r.S.assign(50, r.S[0]);
+  r.policy_steps = 51;
+  r.K.assign(51, r.K[0]);
+  r.k.assign(51, r.k[0]);
+  r.S.assign(51, r.S[0]);
   r.reply_channel = std::string(63, 'C');
   r.n_u_bounds = 1;
   r.u_min = {-1};
   r.u_max = {1};
   const std::vector<uint8_t> bytes = hgpd_test::encode(r);
-  CHECK(check(bytes).ok());
+  const hgpd::Validation v = check(bytes);
+  INFO(v.message);
+  CHECK(v.ok());
   CHECK(bytes.size() == hgpd::max_request_bytes(limits()));
+
+  r.policy_steps = 52;
+  r.K.push_back(r.K[0]);
+  r.k.push_back(r.k[0]);
+  r.S.push_back(r.S[0]);
+  CHECK(check(hgpd_test::encode(r)).reason == RejectReason::kCountOverLimit);
 }
 
 TEST_CASE("wrong fingerprint is refused, and answered when the header still reads", "[daemon][validator]") {

@@ -34,6 +34,19 @@ struct InProcessServer : hgpd_test::InProcessServer {
   }
 };
 
+// The reply equals the library's rollout of r on the served model, bit for bit (the
+// server's limits: horizon 30, 4 components, 64 samples).
+void check_same_as_library(const InProcessServer& server, const hgp::rollout_request_t& r,
+                           const hgpd::RolloutResponse& reply) {
+  const hgp_limits limits{30, 4, 64};
+  hgpd_test::LibraryRollout lib(server.file.path, limits, r, 64, 4);
+  REQUIRE(lib.status == HGP_OK);
+  std::string why;
+  const bool same = hgpd_test::same_bits(reply, lib, &why);
+  INFO(why);
+  CHECK(same);
+}
+
 }  // namespace
 
 TEST_CASE("the worker's answer equals the in-process library rollout bit for bit", "[daemon][worker]") {
@@ -47,13 +60,22 @@ TEST_CASE("the worker's answer equals the in-process library rollout bit for bit
     CHECK(reply.model_checksum == int64_t(server.checksum()));
     CHECK(reply.mc_samples == 64);
     CHECK(reply.max_components == 4);
-    const hgp_limits limits{30, 4, 64};
-    hgpd_test::LibraryRollout lib(server.file.path, limits, r, 64, 4);
-    REQUIRE(lib.status == HGP_OK);
-    std::string why;
-    CHECK(hgpd_test::same_bits(reply, lib, &why));
-    INFO(why);
+    check_same_as_library(server, r, reply);
   }
+}
+
+TEST_CASE("a policy of horizon + 1 entries at --max-horizon is served as the library serves it", "[daemon][worker]") {
+  InProcessServer server(hgpd_test::small_model());  // --max-horizon 30
+  hgp::rollout_request_t r = hgpd_test::good_request(2, 1, 30);
+  r.policy_steps = 31;
+  r.K.assign(31, r.K[0]);
+  r.k.assign(31, r.k[0]);
+  r.S.assign(31, r.S[0]);
+  for (int t = 0; t < 31; ++t) r.k[size_t(t)][0] = 0.01 + 0.001 * t;
+  const hgpd::RolloutResponse reply = server.one(r);
+  INFO(reply.message);
+  REQUIRE(reply.status == ResponseStatus::kOk);
+  check_same_as_library(server, r, reply);
 }
 
 TEST_CASE("every kind of malformed request gets its status and the next good one is served", "[daemon][worker]") {
