@@ -17,6 +17,15 @@ bool all_finite(const double* p, int n) {
 
 }  // namespace
 
+bool decode_kernel_parameters(const double* params, int n_in, Eigen::VectorXd* inv_lengthscale,
+                              double* signal_var, double* noise_var) {
+  for (int i = 0; i < n_in; ++i) (*inv_lengthscale)(i) = std::exp(-params[i]);
+  *signal_var = std::exp(params[log_signal_index(n_in)]);
+  *noise_var = std::exp(params[log_noise_index(n_in)]);
+  return inv_lengthscale->allFinite() && *signal_var > 0 && *noise_var > 0 && std::isfinite(*signal_var) &&
+         std::isfinite(*noise_var);
+}
+
 void se_kernel_scaled(const Eigen::MatrixXd& a_scaled, const Eigen::VectorXd& a_sq_norm,
                       const Eigen::MatrixXd& b_scaled, const Eigen::VectorXd& b_sq_norm,
                       double signal_var, Eigen::MatrixXd* out) {
@@ -67,12 +76,7 @@ ExactGpNlml::ExactGpNlml(Eigen::MatrixXd inputs, Eigen::VectorXd targets)
 
 bool ExactGpNlml::Factorise(const double* params) {
   if (!all_finite(params, NumParameters())) return false;
-  for (int i = 0; i < n_in_; ++i) inv_lengthscale_(i) = std::exp(-params[i]);
-  signal_var_ = std::exp(params[log_signal_index(n_in_)]);
-  noise_var_ = std::exp(params[log_noise_index(n_in_)]);
-  if (!inv_lengthscale_.allFinite() || !(signal_var_ > 0) || !(noise_var_ > 0) ||
-      !std::isfinite(signal_var_) || !std::isfinite(noise_var_))
-    return false;
+  if (!decode_kernel_parameters(params, n_in_, &inv_lengthscale_, &signal_var_, &noise_var_)) return false;
 
   scaled_.noalias() = x_ * inv_lengthscale_.asDiagonal();
   sq_norm_ = scaled_.rowwise().squaredNorm();

@@ -27,6 +27,10 @@ constexpr int kNumKernelScalars = 2;  // signal and noise after the D lengthscal
 inline int log_signal_index(int n_in) { return n_in; }
 inline int log_noise_index(int n_in) { return n_in + 1; }
 inline int num_hyperparameters(int n_in) { return n_in + kNumKernelScalars; }
+// The kernel's values from the log-hyperparameters above: 1 / l_i into inv_lengthscale
+// (sized n_in), s_f^2 and s_n^2. False when one of them is not finite or a variance not > 0.
+bool decode_kernel_parameters(const double* params, int n_in, Eigen::VectorXd* inv_lengthscale,
+                              double* signal_var, double* noise_var);
 
 // A smooth objective over the parameter vector above: a negative log marginal likelihood
 // or its negative lower bound, to be minimised.

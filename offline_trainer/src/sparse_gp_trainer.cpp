@@ -74,12 +74,7 @@ bool VfeBound::Factorise(const double* params) {
   const int np = NumParameters();
   for (int i = 0; i < np; ++i)
     if (!std::isfinite(params[i])) return false;
-  for (int i = 0; i < n_in_; ++i) inv_lengthscale_(i) = std::exp(-params[i]);
-  signal_var_ = std::exp(params[log_signal_index(n_in_)]);
-  noise_var_ = std::exp(params[log_noise_index(n_in_)]);
-  if (!inv_lengthscale_.allFinite() || !(signal_var_ > 0) || !(noise_var_ > 0) ||
-      !std::isfinite(signal_var_) || !std::isfinite(noise_var_))
-    return false;
+  if (!decode_kernel_parameters(params, n_in_, &inv_lengthscale_, &signal_var_, &noise_var_)) return false;
   if (train_inducing_)
     inducing_ = Eigen::Map<const Eigen::MatrixXd>(params + num_hyperparameters(n_in_), n_in_, m_);
 
