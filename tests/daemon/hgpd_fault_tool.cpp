@@ -128,17 +128,22 @@ bool load_request(const std::string& path, hgp::rollout_request_t* request) {
   return true;
 }
 
+// A client that sends and hears on url; false, the reason on stderr, when it cannot open.
+bool open_client(const std::string& url, hgpd::RolloutClient* client) {
+  std::string error;
+  if (client->open(url, url, &error)) return true;
+  std::fprintf(stderr, "hgpd_fault_tool: %s\n", error.c_str());
+  return false;
+}
+
 int burst(const std::string& url, const std::string& scenario, long n, int timeout_ms) {
   hgpd::UdpmUrl u;
   if (!private_url(url, &u)) return 2;
   hgp::rollout_request_t request;
   if (!load_request(scenario, &request)) return 2;
   hgpd::RolloutClient client;
+  if (!open_client(url, &client)) return 1;
   std::string error;
-  if (!client.open(url, url, &error)) {
-    std::fprintf(stderr, "hgpd_fault_tool: %s\n", error.c_str());
-    return 1;
-  }
   const auto start = std::chrono::steady_clock::now();
   for (long i = 0; i < n; ++i) {
     int64_t id = 0;
@@ -187,11 +192,8 @@ int nonfinite(const std::string& url, const std::string& scenario) {
   good.u_min.assign(size_t(good.n_u), -100.0);
   good.u_max.assign(size_t(good.n_u), 100.0);
   hgpd::RolloutClient client;
+  if (!open_client(url, &client)) return 1;
   std::string error;
-  if (!client.open(url, url, &error)) {
-    std::fprintf(stderr, "hgpd_fault_tool: %s\n", error.c_str());
-    return 1;
-  }
   // Every double of the request, by name and a setter.
   struct Field {
     std::string name;
@@ -278,11 +280,8 @@ int load(const std::string& url, const std::string& scenario, double seconds, do
   hgp::rollout_request_t request;
   if (!load_request(scenario, &request)) return 2;
   hgpd::RolloutClient client;
+  if (!open_client(url, &client)) return 1;
   std::string error;
-  if (!client.open(url, url, &error)) {
-    std::fprintf(stderr, "hgpd_fault_tool: %s\n", error.c_str());
-    return 1;
-  }
   using clock = std::chrono::steady_clock;
   const clock::time_point start = clock::now();
   const clock::time_point end =
