@@ -74,7 +74,9 @@ TEST_CASE("exact NLML escalates jitter for a singular K and fails on NaN", "[tra
   x << 0, 0, 0, 0, 1, 1, 1, 1, 2, 0, 2, 0;  // duplicated points: K_f singular
   Eigen::VectorXd y(6);
   y << 0.1, 0.1, -0.2, -0.2, 0.05, 0.05;
-  hgp::ExactGpNlml nlml(x, y);
+  // Moved, not copied: GCC 12 at -O1 takes a copy of these comma-initialised vectors for a
+  // read of uninitialised memory (-Wmaybe-uninitialized, a false positive).
+  hgp::ExactGpNlml nlml(std::move(x), std::move(y));
   Eigen::VectorXd p(4);
   p << 0, 0, 0, -745;  // noise var ~ 5e-324: no regularisation left
   double value = 0;
