@@ -2,6 +2,7 @@
 # replies' wire layout (status codes, headers, sizes, the batch reply), the channels, the
 # status reader and the group's daemon ids and rendezvous weight.
 add_library(hgp_protocol STATIC protocol/batch_response.cpp protocol/group_protocol.cpp protocol/lcm_url.cpp
+                                protocol/propagation.cpp
                                 protocol/response_encoder.cpp protocol/status_reader.cpp)
 add_library(hgp::protocol ALIAS hgp_protocol)
 target_include_directories(hgp_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "propagation.hpp"
+
 namespace hgpd {
 
 namespace {
@@ -16,21 +18,21 @@ double expected_components(const AdmissionInput& in, int cap) {
 Admission admit(const CostModel& cost, const AdmissionInput& in) {
   Admission a;
   // A batch runs its candidates one after another at one rung.
-  auto rollout_s = [&](double components, int samples, bool centre) {
-    return double(std::max(1, in.candidates)) * cost.rollout_s(in.horizon, components, samples, centre);
+  auto rollout_s = [&](double components, int samples, int32_t propagation) {
+    return double(std::max(1, in.candidates)) * cost.rollout_s(in.horizon, components, samples, propagation);
   };
   const double scale = in.tracker ? in.tracker->planning_scale(in.now_ns) : 1.0;
-  hgp_rung rung{in.mc_samples, 0, in.components};
+  hgp_rung rung{in.mc_samples, in.propagation, in.components, 0};
   auto predict = [&]() {
     a.estimated_s = rollout_s(expected_components(in, rung.max_segments), rung.mc_samples,
-                              rung.variance_at_centre != 0);
+                              rung.variance_at_centre);
     a.predicted_s = scale * a.estimated_s;
     return a.predicted_s;
   };
   auto take = [&]() {
     a.mc_samples = rung.mc_samples;
     a.components = rung.max_segments;
-    a.centre_variance = rung.variance_at_centre != 0;
+    a.propagation = rung.variance_at_centre;
   };
   take();
   const int mc_floor = std::min(in.min_mc_samples, in.mc_samples);
@@ -39,14 +41,15 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
     // for its cheapest rung, since nothing can make this one cheaper once it runs.
     const double exact_s =
         (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
-        rollout_s(expected_components(in, rung.max_segments), rung.mc_samples, false);
+        rollout_s(expected_components(in, rung.max_segments), rung.mc_samples, rung.variance_at_centre);
     predict();
     if (exact_s <= in.budget_s) return a;
     a.decision = Admission::kRefuse;
     std::snprintf(a.message, sizeof(a.message),
-                  "exact request cannot meet its deadline: mc_samples %d, %d components need "
-                  "%.0f us with room for a slow one; %.0f us left",
-                  a.mc_samples, a.components, exact_s * 1e6, std::max(0.0, in.budget_s) * 1e6);
+                  "exact request cannot meet its deadline: mc_samples %d, %d components, %s "
+                  "propagation need %.0f us with room for a slow one; %.0f us left",
+                  a.mc_samples, a.components, propagation_name(a.propagation), exact_s * 1e6,
+                  std::max(0.0, in.budget_s) * 1e6);
     return a;
   }
   // Room to pace: the cheapest rung, planned for kCheapestRungMargin deviations, must fit
@@ -57,13 +60,14 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
   const double cheapest_s =
       (in.tracker ? in.tracker->planning_scale(in.now_ns, CostTracker::kCheapestRungMargin) : 1.0) *
       rollout_s(expected_components(in, cheapest.max_segments), cheapest.mc_samples,
-                cheapest.variance_at_centre != 0);
+                cheapest.variance_at_centre);
   if (cheapest_s > in.budget_s) {
     a.decision = Admission::kRefuse;
     std::snprintf(a.message, sizeof(a.message),
-                  "deadline cannot be met: the cheapest rollout (mc_samples %d, 1 component, "
-                  "centre-point variance) needs %.0f us with room for a slow one; %.0f us left",
-                  mc_floor, cheapest_s * 1e6, std::max(0.0, in.budget_s) * 1e6);
+                  "deadline cannot be met: the cheapest rollout (mc_samples %d, 1 component, %s "
+                  "propagation) needs %.0f us with room for a slow one; %.0f us left",
+                  mc_floor, propagation_name(cheapest.variance_at_centre), cheapest_s * 1e6,
+                  std::max(0.0, in.budget_s) * 1e6);
     return a;
   }
   if (predict() <= in.budget_s) return a;
@@ -74,18 +78,20 @@ Admission admit(const CostModel& cost, const AdmissionInput& in) {
   if (a.predicted_s <= in.budget_s) {
     a.decision = Admission::kDegraded;
     std::snprintf(a.message, sizeof(a.message),
-                  "degraded to meet the deadline: mc_samples %d -> %d, components %d -> %d%s "
+                  "degraded to meet the deadline: mc_samples %d -> %d, components %d -> %d%s%s "
                   "(estimated %.0f us of %.0f us left)",
                   in.mc_samples, a.mc_samples, in.components, a.components,
-                  a.centre_variance ? ", GP variance at the centre point" : "",
+                  a.propagation != in.propagation ? ", propagation " : "",
+                  a.propagation != in.propagation ? propagation_name(a.propagation) : "",
                   a.predicted_s * 1e6, in.budget_s * 1e6);
     return a;
   }
   a.decision = Admission::kRefuse;
   std::snprintf(a.message, sizeof(a.message),
                 "deadline cannot be met: estimated %.0f us at mc_samples %d, components %d, "
-                "centre-point variance; %.0f us left",
-                a.predicted_s * 1e6, a.mc_samples, a.components, std::max(0.0, in.budget_s) * 1e6);
+                "%s propagation; %.0f us left",
+                a.predicted_s * 1e6, a.mc_samples, a.components, propagation_name(a.propagation),
+                std::max(0.0, in.budget_s) * 1e6);
   return a;
 }
 

@@ -70,7 +70,8 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   // serving is learned on top (CostTracker). On a host stalling ~10 times a second, ten
   // starts on the arm D40 model priced a centre-variance step at 63-141 us with the median
   // of 3, at 67-78 us with the fastest of 5 (and a sample at 0.06-0.79 / 0.30-0.51 us).
-  auto time_rollout = [&](int horizon, int samples, double* seconds, bool centre = false) {
+  auto time_rollout = [&](int horizon, int samples, double* seconds,
+                          int32_t propagation = HGP_PROPAGATE_UNSCENTED) {
     double times[5];
     for (double& t : times) {
       if (cancel && cancel->load()) {
@@ -79,7 +80,7 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
       }
       calibration.request.horizon = horizon;
       calibration.request.mc_samples = samples;
-      calibration.request.variance_at_centre = centre ? 1 : 0;
+      calibration.request.variance_at_centre = propagation;
       const auto t0 = std::chrono::steady_clock::now();
       const hgp_status status = hgp_rollout(model, workspace, &calibration.request, result, nullptr);
       t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -103,11 +104,12 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   };
   const int long_horizon = std::min(max_horizon, 25);
   const int few = std::max(1, mc_samples / 4), many = mc_samples;
-  double t_long_many = 0, t_long_few = 0, t_short_many = 0, t_long_few_centre = 0;
+  double t_long_many = 0, t_long_few = 0, t_short_many = 0, t_long_few_centre = 0, t_long_few_linearised = 0;
   if (!time_rollout(1, many, &t_short_many) ||  // warm-up: caches, page faults
       !time_rollout(long_horizon, many, &t_long_many) ||
       !time_rollout(long_horizon, few, &t_long_few) || !time_rollout(1, many, &t_short_many) ||
-      !time_rollout(long_horizon, few, &t_long_few_centre, true))
+      !time_rollout(long_horizon, few, &t_long_few_centre, HGP_PROPAGATE_CENTRE_VARIANCE) ||
+      !time_rollout(long_horizon, few, &t_long_few_linearised, HGP_PROPAGATE_LINEARISED))
     return false;
 
   const double per_step_many = long_horizon > 1
@@ -117,9 +119,14 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
       many > few ? std::max(0.0, (t_long_many - t_long_few) / long_horizon / (many - few)) : 0.0;
   cost->per_step_s = std::max(1e-9, per_step_many - cost->per_sample_s * many);
   cost->fixed_s = std::max(0.0, t_short_many - per_step_many);
-  // The centre-point variance changes the GP part only: the same sample cost.
-  const double centre_delta = (t_long_few - t_long_few_centre) / long_horizon;
-  cost->per_step_centre_s = std::max(1e-9, std::min(cost->per_step_s, cost->per_step_s - centre_delta));
+  // The centre-point variance and the linearised propagation change the GP part only: the
+  // same sample cost, the UT's step less what they save.
+  const auto cheaper_step_s = [&](double t_long_few_cheaper) {
+    const double delta = (t_long_few - t_long_few_cheaper) / long_horizon;
+    return std::max(1e-9, std::min(cost->per_step_s, cost->per_step_s - delta));
+  };
+  cost->per_step_centre_s = cheaper_step_s(t_long_few_centre);
+  cost->per_step_linearised_s = cheaper_step_s(t_long_few_linearised);
   cost->calibration_rollouts = runs;
   cost->calibration_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -130,8 +137,9 @@ std::string describe_cost_model(const CostModel& c) {
   char line[256];
   std::snprintf(line, sizeof(line),
                 "cost model: %.1f us + %.2f us/step/component (%.2f with the centre-point "
-                "variance) + %.4f us/sample/step/component (%d timed rollouts, %.1f ms)",
-                c.fixed_s * 1e6, c.per_step_s * 1e6, c.per_step_centre_s * 1e6, c.per_sample_s * 1e6,
+                "variance, %.2f linearised) + %.4f us/sample/step/component (%d timed rollouts, %.1f ms)",
+                c.fixed_s * 1e6, c.per_step_s * 1e6, c.per_step_centre_s * 1e6, c.per_step_linearised_s * 1e6,
+                c.per_sample_s * 1e6,
                 c.calibration_rollouts, c.calibration_seconds * 1e3);
   return line;
 }

@@ -1,7 +1,8 @@
 // cost_model.hpp - how long a rollout will take, from timed rollouts on the model at
 // start-up: time = fixed + horizon x components x (per_step + per_sample x mc_samples),
-// per_step measured for both GP variance choices (over the sigma points, or at the centre
-// point only, the cheaper one hgpd degrades to). Work per step is linear in the components
+// per_step measured for each propagation (hgp_propagation: the UT with the GP variance over
+// the sigma points, or at the centre point only, the cheaper one hgpd degrades to, and the
+// linearised one, one GP evaluation per component). Work per step is linear in the components
 // alive and in the guard samples (each sample is one SVM evaluation over the support
 // vectors); the GP and UT part does not depend on the samples. Calibration runs with one
 // component so the per-component cost is exact; cost_tracker.hpp corrects it while serving.
@@ -18,22 +19,28 @@ struct CostModel {
   double fixed_s = 0;              // per rollout, independent of the horizon
   double per_step_s = 0;           // per step and component, without guard samples
   double per_step_centre_s = 0;    //   the same with the GP variance at the centre point only
+  double per_step_linearised_s = 0;//   the same with the linearised propagation
   double per_sample_s = 0;         // per step, component and guard sample
   double publish_fixed_s = 2e-4;   // encoding and publishing a reply: fixed part
   double publish_per_byte_s = 2e-9;//   and per byte
   int calibration_rollouts = 0;
   double calibration_seconds = 0;  // wall time the calibration took
 
-  // components: alive per step on average (need not be whole).
-  double rollout_s(int horizon, double components, int mc_samples, bool centre_variance = false) const {
-    return work_s(double(horizon) * components, mc_samples, centre_variance);
+  // components: alive per step on average (need not be whole); propagation: hgp_propagation.
+  double rollout_s(int horizon, double components, int mc_samples,
+                   int32_t propagation = HGP_PROPAGATE_UNSCENTED) const {
+    return work_s(double(horizon) * components, mc_samples, propagation);
   }
   // The same for a rollout that ran `segment_steps` components summed over its steps.
-  double work_s(double segment_steps, int mc_samples, bool centre_variance) const {
-    return fixed_s + segment_steps * (step_s(centre_variance) + per_sample_s * mc_samples);
+  double work_s(double segment_steps, int mc_samples, int32_t propagation) const {
+    return fixed_s + segment_steps * (step_s(propagation) + per_sample_s * mc_samples);
   }
-  double step_s(bool centre_variance) const {
-    return centre_variance && per_step_centre_s > 0 ? per_step_centre_s : per_step_s;
+  // Per step and component without guard samples; an uncalibrated price is the UT's.
+  double step_s(int32_t propagation) const {
+    const double price = propagation == HGP_PROPAGATE_CENTRE_VARIANCE ? per_step_centre_s
+                         : propagation == HGP_PROPAGATE_LINEARISED  ? per_step_linearised_s
+                                                                    : per_step_s;
+    return price > 0 ? price : per_step_s;
   }
   double publish_s(size_t bytes) const { return publish_fixed_s + publish_per_byte_s * double(bytes); }
 };

@@ -169,7 +169,7 @@ void Worker::serve(const RequestSlot& slot) {
 
   request.mc_samples = admission.mc_samples;
   request.max_segments = admission.components;
-  request.variance_at_centre = admission.centre_variance ? 1 : 0;
+  request.variance_at_centre = admission.propagation;
   // Finish computing in time to publish before the deadline; a rollout that falls behind
   // (the estimate was wrong, the machine got busy) makes its remaining steps cheaper,
   // down the admission's ladder, rather than stopping short.
@@ -196,8 +196,9 @@ void Worker::serve(const RequestSlot& slot) {
     // variance choice of that step, and the guard samples drawn.
     const double segment_steps = double(batch_stats.segment_steps);
     const double centre_steps = double(batch_stats.centre_segment_steps);
-    const double work_s = cost.fixed_s + (segment_steps - centre_steps) * cost.step_s(false) +
-                          centre_steps * cost.step_s(true) +
+    // A single request starts at the UT; pacing only ever moves it to the centre variance.
+    const double work_s = cost.fixed_s + (segment_steps - centre_steps) * cost.step_s(HGP_PROPAGATE_UNSCENTED) +
+                          centre_steps * cost.step_s(HGP_PROPAGATE_CENTRE_VARIANCE) +
                           cost.per_sample_s * double(rollout_stats.guard_samples);
     model->tracker().record(admission.components, rollout_stats.steps_completed, segment_steps, work_s,
                             double(compute_us) * 1e-6, monotonic_ns());
@@ -318,7 +319,7 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   const ServingModel& model = *model_ptr;
   const RequestView& view = slot.view;
   const RequestLimits& limits = model.request_limits();
-  hgp_rung rung{0, 0, 0};
+  hgp_rung rung{0, HGP_PROPAGATE_UNSCENTED, 0, 0};
   hgp_batch_request request;
   Validation checked;
   if (!batch_values_.decode(slot.bytes.data(), view, &request, &checked)) {
@@ -341,7 +342,7 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
                            double(options_.delivery_margin_us) * 1e-6;
   in.budget_s = double(deadline_ns_ - start_ns) * 1e-9 - reserve_s;
   const Admission admission = admit(cost, in);
-  rung = hgp_rung{admission.mc_samples, admission.centre_variance ? 1 : 0, admission.components};
+  rung = hgp_rung{admission.mc_samples, admission.propagation, admission.components, 0};
   if (admission.decision == Admission::kRefuse) {
     reply_batch(slot, model, ResponseStatus::kOverloaded, admission.message, 0, queue_us, 0, rung);
     return;
@@ -407,7 +408,7 @@ void Worker::serve_batch(const RequestSlot& slot, const std::shared_ptr<ServingM
   if ((status == HGP_OK || status == HGP_ERR_DEADLINE) && !helped)
     model.tracker().record(rung.max_segments, steps_completed, segment_steps,
                            double(view.n_candidates) * cost.fixed_s +
-                               segment_steps * cost.step_s(rung.variance_at_centre != 0) +
+                               segment_steps * cost.step_s(rung.variance_at_centre) +
                                cost.per_sample_s * guard_samples,
                            double(compute_us) * 1e-6, monotonic_ns());
   ResponseStatus reply_status = ResponseStatus::kOk;

@@ -5,7 +5,8 @@ set(TEST_DAEMON_SOURCES
   test_admission.cpp test_request_queue.cpp
   test_request_validator.cpp test_request_values.cpp test_response_encoder.cpp
   test_worker.cpp test_daemon_lcm.cpp test_udpm_receiver.cpp test_daemon_options.cpp
-  test_group_membership.cpp test_status_reader.cpp test_batch_worker.cpp test_batch_lcm.cpp test_planner.cpp)
+  test_group_membership.cpp test_status_reader.cpp test_batch_worker.cpp test_batch_lcm.cpp test_planner.cpp
+  test_propagation.cpp)
 add_executable(test_daemon ${TEST_DAEMON_SOURCES})
 target_include_directories(test_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib)
 target_link_libraries(test_daemon PRIVATE hgp_catch_main hgp_test_allocation_counter hgpd_server hgp_client hgp_planner hgp_model_writer)

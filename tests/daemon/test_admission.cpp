@@ -1,5 +1,6 @@
 // Admission: run as asked, degrade (samples, then the centre-point variance, then
-// components) or refuse; with a cost tracker, by the learned load and occupancy.
+// components) or refuse; with a cost tracker, by the learned load and occupancy; a
+// linearised request priced at its own step and degraded without leaving it.
 #include <catch2/catch.hpp>
 
 #include <string>
@@ -12,6 +13,7 @@ hgpd::CostModel cost() {
   c.fixed_s = 1e-4;
   c.per_step_s = 1e-5;
   c.per_step_centre_s = 6e-6;
+  c.per_step_linearised_s = 3e-6;
   c.per_sample_s = 1e-7;
   return c;
 }
@@ -45,27 +47,27 @@ TEST_CASE("admission lowers the samples first, then the components", "[daemon][a
   CHECK(a.components == 4);
   CHECK(std::string(a.message).find("256 -> 128") != std::string::npos);
 
-  CHECK_FALSE(a.centre_variance);
+  CHECK(a.propagation == HGP_PROPAGATE_UNSCENTED);
 
   // 32 samples at 4 components do not fit, the centre-point variance does.
-  a = hgpd::admit(c, input(c.rollout_s(100, 4, 32, true)));
+  a = hgpd::admit(c, input(c.rollout_s(100, 4, 32, HGP_PROPAGATE_CENTRE_VARIANCE)));
   CHECK(a.decision == hgpd::Admission::kDegraded);
   CHECK(a.mc_samples == 32);  // never below --min-mc-samples
-  CHECK(a.centre_variance);
+  CHECK(a.propagation == HGP_PROPAGATE_CENTRE_VARIANCE);
   CHECK(a.components == 4);
-  CHECK(std::string(a.message).find("centre point") != std::string::npos);
+  CHECK(std::string(a.message).find("propagation centre") != std::string::npos);
 
-  a = hgpd::admit(c, input(c.rollout_s(100, 2, 32, true)));
+  a = hgpd::admit(c, input(c.rollout_s(100, 2, 32, HGP_PROPAGATE_CENTRE_VARIANCE)));
   CHECK(a.decision == hgpd::Admission::kDegraded);
   CHECK(a.mc_samples == 32);
-  CHECK(a.centre_variance);
+  CHECK(a.propagation == HGP_PROPAGATE_CENTRE_VARIANCE);
   CHECK(a.components == 2);
-  CHECK(a.predicted_s <= c.rollout_s(100, 2, 32, true));
+  CHECK(a.predicted_s <= c.rollout_s(100, 2, 32, HGP_PROPAGATE_CENTRE_VARIANCE));
 }
 
 TEST_CASE("admission refuses what cannot meet the deadline even degraded", "[daemon][admission]") {
   const hgpd::CostModel c = cost();
-  const hgpd::Admission a = hgpd::admit(c, input(c.rollout_s(100, 1, 32, true) * 0.5));
+  const hgpd::Admission a = hgpd::admit(c, input(c.rollout_s(100, 1, 32, HGP_PROPAGATE_CENTRE_VARIANCE) * 0.5));
   CHECK(a.decision == hgpd::Admission::kRefuse);
   CHECK(std::string(a.message).find("cannot be met") != std::string::npos);
   CHECK(hgpd::admit(c, input(-1.0)).decision == hgpd::Admission::kRefuse);
@@ -134,7 +136,7 @@ TEST_CASE("admission keeps room to pace at the cheapest rung", "[daemon][admissi
   for (int i = 0; i < 160; ++i) noisy.record(1, 10, 10, 1.0, i % 2 ? 1.5 : 2.5, kNow + i);
   hgpd::AdmissionInput in = input(0);
   in.tracker = &noisy;
-  const double cheapest = c.rollout_s(100, noisy.occupancy(1), 32, true);
+  const double cheapest = c.rollout_s(100, noisy.occupancy(1), 32, HGP_PROPAGATE_CENTRE_VARIANCE);
   const double usual = noisy.planning_scale(in.now_ns) * cheapest;
   const double wide = noisy.planning_scale(in.now_ns, hgpd::CostTracker::kCheapestRungMargin) * cheapest;
   REQUIRE(wide > 1.2 * usual);
@@ -146,7 +148,7 @@ TEST_CASE("admission keeps room to pace at the cheapest rung", "[daemon][admissi
   a = hgpd::admit(c, in);
   CHECK(a.decision == hgpd::Admission::kDegraded);
   CHECK(a.components == 1);
-  CHECK(a.centre_variance);
+  CHECK(a.propagation == HGP_PROPAGATE_CENTRE_VARIANCE);
   CHECK(a.mc_samples == 32);
 }
 
@@ -174,7 +176,7 @@ TEST_CASE("an exact request is run as asked or refused but never degraded", "[da
   CHECK(a.decision == hgpd::Admission::kRun);
   CHECK(a.mc_samples == 256);
   CHECK(a.components == 4);
-  CHECK_FALSE(a.centre_variance);
+  CHECK(a.propagation == HGP_PROPAGATE_UNSCENTED);
 
   // A budget the plain request meets by degrading: the exact one is refused.
   in.budget_s = c.rollout_s(100, 4, 128);
@@ -186,4 +188,58 @@ TEST_CASE("an exact request is run as asked or refused but never degraded", "[da
   CHECK(a.mc_samples == 256);
   CHECK(a.components == 4);
   CHECK(std::string(a.message).find("exact") != std::string::npos);
+}
+
+TEST_CASE("a linearised request is priced at its own step and degraded without leaving it",
+          "[daemon][admission][linearised]") {
+  const hgpd::CostModel c = cost();
+  REQUIRE(c.rollout_s(100, 4, 256, HGP_PROPAGATE_LINEARISED) < c.rollout_s(100, 4, 256, HGP_PROPAGATE_CENTRE_VARIANCE));
+  // A budget the UT request needs to degrade for runs the linearised one as asked.
+  hgpd::AdmissionInput in = input(c.rollout_s(100, 4, 256, HGP_PROPAGATE_LINEARISED) * 1.01);
+  CHECK(hgpd::admit(c, in).decision == hgpd::Admission::kDegraded);
+  in.propagation = HGP_PROPAGATE_LINEARISED;
+  hgpd::Admission a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRun);
+  CHECK(a.propagation == HGP_PROPAGATE_LINEARISED);
+  CHECK(a.mc_samples == 256);
+  CHECK(a.components == 4);
+  CHECK(a.estimated_s == Approx(c.rollout_s(100, 4, 256, HGP_PROPAGATE_LINEARISED)));
+
+  // Down the ladder from a linearised rung: samples to the floor, then components; never the UT.
+  in.budget_s = c.rollout_s(100, 2, 32, HGP_PROPAGATE_LINEARISED);
+  a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kDegraded);
+  CHECK(a.propagation == HGP_PROPAGATE_LINEARISED);
+  CHECK(a.mc_samples == 32);
+  CHECK(a.components == 2);
+  CHECK(std::string(a.message).find("propagation") == std::string::npos);  // unchanged: not named
+
+  // Below the cheapest linearised rung: refused, and the message names the propagation.
+  in.budget_s = c.rollout_s(100, 1, 32, HGP_PROPAGATE_LINEARISED) * 0.5;
+  a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRefuse);
+  CHECK(std::string(a.message).find("linearised") != std::string::npos);
+}
+
+TEST_CASE("an exact linearised request is run at its rung or refused", "[daemon][admission][linearised]") {
+  const hgpd::CostModel c = cost();
+  hgpd::AdmissionInput in = input(c.rollout_s(100, 4, 64, HGP_PROPAGATE_LINEARISED) * 1.01);
+  in.mc_samples = 64;
+  in.exact = true;
+  in.propagation = HGP_PROPAGATE_LINEARISED;
+  hgpd::Admission a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRun);
+  CHECK(a.propagation == HGP_PROPAGATE_LINEARISED);
+  CHECK(a.mc_samples == 64);
+  CHECK(a.components == 4);
+  // Priced as the UT, the same budget would not fit: the exact price is the linearised one.
+  REQUIRE(c.rollout_s(100, 4, 64) > in.budget_s);
+
+  in.budget_s = c.rollout_s(100, 4, 64, HGP_PROPAGATE_LINEARISED) * 0.9;
+  a = hgpd::admit(c, in);
+  CHECK(a.decision == hgpd::Admission::kRefuse);
+  CHECK(a.propagation == HGP_PROPAGATE_LINEARISED);
+  CHECK(a.mc_samples == 64);
+  CHECK(std::string(a.message).find("exact") != std::string::npos);
+  CHECK(std::string(a.message).find("linearised") != std::string::npos);
 }
