@@ -172,7 +172,7 @@ hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, con
   const int n = s.n_x, m = s.n_u, steps = s.policy_steps == 1 ? 1 : s.horizon;
   const int gain_steps = family.gain_steps() == 1 ? 1 : steps;
   hgp::rollout_batch_request_t b;
-  b.version = 1;
+  b.version = 2;
   b.n_x = n;
   b.n_u = m;
   b.horizon = s.horizon;
@@ -212,6 +212,7 @@ hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, con
   b.deadline_us = deadline_ms * 1000;
   b.seed = seed;
   b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
+  b.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
   b.exact = 0;
   b.reply_mode = reply_mode;
   b.cost_per_step = reply_mode == hgp::rollout_batch_request_t::REPLY_COST ? 1 : 0;

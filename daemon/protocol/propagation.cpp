@@ -1,6 +1,13 @@
 #include "propagation.hpp"
 
+#include "hgp/rollout_batch_request_t.hpp"
+
 namespace hgpd {
+
+static_assert(hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED == HGP_PROPAGATE_UNSCENTED &&
+                  hgp::rollout_batch_request_t::PROPAGATE_CENTRE_VARIANCE == HGP_PROPAGATE_CENTRE_VARIANCE &&
+                  hgp::rollout_batch_request_t::PROPAGATE_LINEARISED == HGP_PROPAGATE_LINEARISED,
+              "the LCM constants are the runtime's hgp_propagation values");
 
 namespace {
 constexpr const char* kNames[] = {"unscented", "centre", "linearised"};

@@ -88,6 +88,7 @@ bool BatchValues::decode(const uint8_t* data, const RequestView& v, hgp_batch_re
   r.base.ut.alpha = v.ut_alpha;
   r.base.ut.beta = v.ut_beta;
   r.base.ut.kappa = v.ut_kappa;
+  r.base.variance_at_centre = v.propagation;
   r.exact = v.exact ? 1 : 0;
   gain_steps_ = v.gain_steps;
   policy_steps_ = v.policy_steps;

@@ -6,6 +6,7 @@
 #include "channels.hpp"
 #include "batch_reply_size.hpp"
 #include "hgp/rollout_batch_request_t.hpp"
+#include "hgp/rollout_batch_request_v1_t.hpp"
 #include "hgp/rollout_request_t.hpp"
 #include "wire.hpp"
 
@@ -112,7 +113,7 @@ void read_rollout_options(WireReader* in, RequestView* view) {
 }
 
 bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
-                    RequestView* view, Validation* result);
+                    int32_t layout_version, RequestView* view, Validation* result);
 
 bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, RequestView* view,
               Validation* result) {
@@ -121,7 +122,9 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
                   size);
   WireReader in(data, size);
   const int64_t fingerprint = in.i64();
-  if (fingerprint == batch_request_fingerprint()) return validate_batch(in, data, size, limits, view, result);
+  if (fingerprint == batch_request_fingerprint()) return validate_batch(in, data, size, limits, 2, view, result);
+  if (fingerprint == batch_request_v1_fingerprint())
+    return validate_batch(in, data, size, limits, 1, view, result);
   if (fingerprint != request_fingerprint()) {
     // Perhaps a client built with another version of the type: answer it if the header
     // still reads, so its user learns why; otherwise it is only counted.
@@ -159,11 +162,12 @@ bool validate(const uint8_t* data, size_t size, const RequestLimits& limits, Req
   return true;
 }
 
-// The batch request after its fingerprint (rollout_batch_request_t.lcm): the same checks
-// as the single request's, for the candidates, the reply mode and the cost, and a reply
-// that fits the worker's buffer.
+// The batch request after its fingerprint (rollout_batch_request_t.lcm, or version 1's
+// layout without the propagation, rollout_batch_request_v1_t.lcm): the same checks as the
+// single request's, for the candidates, the reply mode and the cost, and a reply that fits
+// the worker's buffer.
 bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const RequestLimits& limits,
-                    RequestView* view, Validation* result) {
+                    int32_t layout_version, RequestView* view, Validation* result) {
   view->batch = true;
   if (!read_header(&in, data, view, result)) return false;
   if (size > kMaxBatchRequestBytes)
@@ -171,8 +175,10 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
                   kMaxBatchRequestBytes);
   const int32_t version = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its sizes");
-  if (version != 1)
-    return reject(result, RejectReason::kBadValue, "batch request version %d; this hgpd reads 1", version);
+  if (version != layout_version)
+    return reject(result, RejectReason::kBadValue,
+                  "batch request version %d in the layout of version %d (its fingerprint); this hgpd reads 1 and 2",
+                  version, layout_version);
   if (!read_sizes_and_x0(&in, limits, view, result)) return false;
   const uint64_t n_x = uint64_t(view->n_x), n_u = uint64_t(view->n_u);
   view->initial_mode = in.i32();
@@ -195,6 +201,7 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   if (!read_array(&in, steps * n_u * n_u, &view->S_offset, "policy S", result)) return false;
   if (!read_bounds(&in, view, result)) return false;
   read_rollout_options(&in, view);
+  const int8_t propagation = layout_version >= 2 ? in.i8() : int8_t(HGP_PROPAGATE_UNSCENTED);
   const int8_t exact = in.i8();
   view->reply_mode = in.i8();
   view->cost_kind = in.i8();
@@ -202,6 +209,10 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
   view->n_targets = in.i32();
   if (in.failed()) return reject(result, RejectReason::kTruncated, "message ends in its options");
   if (!check_options(*view, limits, result)) return false;
+  if (!is_propagation(propagation))
+    return reject(result, RejectReason::kBadValue,
+                  "propagation %d is not UNSCENTED (0), CENTRE_VARIANCE (1) or LINEARISED (2)", propagation);
+  view->propagation = propagation;
   if (exact != 0 && exact != 1) return reject(result, RejectReason::kBadValue, "exact %d is not 0 or 1", exact);
   if (per_step != 0 && per_step != 1)
     return reject(result, RejectReason::kBadValue, "cost_per_step %d is not 0 or 1", per_step);
@@ -256,9 +267,12 @@ bool validate_batch(WireReader& in, const uint8_t* data, size_t size, const Requ
 
 int64_t request_fingerprint() { return hgp::rollout_request_t::getHash(); }
 int64_t batch_request_fingerprint() { return hgp::rollout_batch_request_t::getHash(); }
+int64_t batch_request_v1_fingerprint() { return hgp::rollout_batch_request_v1_t::getHash(); }
 
 bool is_batch_request(const uint8_t* data, size_t size) {
-  return size >= 8 && int64_t(load_be64(data)) == batch_request_fingerprint();
+  if (size < 8) return false;
+  const int64_t fingerprint = int64_t(load_be64(data));
+  return fingerprint == batch_request_fingerprint() || fingerprint == batch_request_v1_fingerprint();
 }
 
 size_t max_request_bytes(const RequestLimits& limits) {
@@ -275,7 +289,7 @@ size_t max_queued_request_bytes(const RequestLimits& limits) {
   const size_t candidates = size_t(kMaxCandidates);
   const size_t batch = 8 + 8 + 8 + wire_string_bytes(kMaxChannelLength) + 4 * 4 + 8 * (n_x + n_x * n_x) +
                        4 * 4 + 8 * steps * (candidates * (n_u * n_x + n_u) + n_u * n_u) + 4 +
-                       8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 4 + 4 + 8 * (steps + 1) * (n_x + n_u) +
+                       8 * 2 * n_u + 3 * 4 + 8 + 3 * 8 + 5 * 1 + 4 + 8 * (steps + 1) * (n_x + n_u) +
                        8 * n_x * n_x + 4 + 4 + 8 * n_u * n_u;
   return std::max(single, std::min(batch, kMaxBatchRequestBytes));
 }

@@ -1,5 +1,5 @@
 // request_validator.hpp - structural check of a raw hgp.rollout_request_t (or
-// hgp.rollout_batch_request_t, told apart by the fingerprint) before
+// hgp.rollout_batch_request_t, version 2 or 1, told apart by the fingerprint) before
 // anything is decoded or allocated: the 8-byte fingerprint, every count against the
 // daemon's limits and against the bytes left, the exact message length. Produces a
 // view of byte offsets into the message; the generated decode() is never run on
@@ -12,6 +12,7 @@
 
 #include "batch_response.hpp"  // kMaxCandidates and the reply modes
 #include "channels.hpp"
+#include "propagation.hpp"
 #include "reject_reason.hpp"
 
 namespace hgpd {
@@ -34,7 +35,7 @@ size_t max_request_bytes(const RequestLimits& limits);
 // Largest message of either type hgpd reads (the size of a queue slot and of the
 // receiver's reassembly): a batch request may be larger, up to kMaxBatchRequestBytes.
 size_t max_queued_request_bytes(const RequestLimits& limits);
-// True when the message starts with rollout_batch_request_t's fingerprint.
+// True when the message starts with rollout_batch_request_t's fingerprint or version 1's.
 bool is_batch_request(const uint8_t* data, size_t size);
 
 // Scalars of a request and the byte offsets of its arrays (big-endian doubles), valid
@@ -59,6 +60,7 @@ struct RequestView {
   bool batch = false;
   int32_t n_candidates = 1, gain_steps = 0, reply_mode = 0, cost_kind = 0, n_targets = 0, n_u_target = 0,
           n_u_weight = 0;
+  int32_t propagation = HGP_PROPAGATE_UNSCENTED;  // hgp_propagation; version 1: the UT
   bool exact = false, cost_per_step = false;
   size_t x_target_offset = 0;  // (n_targets x n_x)
   size_t x_weight_offset = 0;  // (n_x x n_x)
@@ -92,5 +94,7 @@ void validate_request(const uint8_t* data, size_t size, const RequestLimits& lim
 int64_t request_fingerprint();
 // The same for hgp.rollout_batch_request_t.
 int64_t batch_request_fingerprint();
+// Version 1 of the batch request (hgp.rollout_batch_request_v1_t), still served.
+int64_t batch_request_v1_fingerprint();
 
 }  // namespace hgpd

@@ -46,6 +46,7 @@ AdmissionInput admission_input(const RequestView& view, const RequestLimits& lim
   in.horizon = view.horizon;
   in.mc_samples = view.mc_samples > 0 ? view.mc_samples : limits.max_mc_samples;
   in.components = view.max_components > 0 ? view.max_components : limits.max_components;
+  in.propagation = view.propagation;
   in.min_mc_samples = min_mc_samples;
   in.n_modes = limits.n_modes;
   in.tracker = &tracker;

@@ -97,7 +97,7 @@ bool parse(int argc, char** argv, BatchBenchOptions* o, std::string* error) {
 
 hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, int candidates, int seed) {
   hgp::rollout_batch_request_t b;
-  b.version = 1;
+  b.version = 2;
   b.n_x = single.n_x;
   b.n_u = single.n_u;
   b.horizon = single.horizon;
@@ -127,6 +127,7 @@ hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, in
   b.deadline_us = single.deadline_us;
   b.seed = seed;
   b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
+  b.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
   b.exact = 0;
   b.reply_mode = hgp::rollout_batch_request_t::REPLY_COST;
   b.cost_kind = hgp::rollout_batch_request_t::COST_QUADRATIC;

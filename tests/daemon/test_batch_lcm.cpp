@@ -44,7 +44,7 @@ TEST_CASE("over LCM a 64-candidate cost batch is answered in one small reply", "
   REQUIRE(daemon.start(&error));
 
   hgp::rollout_batch_request_t r;
-  r.version = 1;
+  r.version = 2;
   r.n_x = 2;
   r.n_u = 1;
   r.horizon = 60;
@@ -67,6 +67,7 @@ TEST_CASE("over LCM a 64-candidate cost batch is answered in one small reply", "
   r.deadline_us = 0;
   r.seed = 3;
   r.ut_alpha = r.ut_beta = r.ut_kappa = 0;
+  r.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
   r.exact = 1;
   r.reply_mode = hgp::rollout_batch_request_t::REPLY_COST;
   r.cost_kind = hgp::rollout_batch_request_t::COST_SATURATING;

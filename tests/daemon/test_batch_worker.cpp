@@ -2,7 +2,8 @@
 // cost and moments replies equal the library's hgp_rollout_batch bit for bit and carry
 // the rung and the masses; a 64-candidate cost reply stays under 8 KB; an exact request
 // the deadline cannot take is refused, not degraded; every truncation of a batch request
-// is refused with a reply; the single request type is still served beside it.
+// is refused with a reply; the single request type is still served beside it; the
+// propagation asked for (version 2) is the one served, and version-1 requests still are.
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -14,7 +15,7 @@
 #include "clock.hpp"
 #include "daemon_test_support.hpp"
 #include "in_process_server.hpp"
-#include "hgp/rollout_batch_request_t.hpp"
+#include "batch_test_support.hpp"
 #include "request_intake.hpp"
 #include "worker.hpp"
 
@@ -43,48 +44,6 @@ struct BatchServer : hgpd_test::InProcessServer {
   }
 };
 
-// n candidates on the 2-D fixture model: gain -0.1 - 0.01 c, offset 0.01 c.
-hgp::rollout_batch_request_t batch_request(int n, int horizon, int8_t mode) {
-  hgp::rollout_batch_request_t r;
-  r.utime = 0;
-  r.request_id = 77;
-  r.reply_channel = "TEST_REPLY";
-  r.version = 1;
-  r.n_x = 2;
-  r.n_u = 1;
-  r.horizon = horizon;
-  r.x0_mean = {0.05, 0.05};
-  r.x0_cov = {{1e-3, 0}, {0, 1e-3}};
-  r.initial_mode = 0;
-  r.n_candidates = n;
-  r.policy_steps = 1;
-  r.gain_steps = 1;
-  r.K.assign(size_t(n), std::vector<std::vector<std::vector<double>>>(1, std::vector<std::vector<double>>(1, std::vector<double>(2))));
-  r.k.assign(size_t(n), std::vector<std::vector<double>>(1, std::vector<double>(1)));
-  for (int c = 0; c < n; ++c) {
-    r.K[size_t(c)][0][0] = {-0.1 - 0.01 * c, -0.1};
-    r.k[size_t(c)][0][0] = 0.01 * c;
-  }
-  r.S = {{{1e-4}}};
-  r.n_u_bounds = 0;
-  r.mc_samples = 0;
-  r.max_components = 0;
-  r.deadline_us = 0;
-  r.seed = 9;
-  r.ut_alpha = r.ut_beta = r.ut_kappa = 0;
-  r.exact = 0;
-  r.reply_mode = mode;
-  r.cost_kind = hgp::rollout_batch_request_t::COST_QUADRATIC;
-  r.cost_per_step = 0;
-  r.n_targets = 1;
-  r.x_target = {{0.3, 0.0}};
-  r.x_weight = {{1.0, 0.0}, {0.0, 0.5}};
-  r.n_u_target = 0;
-  r.n_u_weight = 1;
-  r.u_weight = {{0.1}};
-  return r;
-}
-
 // The same batch through the library, in memory of its own.
 struct LibraryBatch {
   LibraryBatch(const std::string& path, const hgp::rollout_batch_request_t& r) {
@@ -108,6 +67,9 @@ struct LibraryBatch {
     b.base.x0_cov = x0_cov.data();
     b.base.initial_mode = r.initial_mode;
     b.base.seed = uint64_t(r.seed);
+    b.base.mc_samples = r.mc_samples;  // 0: the workspace's limit, as hgpd's default
+    b.base.max_segments = r.max_components;
+    b.base.variance_at_centre = r.propagation;
     b.n_candidates = n;
     b.policies = policies.data();
     x_target = {r.x_target[0][0], r.x_target[0][1]};
@@ -148,7 +110,7 @@ bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)
 
 TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
-  hgp::rollout_batch_request_t r = batch_request(5, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(5, 20, hgp::rollout_batch_request_t::REPLY_COST);
   r.cost_per_step = 1;
   const hgpd::BatchResponse reply = server.one(r);
   INFO(reply.message);
@@ -176,7 +138,7 @@ TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon]
 
 TEST_CASE("a batch moments reply equals the library's moments", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
-  const hgp::rollout_batch_request_t r = batch_request(3, 15, hgp::rollout_batch_request_t::REPLY_MOMENTS);
+  const hgp::rollout_batch_request_t r = hgpd_test::batch_request(3, 15, hgp::rollout_batch_request_t::REPLY_MOMENTS);
   const hgpd::BatchResponse reply = server.one(r);
   INFO(reply.message);
   REQUIRE(reply.status == ResponseStatus::kOk);
@@ -200,7 +162,7 @@ TEST_CASE("a batch moments reply equals the library's moments", "[daemon][batch]
 
 TEST_CASE("a 64-candidate cost reply is under 8 KB", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
-  const hgp::rollout_batch_request_t r = batch_request(64, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  const hgp::rollout_batch_request_t r = hgpd_test::batch_request(64, 30, hgp::rollout_batch_request_t::REPLY_COST);
   size_t bytes = 0;
   const hgpd::BatchResponse reply = server.one(r, &bytes);
   INFO(reply.message);
@@ -214,7 +176,7 @@ TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][b
   // A deadline that fits the cheapest rung but not the asked-for one (from the calibrated
   // cost model, so no timing decides the outcome).
   const hgpd::CostModel& cost = server.holder.get()->cost();
-  hgp::rollout_batch_request_t r = batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
   const double full_s = 8 * cost.rollout_s(30, 3, 64, false);
   const double cheap_s = 8 * cost.rollout_s(30, 1, 8, true);
   INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
@@ -242,7 +204,7 @@ TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][b
 
 TEST_CASE("every truncation and bad count of a batch request is answered, and old requests still are", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
-  hgp::rollout_batch_request_t r = batch_request(3, 10, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(3, 10, hgp::rollout_batch_request_t::REPLY_COST);
   std::vector<uint8_t> wire(size_t(r.getEncodedSize()));
   r.encode(wire.data(), 0, int(wire.size()));
   // Every prefix that still holds the reply channel gets a bad-request reply, never a crash.
@@ -268,7 +230,10 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
     change(c);
     cases.push_back({what, c});
   };
-  with("version 2", [](hgp::rollout_batch_request_t& c) { c.version = 2; });
+  with("version 1 in version 2's layout", [](hgp::rollout_batch_request_t& c) { c.version = 1; });
+  with("version 3", [](hgp::rollout_batch_request_t& c) { c.version = 3; });
+  with("propagation 3", [](hgp::rollout_batch_request_t& c) { c.propagation = 3; });
+  with("propagation -1", [](hgp::rollout_batch_request_t& c) { c.propagation = -1; });
   with("reply mode 0", [](hgp::rollout_batch_request_t& c) { c.reply_mode = 0; });
   with("cost kind 3", [](hgp::rollout_batch_request_t& c) { c.cost_kind = 3; });
   with("exact 2", [](hgp::rollout_batch_request_t& c) { c.exact = 2; });
@@ -283,7 +248,7 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
   });
   with("initial mode -3", [](hgp::rollout_batch_request_t& c) { c.initial_mode = -3; });
   with("64 candidates with moments", [](hgp::rollout_batch_request_t& c) {
-    c = batch_request(64, 10, hgp::rollout_batch_request_t::REPLY_MOMENTS);
+    c = hgpd_test::batch_request(64, 10, hgp::rollout_batch_request_t::REPLY_MOMENTS);
   });
   with("gain steps 2 of 1", [](hgp::rollout_batch_request_t& c) {
     c.gain_steps = 2;
@@ -318,7 +283,7 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
 
 TEST_CASE("one gain per candidate serves as that gain repeated at every step", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
-  hgp::rollout_batch_request_t r = batch_request(4, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(4, 20, hgp::rollout_batch_request_t::REPLY_COST);
   r.policy_steps = 20;
   r.S.assign(20, r.S[0]);
   for (auto& offsets : r.k) {
@@ -343,7 +308,7 @@ TEST_CASE("a batch spread over two workers gives the same bits as the library", 
   std::vector<std::thread> threads;
   threads.emplace_back([&]() { server.worker->run(server.queue.get()); });
   threads.emplace_back([&]() { server.helpers[0]->run(server.queue.get()); });
-  hgp::rollout_batch_request_t r = batch_request(24, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(24, 30, hgp::rollout_batch_request_t::REPLY_COST);
   r.cost_per_step = 1;
   std::vector<uint8_t> wire(size_t(r.getEncodedSize()));
   r.encode(wire.data(), 0, int(wire.size()));
@@ -386,7 +351,7 @@ TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batc
   hgpd::RequestIntake intake(&server.holder, server.queue.get(), &counting, &server.stats);
   std::vector<std::vector<uint8_t>> requests;
   for (int i = 0; i < 6; ++i) {
-    hgp::rollout_batch_request_t r = batch_request(8 + i, 10 + i,
+    hgp::rollout_batch_request_t r = hgpd_test::batch_request(8 + i, 10 + i,
                                                    i % 2 ? hgp::rollout_batch_request_t::REPLY_MOMENTS
                                                          : hgp::rollout_batch_request_t::REPLY_COST);
     if (i == 2) {  // one gain per candidate, time-varying offsets
@@ -396,6 +361,7 @@ TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batc
     }
     if (i == 3) r.x_weight[0][0] = -1;  // a refusal by the worker's value checks
     if (i == 4) r.version = 9;          // and one by the intake
+    if (i == 5) r.propagation = hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
     std::vector<uint8_t> bytes(size_t(r.getEncodedSize()));
     r.encode(bytes.data(), 0, int(bytes.size()));
     requests.push_back(bytes);
@@ -418,4 +384,130 @@ TEST_CASE("serving batch requests allocates nothing after start", "[daemon][batc
   }
   CHECK(counting.count == 12);
   CHECK(allocations == 0);
+}
+
+TEST_CASE("a linearised batch is served linearised, bit for bit the library's", "[daemon][batch][linearised]") {
+  BatchServer server(hgpd_test::small_model());
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(6, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  r.cost_per_step = 1;
+  r.mc_samples = 16;
+  r.max_components = 2;
+  r.propagation = hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
+  r.exact = 1;
+  const hgpd::BatchResponse reply = server.one(r);
+  INFO(reply.message);
+  REQUIRE(reply.status == ResponseStatus::kOk);
+  CHECK(reply.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // the rung that served it
+  CHECK(reply.mc_samples == 16);
+  CHECK(reply.max_components == 2);
+  REQUIRE(reply.n_candidates == 6);
+  REQUIRE(reply.n_cost_steps == 21);
+  LibraryBatch lib(server.file.path, r);
+  REQUIRE(lib.status == HGP_OK);
+  for (int c = 0; c < 6; ++c) {
+    CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
+    CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
+    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
+    for (int t = 0; t <= 20; ++t)
+      CHECK(same_double(reply.step_cost_mean[size_t(c) * 21 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
+    CHECK(lib.stats[size_t(c)].centre_segment_steps == lib.stats[size_t(c)].segment_steps);
+  }
+  // Exact: the same request and seed give the same bits again.
+  const hgpd::BatchResponse again = server.one(r);
+  REQUIRE(again.status == ResponseStatus::kOk);
+  for (int c = 0; c < 6; ++c) CHECK(same_double(again.cost_mean[size_t(c)], reply.cost_mean[size_t(c)]));
+  // The field is not ignored: the UT at the same rung gives other costs.
+  hgp::rollout_batch_request_t ut = r;
+  ut.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
+  const hgpd::BatchResponse unscented = server.one(ut);
+  INFO(unscented.message);
+  REQUIRE(unscented.status == ResponseStatus::kOk);
+  CHECK(unscented.variance_at_centre == HGP_PROPAGATE_UNSCENTED);
+  bool differs = false;
+  for (int c = 0; c < 6; ++c) differs = differs || !same_double(unscented.cost_mean[size_t(c)], reply.cost_mean[size_t(c)]);
+  CHECK(differs);
+}
+
+TEST_CASE("an exact linearised batch is refused where a plain one is degraded, and stays linearised",
+          "[daemon][batch][exact][linearised]") {
+  BatchServer server(hgpd_test::small_model());
+  const hgpd::CostModel& cost = server.holder.get()->cost();
+  REQUIRE(cost.per_step_linearised_s > 0);  // calibrated, not the UT's price
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  r.propagation = hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
+  const double full_s = 8 * cost.rollout_s(30, 3, 64, HGP_PROPAGATE_LINEARISED);
+  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, HGP_PROPAGATE_LINEARISED);
+  INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
+  REQUIRE(full_s > 3 * cheap_s);
+  r.deadline_us = int32_t(1000 + 0.5 * full_s * 1e6);  // the worker's 1 ms delivery margin first
+  r.exact = 1;
+  const hgpd::BatchResponse exact = server.one(r);
+  INFO(exact.message);
+  CHECK(exact.status == ResponseStatus::kOverloaded);
+  CHECK(exact.n_candidates == 0);
+  CHECK(exact.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // the rung asked for
+  CHECK_THAT(exact.message, Catch::Contains("exact") && Catch::Contains("linearised"));
+  r.exact = 0;
+  const hgpd::BatchResponse plain = server.one(r);
+  INFO(plain.message);
+  CHECK((plain.status == ResponseStatus::kDegraded || plain.status == ResponseStatus::kDeadlineTruncated));
+  CHECK(plain.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // never back to the UT
+  CHECK((plain.mc_samples < 64 || plain.max_components < 4));
+  r.exact = 1;
+  r.deadline_us = 0;
+  const hgpd::BatchResponse room = server.one(r);
+  INFO(room.message);
+  CHECK(room.status == ResponseStatus::kOk);
+  CHECK(room.variance_at_centre == HGP_PROPAGATE_LINEARISED);
+  CHECK(room.mc_samples == 64);
+}
+
+TEST_CASE("a propagation that does not exist is refused with the reason", "[daemon][batch]") {
+  BatchServer server(hgpd_test::small_model());
+  for (const int8_t bad : {int8_t(3), int8_t(-1), int8_t(127)}) {
+    hgp::rollout_batch_request_t r = hgpd_test::batch_request(2, 10, hgp::rollout_batch_request_t::REPLY_COST);
+    r.propagation = bad;
+    const hgpd::BatchResponse reply = server.one(r);
+    INFO(reply.message);
+    CHECK(reply.status == ResponseStatus::kBadRequest);
+    CHECK(reply.request_id == 77);
+    CHECK(reply.n_candidates == 0);
+    CHECK_THAT(reply.message, Catch::StartsWith("propagation " + std::to_string(int(bad)) + " is not"));
+  }
+}
+
+TEST_CASE("a version-1 batch request is still served, with the unscented transform", "[daemon][batch][version1]") {
+  // The old layout has a fingerprint of its own: the one clients built before version 2 send.
+  REQUIRE(hgp::rollout_batch_request_v1_t::getHash() != hgp::rollout_batch_request_t::getHash());
+  BatchServer server(hgpd_test::small_model());
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(4, 20, hgp::rollout_batch_request_t::REPLY_COST);
+  r.cost_per_step = 1;
+  const hgpd::BatchResponse current = server.one(r);
+  INFO(current.message);
+  REQUIRE(current.status == ResponseStatus::kOk);
+  hgp::rollout_batch_request_v1_t old = hgpd_test::as_version_1(r);
+  const std::vector<uint8_t> old_wire = hgpd_test::wire_of(old);
+  CHECK(hgpd::is_batch_request(old_wire.data(), old_wire.size()));
+  auto replies = server.submit(old_wire);
+  REQUIRE(replies.size() == 1);
+  hgpd::BatchResponse served;
+  std::string error;
+  REQUIRE(hgpd::read_batch_response(replies[0].bytes.data(), replies[0].bytes.size(), &served, &error));
+  INFO(served.message);
+  REQUIRE(served.status == ResponseStatus::kOk);
+  CHECK(served.variance_at_centre == HGP_PROPAGATE_UNSCENTED);
+  REQUIRE(served.n_candidates == 4);
+  for (int c = 0; c < 4; ++c) {
+    CHECK(same_double(served.cost_mean[size_t(c)], current.cost_mean[size_t(c)]));
+    for (int t = 0; t <= 20; ++t)
+      CHECK(same_double(served.step_cost_mean[size_t(c) * 21 + size_t(t)], current.step_cost_mean[size_t(c) * 21 + size_t(t)]));
+  }
+  // A version field that disagrees with the layout is refused, with the reason.
+  old.version = 2;
+  replies = server.submit(hgpd_test::wire_of(old));
+  REQUIRE(replies.size() == 1);
+  hgpd::BatchResponse refused;
+  REQUIRE(hgpd::read_batch_response(replies[0].bytes.data(), replies[0].bytes.size(), &refused, &error));
+  CHECK(refused.status == ResponseStatus::kBadRequest);
+  CHECK_THAT(refused.message, Catch::Contains("version 2 in the layout of version 1"));
 }
