@@ -25,6 +25,7 @@
 #include "planner/plan_cost.hpp"
 #include "planner/policy_family.hpp"
 #include "output_file.hpp"
+#include "propagation.hpp"
 #include "scenario.hpp"
 
 namespace {
@@ -35,6 +36,7 @@ struct PlanOptions {
   int candidates = 64, elite = 8, iterations = 6, mc_samples = 0, eval_mc_samples = 0, deadline_ms = 30000;
   int knots = 1;
   uint64_t seed = 1;
+  int8_t propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
   double action_weight = 0.01, scale_sd = 0.5, offset_sd = 1.0;
   double scale_min = 0.0, scale_max = INFINITY;  // the trust region of s
 };
@@ -59,6 +61,9 @@ void usage() {
       "                       set-point shift of about X in the state's units\n"
       "  --mc-samples S       per candidate during the search (0: hgpd's); a cheaper rung\n"
       "  --eval-mc-samples S  for the final scores of the hand-tuned and best policy (0: hgpd's)\n"
+      "  --propagation P      unscented (default), centre or linearised: how hgpd propagates each\n"
+      "                       mixture component through the GPs in every batch (the request's\n"
+      "                       propagation; linearised is the cheapest)\n"
       "  --deadline-ms D (30000)\n"
       "  --policy-out FILE    write the best policy as a scenario file (hgp-sim --policy runs it)\n"
       "  --report FILE        JSON: the cost, and for the hand-tuned and the best policy theta,\n"
@@ -99,6 +104,12 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
     else if (a == "--policy-out") o->policy_out = v;
     else if (a == "--cost") o->cost_file = v;
     else if (a == "--report") o->report = v;
+    else if (a == "--propagation") {
+      if (!hgpd::parse_propagation(v, &o->propagation)) {
+        *error = "bad --propagation " + v + " (" + hgpd::propagation_names() + ")";
+        return false;
+      }
+    }
     else if (a == "--target") {
       if (!parse_list(v, &o->target)) {
         *error = "bad --target " + v;
@@ -166,7 +177,7 @@ bool parse(int argc, char** argv, PlanOptions* o, std::string* error) {
 // One batch request for `thetas`: the shared fields from the scenario, the candidates' policies.
 hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, const hgpd::PlanCost& cost,
                                            const std::vector<std::vector<double>>& thetas, int mc_samples,
-                                           int deadline_ms, int64_t seed, int8_t reply_mode) {
+                                           int8_t propagation, int deadline_ms, int64_t seed, int8_t reply_mode) {
   const hgp::Scenario& s = family.base();
   // Entry t is used at step t < horizon: a scenario's horizon + 1 entries are sent as horizon.
   const int n = s.n_x, m = s.n_u, steps = s.policy_steps == 1 ? 1 : s.horizon;
@@ -212,7 +223,7 @@ hgp::rollout_batch_request_t batch_request(const hgpd::PolicyFamily& family, con
   b.deadline_us = deadline_ms * 1000;
   b.seed = seed;
   b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
-  b.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
+  b.propagation = propagation;
   b.exact = 0;
   b.reply_mode = reply_mode;
   b.cost_per_step = reply_mode == hgp::rollout_batch_request_t::REPLY_COST ? 1 : 0;
@@ -302,8 +313,8 @@ int main(int argc, char** argv) {
       population.push_back(search.sample());
       population.back()[0] = std::clamp(population.back()[0], o.scale_min, o.scale_max);
     }
-    hgp::rollout_batch_request_t b = batch_request(family, cost, population, o.mc_samples, o.deadline_ms,
-                                                   int64_t(o.seed * 1000 + uint64_t(it)), kCost);
+    hgp::rollout_batch_request_t b = batch_request(family, cost, population, o.mc_samples, o.propagation,
+                                                   o.deadline_ms, int64_t(o.seed * 1000 + uint64_t(it)), kCost);
     hgpd::BatchResponse reply;
     if (!ask(&client, &b, o.deadline_ms, &reply, &error)) return fail(error, 1);
     const std::vector<int> order = hgpd::cost_order(reply.cost_mean);
@@ -314,9 +325,10 @@ int main(int argc, char** argv) {
     }
     search.refit(population, reply.cost_mean, o.elite, 0.01);
     std::printf("iteration %d: best expected cost %.4g (scale %.3f), hand-tuned %.4g; hgpd %lld ms at %d samples / "
-                "%d components\n",
+                "%d components / %s propagation\n",
                 it + 1, reply.cost_mean[size_t(top)], population[size_t(top)][0], reply.cost_mean[0],
-                static_cast<long long>(reply.compute_us / 1000), reply.mc_samples, reply.max_components);
+                static_cast<long long>(reply.compute_us / 1000), reply.mc_samples, reply.max_components,
+                hgpd::propagation_name(reply.variance_at_centre));
     std::fflush(stdout);
   }
 
@@ -324,10 +336,10 @@ int main(int argc, char** argv) {
   const std::vector<std::vector<double>> finalists{family.identity(), best};
   const int64_t eval_seed = int64_t(o.seed * 1000 + 999);
   hgp::rollout_batch_request_t b =
-      batch_request(family, cost, finalists, o.eval_mc_samples, o.deadline_ms, eval_seed, kCost);
+      batch_request(family, cost, finalists, o.eval_mc_samples, o.propagation, o.deadline_ms, eval_seed, kCost);
   hgpd::BatchResponse costs, moments;
   if (!ask(&client, &b, o.deadline_ms, &costs, &error)) return fail(error, 1);
-  b = batch_request(family, cost, finalists, o.eval_mc_samples, o.deadline_ms, eval_seed,
+  b = batch_request(family, cost, finalists, o.eval_mc_samples, o.propagation, o.deadline_ms, eval_seed,
                     hgp::rollout_batch_request_t::REPLY_MOMENTS);
   if (!ask(&client, &b, o.deadline_ms, &moments, &error)) return fail(error, 1);
 
@@ -344,6 +356,7 @@ int main(int argc, char** argv) {
     report["cost"] = hgpd::plan_cost_json(cost);
     report["mc_samples"] = costs.mc_samples;
     report["max_components"] = costs.max_components;
+    report["propagation"] = hgpd::propagation_name(costs.variance_at_centre);
     const char* names[] = {"hand-tuned", "planned"};
     const size_t steps = size_t(moments.n_steps), nx = size_t(moments.n_x);
     for (size_t c = 0; c < 2; ++c) {

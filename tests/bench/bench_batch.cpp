@@ -7,8 +7,11 @@
 // with `unshare --net` (loopback multicast, ttl=0), so no traffic leaves it. Candidates:
 // the scenario's policy with its gain scaled by 0.8..1.2 and its offsets shifted; one gain
 // per candidate (its first step's), the scenario's offsets and noise per step. Cost:
-// quadratic, the scenario's mean x0 as the target, Q = I, R = 0.01 I. Latency is send to
-// decoded reply; medians and 90th percentiles over --repeats.
+// quadratic, the scenario's mean x0 as the target, Q = I, R = 0.01 I. The batch asks for
+// --propagation, --mc-samples and --max-components (--exact: served at exactly that rung or
+// refused); the single requests ask for the same samples and components (they have no
+// propagation: always the UT). Latency is send to decoded reply; medians and 90th
+// percentiles over --repeats.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +27,7 @@
 #include "bench_timing.hpp"
 #include "clock.hpp"
 #include "private_netns.hpp"
+#include "propagation.hpp"
 #include "request_builder.hpp"
 #include "rollout_client.hpp"
 #include "scenario.hpp"
@@ -34,7 +38,9 @@ namespace {
 struct BatchBenchOptions {
   std::string model, scenario, hgpd;
   int candidates = 64, horizon = 0, repeats = 20, workers = 2, deadline_ms = 30000, mc_samples = 0;
-  bool in_namespace = false;
+  int max_components = 0;
+  int8_t propagation = HGP_PROPAGATE_UNSCENTED;
+  bool exact = false, in_namespace = false;
 };
 
 void usage() {
@@ -44,7 +50,13 @@ void usage() {
       "  --candidates policies with a cost reply and the same number of single requests of\n"
       "  today's kind (full replies, up to 2 per worker outstanding).\n"
       "  --candidates N (64)  --horizon T (the scenario's)  --repeats R (20)  --workers W (2)\n"
-      "  --deadline-ms D (30000, per request)  --mc-samples S (hgpd's)  --hgpd PATH\n");
+      "  --deadline-ms D (30000, per request)  --hgpd PATH\n"
+      "  The rung asked for (the single requests ask for the same samples and components):\n"
+      "  --mc-samples S (hgpd's)  --max-components K (hgpd's)\n"
+      "  --propagation P      the batch's: unscented (default), centre or linearised\n"
+      "  --exact              exact-or-refuse: the batch served at exactly this rung or refused\n"
+      "  The output names the rung that served the batch (hgpd may degrade a batch without\n"
+      "  --exact).\n");
 }
 
 bool parse(int argc, char** argv, BatchBenchOptions* o, std::string* error) {
@@ -74,7 +86,16 @@ bool parse(int argc, char** argv, BatchBenchOptions* o, std::string* error) {
     else if (a == "--workers") ok = number(&o->workers);
     else if (a == "--deadline-ms") ok = number(&o->deadline_ms);
     else if (a == "--mc-samples") ok = number(&o->mc_samples);
-    else if (a == "--in-namespace") o->in_namespace = true;
+    else if (a == "--max-components") ok = number(&o->max_components);
+    else if (a == "--exact") o->exact = true;
+    else if (a == "--propagation") {
+      std::string name;
+      ok = value(&name) && hgpd::parse_propagation(name, &o->propagation);
+      if (!ok) {
+        *error = "bad --propagation " + name + " (" + hgpd::propagation_names() + ")";
+        return false;
+      }
+    }    else if (a == "--in-namespace") o->in_namespace = true;
     else {
       *error = "unknown option " + a;
       return false;
@@ -95,7 +116,8 @@ bool parse(int argc, char** argv, BatchBenchOptions* o, std::string* error) {
   return true;
 }
 
-hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, int candidates, int seed) {
+hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, int candidates, int seed,
+                                        int8_t propagation, bool exact) {
   hgp::rollout_batch_request_t b;
   b.version = 2;
   b.n_x = single.n_x;
@@ -127,8 +149,8 @@ hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, in
   b.deadline_us = single.deadline_us;
   b.seed = seed;
   b.ut_alpha = b.ut_beta = b.ut_kappa = 0;
-  b.propagation = hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED;
-  b.exact = 0;
+  b.propagation = propagation;
+  b.exact = exact ? 1 : 0;
   b.reply_mode = hgp::rollout_batch_request_t::REPLY_COST;
   b.cost_kind = hgp::rollout_batch_request_t::COST_QUADRATIC;
   b.cost_per_step = 0;
@@ -209,6 +231,7 @@ int bench_batch(int argc, char** argv) {
   hgpd::RequestOptions ro;
   ro.horizon = o.horizon;
   ro.mc_samples = o.mc_samples;
+  ro.max_components = o.max_components;
   ro.deadline_us = o.deadline_ms * 1000;
   ro.initial_mode = -2;  // from the guard at the initial mean: no client-side model
   hgp::rollout_request_t single = hgpd::build_request(scenario, ro);
@@ -224,10 +247,10 @@ int bench_batch(int argc, char** argv) {
   double single_reply_bytes = 0;
   long batch_bad = 0, single_bad = 0;
   std::string last_message;
-  int32_t rung_samples = 0, rung_components = 0, rung_centre = 0;
+  int32_t rung_samples = 0, rung_components = 0, rung_propagation = 0;
   for (int rep = -1; rep < o.repeats; ++rep) {  // repeat -1 warms up, not counted
     // One batch of N candidates, cost reply.
-    hgp::rollout_batch_request_t b = batch_from(single, o.candidates, 1000 + rep);
+    hgp::rollout_batch_request_t b = batch_from(single, o.candidates, 1000 + rep, o.propagation, o.exact);
     int64_t id = 0;
     const int64_t t0 = hgp::monotonic_ns();
     hgpd::BatchResponse reply;
@@ -247,7 +270,7 @@ int bench_batch(int argc, char** argv) {
       batch_reply_bytes = reply_bytes;
       rung_samples = reply.mc_samples;
       rung_components = reply.max_components;
-      rung_centre = reply.variance_at_centre;
+      rung_propagation = reply.variance_at_centre;
       if (!served) std::printf("  batch not fully served: %s\n", reply.message.c_str());
     }
     // N single requests of today's kind, at most hgpd's queue capacity (2 per worker)
@@ -293,10 +316,11 @@ int bench_batch(int argc, char** argv) {
     }
   }
   stop();
-  std::printf("hgp-bench batch: %d candidates x T = %d, %d repeats, hgpd --workers %d, rung %d samples, %d "
-              "components%s\n",
-              o.candidates, single.horizon, o.repeats, o.workers, rung_samples, rung_components,
-              rung_centre ? ", centre variance" : "");
+  std::printf("hgp-bench batch: %d candidates x T = %d, %d repeats, hgpd --workers %d; asked %d samples, %d "
+              "components, %s propagation%s (0: hgpd's); served at %d samples, %d components, %s propagation\n",
+              o.candidates, single.horizon, o.repeats, o.workers, o.mc_samples, o.max_components,
+              hgpd::propagation_name(o.propagation), o.exact ? ", exact" : "", rung_samples, rung_components,
+              hgpd::propagation_name(rung_propagation));
   std::printf("  batch (cost reply):   median %.1f ms, p90 %.1f ms end to end (hgpd compute median %.1f ms); "
               "request %zu B, reply %zu B; %ld not fully served\n",
               percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), percentile(batch_compute_ms, 0.5),

@@ -30,6 +30,11 @@ awk '/^iteration/ { s = $8; sub(/\(scale /, "", s); gsub(/[(),]/, "", s); s += 0
      /^best: scale/ { s = $3; sub(/,/, "", s); s += 0; if (s < 0.95 || s > 1.05) bad = 1; seen = 1 }
      END { exit bad || !seen }' "$T/out" || fail "a scale outside --scale-range 0.95,1.05: $(cat "$T/out")"
 pass "--scale-range keeps every best scale in range (sd 5)"
+plan --candidates 8 --elite 2 --iterations 1 --propagation linearised --report "$T/linear.json" >"$T/out" 2>&1 ||
+  fail "$(cat "$T/out")"
+grep -q '^iteration 1: .* / linearised propagation$' "$T/out" || fail "not served linearised: $(cat "$T/out")"
+grep -q '"propagation": *"linearised"' "$T/linear.json" || fail "report without the linearised propagation"
+pass "--propagation linearised is what hgpd served"
 
 expect_usage() {  # expected message, then the command
   want=$1; shift
@@ -46,6 +51,7 @@ expect_usage "x_weight is not symmetric" plan --cost "$T/cost.json"
 expect_usage "--candidates must be 2..64" plan --candidates 65
 expect_usage "nodir" plan --report "$T/nodir/report.json"
 expect_usage "bad --scale-range 1.2,2" plan --scale-range 1.2,2
+expect_usage "bad --propagation ukf (unscented|centre|linearised)" plan --propagation ukf
 pass "bad flags and cost files exit 2 with one line"
 
 set +e; "$BIN/hgp-sim" sliding-mass --policy "$T/policy.json" --trials 3 --out "$T/sim" >"$T/err" 2>&1; rc=$?; set -e
