@@ -22,4 +22,4 @@ add_custom_target(fuzz_targets DEPENDS ${HGP_FUZZ_TARGETS})
 # Writes the request and datagram seeds (not run by the build; see corpus/README.md).
 add_executable(fuzz_make_seed_corpus make_seed_corpus.cpp)
 target_include_directories(fuzz_make_seed_corpus PRIVATE ${PROJECT_SOURCE_DIR}/tests/daemon ${PROJECT_SOURCE_DIR}/tests/lib)
-target_link_libraries(fuzz_make_seed_corpus PRIVATE hgpd_server hgp_model_writer hgp_io)
+target_link_libraries(fuzz_make_seed_corpus PRIVATE hgpd_server hgp_client hgp_model_writer hgp_io)

@@ -1,11 +1,13 @@
 // make_seed_corpus - writes the seed inputs of fuzz_request_validator and fuzz_lcm_frames
-// into tests/fuzz/corpus/ (valid and invalid requests, LC02/LC03 datagram sequences).
+// into tests/fuzz/corpus/ (valid and invalid requests, single and batch, version 2 and 1,
+// LC02/LC03 datagram sequences).
 // The model and CSV seeds are written by hgpd_test_fixture and by hand (see README.md).
 // usage: make_seed_corpus CORPUS_DIR
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "batch_test_support.hpp"
 #include "daemon_test_support.hpp"
 #include "wire.hpp"
 
@@ -82,6 +84,12 @@ int main(int argc, char** argv) {
   const size_t policy_steps_at = 8 + 8 + 8 + 4 + r.reply_channel.size() + 1 + 12 + 8 * 6 + 4;
   hgpd::store_be32(ps.data() + policy_steps_at, 0xffffffffu); write(v + "policy_steps_minus1", ps);
   hgp::rollout_request_t nan = r; nan.x0_cov[0][1] = 0.0 / 0.0; write(v + "nan_cov", hgpd_test::encode(nan));
+  hgp::rollout_batch_request_t batch = hgpd_test::batch_request(3, 10, hgp::rollout_batch_request_t::REPLY_COST);
+  batch.propagation = hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
+  write(v + "batch_linearised", hgpd_test::wire_of(batch));
+  write(v + "batch_version_1", hgpd_test::wire_of(hgpd_test::as_version_1(batch)));
+  batch.propagation = 3;
+  write(v + "batch_bad_propagation", hgpd_test::wire_of(batch));
 
   const std::string ch = "HGP_ROLLOUT_REQUEST";
   std::vector<uint8_t> seq;
