@@ -317,7 +317,7 @@ int bench_batch(int argc, char** argv) {
   }
   stop();
   std::printf("hgp-bench batch: %d candidates x T = %d, %d repeats, hgpd --workers %d; asked %d samples, %d "
-              "components, %s propagation%s (0: hgpd's); served at %d samples, %d components, %s propagation\n",
+              "components (0: hgpd's), %s propagation%s; served at %d samples, %d components, %s propagation\n",
               o.candidates, single.horizon, o.repeats, o.workers, o.mc_samples, o.max_components,
               hgpd::propagation_name(o.propagation), o.exact ? ", exact" : "", rung_samples, rung_components,
               hgpd::propagation_name(rung_propagation));
