@@ -306,7 +306,7 @@ TEST_CASE("one gain per candidate serves as that gain repeated at every step", "
 TEST_CASE("a batch policy of horizon + 1 entries at --max-horizon costs what its first horizon entries do",
           "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());  // --max-horizon 30
-  hgp::rollout_batch_request_t r = batch_request(4, 30, hgp::rollout_batch_request_t::REPLY_COST);
+  hgp::rollout_batch_request_t r = hgpd_test::batch_request(4, 30, hgp::rollout_batch_request_t::REPLY_COST);
   r.policy_steps = 31;  // one gain per candidate, expanded to 31 steps
   r.S.assign(31, r.S[0]);
   for (auto& offsets : r.k) {
