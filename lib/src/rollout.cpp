@@ -128,14 +128,14 @@ struct Rollout {
   int propagation = HGP_PROPAGATE_UNSCENTED;  // hgp_propagation: how a split goes through a GP
   int n_segments = 0;
   Pacer pacer;
-  int64_t propagations = 0;  // a component's UT through one GP: the unit of a step's work
+  int64_t propagations = 0;  // a component through one GP: the unit of a step's work
   PsdRepairCounts repairs;
   double mass_pruned = 0, mass_not_in_table = 0, flops = 0;
   double prune_weight = 0;      // of the step's mass; 0: prune nothing
   double step_mass_dropped = 0; // splits of this step not propagated
   int segments_max = 0;
   int64_t segment_steps = 0;         // components summed over the steps run
-  int64_t centre_segment_steps = 0;  // of which at the centre-point variance
+  int64_t centre_segment_steps = 0;  // of which with the GP variance at the centre (or linearised)
   long guard_samples = 0, guard_exact_samples = 0;
   int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
   int linear_rest_length = 0;               // of the next rest; 0: the shortest
@@ -501,7 +501,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
       return HGP_ERR_NUMERICAL;
     flops += gp_linearise_flops(gp, true);
     linearised_moments(n, d, !reset, a.split_mean, a.split_factor, a.gp_mean, a.gp_jacobian,
-                       a.linearised_factor, mean, cov);
+                       a.linearised_product, mean, cov);
   } else {
     ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
     // The variance's UT expectation, or its value at the centre (sigma point 0).

@@ -62,7 +62,7 @@ struct WorkspaceDims {
   X(double, gp_mean, D.n * D.points)                                \
   X(double, expected_var, D.n)                                      \
   X(double, gp_jacobian, D.n * D.d)                                 \
-  X(double, linearised_factor, D.n * D.d)                           \
+  X(double, linearised_product, D.d * D.n)                          \
   X(double, ut_point_weight, D.points)                              \
   X(double, centre_point_weight, D.points)                          \
   X(double, sv_rows, D.guard_sv * D.guard_in)                       \
