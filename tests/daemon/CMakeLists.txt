@@ -41,12 +41,18 @@ endforeach()
 # 2,484 went unanswered (CI, 2026-12-12; most likely a starved receiver's buffer
 # overflowing); alone it passed 3 of 3. So it runs alone.
 set_tests_properties(daemon_fault_burst_netns PROPERTIES RUN_SERIAL TRUE)
+# COST: a clean clone has no ctest timing data, so ctest starts tests in the order they are
+# declared, and these, declared after the discovered Catch2 tests, came last: the longest of
+# them (mostly waiting on timers and restarts) ran on with the other core idle. A COST starts
+# them first (roughly their seconds under ASan).
+set_tests_properties(daemon_lcm_netns PROPERTIES COST 10)
+set_tests_properties(daemon_signals_netns daemon_fault_restart_netns PROPERTIES COST 5)
 # Issue 21: three daemons share one request channel; a kill, a join (group tool + script).
 add_executable(hgpd_group_tool hgpd_group_tool.cpp)
 target_link_libraries(hgpd_group_tool PRIVATE hgp_client hgpd_server)  # encode_status for the junk statuses
 add_test(NAME daemon_group_netns
          COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_group.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture> $<TARGET_FILE:hgpd_group_tool>")
-set_tests_properties(daemon_group_netns PROPERTIES TIMEOUT 120)
+set_tests_properties(daemon_group_netns PROPERTIES TIMEOUT 120 COST 25)
 # hgp-plan against hgpd, its report and policy file, and hgp-sim --policy's refusals.
 add_test(NAME daemon_plan_netns
          COMMAND unshare --net sh -c "${HGP_NETNS_PREFIX} ${CMAKE_CURRENT_SOURCE_DIR}/test_plan.sh $<TARGET_FILE_DIR:hgpd> $<TARGET_FILE:hgpd_test_fixture>")

@@ -8,3 +8,5 @@ add_test(NAME packaging_install_examples_netns
 set_tests_properties(packaging_install_examples_netns PROPERTIES TIMEOUT 300)
 add_test(NAME packaging_debian_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_debian_package.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(packaging_debian_package PROPERTIES TIMEOUT 300)
+# COST: among the longest of the release suite; see tests/daemon/CMakeLists.txt.
+set_tests_properties(packaging_install_examples_netns packaging_debian_package PROPERTIES COST 5)
