@@ -28,6 +28,8 @@ endif()
 # parsing those was half of each test file's compile time. -O1 changes no floating-point result:
 # without -ffast-math GCC neither reassociates nor contracts at any level (test_lib also sets
 # -ffp-contract=off).
+# Catch2's runner (catch_main.cpp, the whole of Catch2's implementation) is test code too: -O1.
+target_compile_options(hgp_catch_main PRIVATE $<$<CONFIG:Release>:-O1>)
 foreach(target test_lib test_trainer test_daemon test_sim test_support)
   target_precompile_headers(${target} PRIVATE <catch2/catch.hpp> <algorithm> <cmath> <cstring> <random>
                             <string> <vector>)
