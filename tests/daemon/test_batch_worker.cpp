@@ -106,6 +106,20 @@ struct LibraryBatch {
 
 bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
+// The reply's per-candidate costs (totals and, over n_steps, per step) and dropped masses are
+// the library batch's bit for bit.
+void check_costs_are_the_librarys(const hgpd::BatchResponse& reply, const LibraryBatch& lib, int n_candidates,
+                                  int n_steps) {
+  for (int c = 0; c < n_candidates; ++c) {
+    CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
+    CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
+    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
+    CHECK(same_double(reply.mass_not_in_table[size_t(c)], lib.stats[size_t(c)].rollout.mass_not_in_table));
+    for (int t = 0; t < n_steps; ++t)
+      CHECK(same_double(reply.step_cost_mean[size_t(c) * n_steps + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
+  }
+}
+
 }  // namespace
 
 TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon][batch]") {
@@ -124,15 +138,8 @@ TEST_CASE("a batch cost reply equals the library's batch bit for bit", "[daemon]
   REQUIRE(reply.n_cost_steps == 21);
   LibraryBatch lib(server.file.path, r);
   REQUIRE(lib.status == HGP_OK);
-  for (int c = 0; c < 5; ++c) {
-    CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
-    CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
-    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
-    CHECK(same_double(reply.mass_not_in_table[size_t(c)], lib.stats[size_t(c)].rollout.mass_not_in_table));
-    CHECK(reply.initial_mode[size_t(c)] == 0);
-    for (int t = 0; t <= 20; ++t)
-      CHECK(same_double(reply.step_cost_mean[size_t(c) * 21 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
-  }
+  check_costs_are_the_librarys(reply, lib, 5, 21);
+  for (int c = 0; c < 5; ++c) CHECK(reply.initial_mode[size_t(c)] == 0);
   CHECK(reply.cost_mean[0] != reply.cost_mean[4]);
 }
 
@@ -427,14 +434,9 @@ TEST_CASE("a linearised batch is served linearised, bit for bit the library's", 
   REQUIRE(reply.n_cost_steps == 21);
   LibraryBatch lib(server.file.path, r);
   REQUIRE(lib.status == HGP_OK);
-  for (int c = 0; c < 6; ++c) {
-    CHECK(same_double(reply.cost_mean[size_t(c)], lib.costs[size_t(c)].total_mean));
-    CHECK(same_double(reply.cost_sd[size_t(c)], lib.costs[size_t(c)].total_sd));
-    CHECK(same_double(reply.mass_pruned[size_t(c)], lib.stats[size_t(c)].rollout.mass_pruned));
-    for (int t = 0; t <= 20; ++t)
-      CHECK(same_double(reply.step_cost_mean[size_t(c) * 21 + size_t(t)], lib.costs[size_t(c)].step_mean[t]));
+  check_costs_are_the_librarys(reply, lib, 6, 21);
+  for (int c = 0; c < 6; ++c)
     CHECK(lib.stats[size_t(c)].centre_segment_steps == lib.stats[size_t(c)].segment_steps);
-  }
   // Exact: the same request and seed give the same bits again.
   const hgpd::BatchResponse again = server.one(r);
   REQUIRE(again.status == ResponseStatus::kOk);
