@@ -399,8 +399,9 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
                          double* jacobian, double* variance, const GpLineariseArrays& s) {
   const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
   const int padded = (m + 7) / 8 * 8, outputs = (n_out + 7) / 8 * 8;
-  if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite
-    for (size_t e = 0; e < size_t(m) * outputs; ++e) s.kernel_by_output[e] = 0;
+  if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite; the rest is written below
+    for (int j = 0; j < m; ++j)
+      for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = 0;
   for (int d = 0; d < n_out; ++d) {
     const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
