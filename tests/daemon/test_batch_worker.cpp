@@ -184,8 +184,8 @@ TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][b
   // cost model, so no timing decides the outcome).
   const hgpd::CostModel& cost = server.holder.get()->cost();
   hgp::rollout_batch_request_t r = hgpd_test::batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
-  const double full_s = 8 * cost.rollout_s(30, 3, 64, false);
-  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, true);
+  const double full_s = 8 * cost.rollout_s(30, 3, 64, HGP_PROPAGATE_UNSCENTED);
+  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, HGP_PROPAGATE_CENTRE_VARIANCE);
   INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
   REQUIRE(full_s > 3 * cheap_s);
   r.deadline_us = int32_t(1000 + 0.5 * full_s * 1e6);  // the worker's 1 ms delivery margin first
