@@ -11,7 +11,10 @@
 // --propagation, --mc-samples and --max-components (--exact: served at exactly that rung or
 // refused); the single requests ask for the same samples and components (they have no
 // propagation: always the UT). Latency is send to decoded reply; medians and 90th
-// percentiles over --repeats.
+// percentiles over --repeats. --local computes the same batch in this process instead, on
+// one thread and candidate by candidate as an hgpd worker does (the message encoded,
+// validated and decoded by hgpd's own code): hgpd's compute without the daemon, a run
+// that callgrind or perf can take apart.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +27,7 @@
 #include <vector>
 
 #include "batch_client.hpp"
+#include "batch_values.hpp"
 #include "bench_timing.hpp"
 #include "clock.hpp"
 #include "private_netns.hpp"
@@ -40,7 +44,7 @@ struct BatchBenchOptions {
   int candidates = 64, horizon = 0, repeats = 20, workers = 2, deadline_ms = 30000, mc_samples = 0;
   int max_components = 0;
   int8_t propagation = HGP_PROPAGATE_UNSCENTED;
-  bool exact = false, in_namespace = false;
+  bool exact = false, in_namespace = false, local = false;
 };
 
 void usage() {
@@ -55,6 +59,8 @@ void usage() {
       "  --mc-samples S (hgpd's)  --max-components K (hgpd's)\n"
       "  --propagation P      the batch's: unscented (default), centre or linearised\n"
       "  --exact              exact-or-refuse: the batch served at exactly this rung or refused\n"
+      "  --local              no hgpd: the same batch computed here on one thread, candidate by\n"
+      "                       candidate as a worker does (thread CPU per batch and candidate-step)\n"
       "  The output names the rung that served the batch (hgpd may degrade a batch without\n"
       "  --exact).\n");
 }
@@ -88,6 +94,7 @@ bool parse(int argc, char** argv, BatchBenchOptions* o, std::string* error) {
     else if (a == "--mc-samples") ok = number(&o->mc_samples);
     else if (a == "--max-components") ok = number(&o->max_components);
     else if (a == "--exact") o->exact = true;
+    else if (a == "--local") o->local = true;
     else if (a == "--propagation") {
       std::string name;
       ok = value(&name) && hgpd::parse_propagation(name, &o->propagation);
@@ -166,6 +173,98 @@ hgp::rollout_batch_request_t batch_from(const hgp::rollout_request_t& single, in
   return b;
 }
 
+// --local: the batch hgpd would compute, here on one thread; thread CPU per batch.
+int bench_batch_local(const BatchBenchOptions& o, const hgp::Scenario& scenario) {
+  char message[256];
+  hgp_model* model = nullptr;
+  if (hgp_model_load_file(o.model.c_str(), &model, message, sizeof(message)) != HGP_OK) {
+    std::fprintf(stderr, "hgp-bench batch: %s\n", message);
+    return 2;
+  }
+  hgp_model_info info{};
+  hgp_model_get_info(model, &info);
+  hgpd::RequestOptions ro;
+  ro.horizon = o.horizon;
+  ro.mc_samples = o.mc_samples;
+  ro.max_components = o.max_components;
+  ro.deadline_us = o.deadline_ms * 1000;
+  ro.initial_mode = -2;
+  const hgp::rollout_request_t single = hgpd::build_request(scenario, ro);
+  // hgpd's defaults where the request leaves the rung to it (0).
+  const hgp_limits limits{single.horizon, o.max_components > 0 ? o.max_components : 4,
+                          o.mc_samples > 0 ? o.mc_samples : 256};
+  const hgpd::RequestLimits request_limits{info.n_x, info.n_u, info.n_modes, limits.max_horizon,
+                                           limits.max_segments, limits.mc_samples};
+  hgp_workspace* workspace = nullptr;
+  if (hgp_workspace_new(model, &limits, &workspace) != HGP_OK) {
+    std::fprintf(stderr, "hgp-bench batch: no workspace for these limits\n");
+    hgp_model_free(model);
+    return 1;
+  }
+  hgpd::BatchValues values(request_limits);
+  std::vector<double> gains(size_t(hgpd::max_policy_steps(request_limits)) * size_t(info.n_x) * size_t(info.n_u));
+  const size_t summary_bytes = hgp_cost_summary_size(single.horizon);
+  std::vector<double> summary_memory(summary_bytes / sizeof(double) + 1);
+  hgp_cost_summary summary{};
+  hgp_cost_summary_bind(&summary, single.horizon, summary_memory.data(), summary_bytes);
+  std::vector<double> batch_ms, candidate_step_us;
+  double segment_steps = 0, exact_samples = 0, samples = 0;
+  int failed = 0;
+  for (int rep = -1; rep < o.repeats; ++rep) {  // repeat -1 warms up, not counted
+    hgp::rollout_batch_request_t b = batch_from(single, o.candidates, 1000 + rep, o.propagation, o.exact);
+    b.request_id = rep + 2;
+    b.reply_channel = "HGP_BENCH_LOCAL";
+    std::vector<uint8_t> bytes(size_t(b.getEncodedSize()));
+    b.encode(bytes.data(), 0, int(bytes.size()));
+    hgpd::RequestView view;
+    hgpd::Validation checked;
+    hgp_batch_request request;
+    hgpd::validate_request(bytes.data(), bytes.size(), request_limits, &view, &checked);
+    if (!checked.ok() || !values.decode(bytes.data(), view, &request, &checked)) {
+      std::fprintf(stderr, "hgp-bench batch: the batch was refused: %s\n", checked.message);
+      hgp_workspace_free(workspace);
+      hgp_model_free(model);
+      return 1;
+    }
+    request.base.deadline_ns = 0;
+    if (request.base.mc_samples == 0) request.base.mc_samples = limits.mc_samples;
+    if (request.base.max_segments == 0) request.base.max_segments = limits.max_segments;
+    const int64_t t0 = hgp::thread_cpu_ns();
+    int64_t steps = 0;
+    for (int c = 0; c < o.candidates; ++c) {  // as Worker::compute_candidates
+      hgp_batch_request one = request;
+      const hgp_policy policy = values.candidate(c, gains.data());
+      one.n_candidates = 1;
+      one.policies = &policy;
+      hgp_batch_stats stats{};
+      if (hgp_rollout_batch(model, workspace, &one, nullptr, nullptr, &summary, &stats) != HGP_OK) ++failed;
+      steps += stats.rollout.steps_completed;
+      if (rep >= 0) {
+        segment_steps += double(stats.segment_steps);
+        samples += double(stats.rollout.guard_samples);
+        exact_samples += double(stats.rollout.guard_exact_samples);
+      }
+    }
+    const double ms = double(hgp::thread_cpu_ns() - t0) * 1e-6;
+    if (rep >= 0) {
+      batch_ms.push_back(ms);
+      candidate_step_us.push_back(ms * 1e3 / double(std::max<int64_t>(1, steps)));
+    }
+  }
+  hgp_workspace_free(workspace);
+  hgp_model_free(model);
+  const double per_batch = double(o.repeats) * double(o.candidates);
+  std::printf("hgp-bench batch --local: %d candidates x T = %d, %d repeats, one thread; %d samples, %d "
+              "components, %s propagation%s\n",
+              o.candidates, single.horizon, o.repeats, limits.mc_samples, limits.max_segments,
+              hgpd::propagation_name(o.propagation), o.exact ? ", exact" : "");
+  std::printf("  thread CPU per batch: median %.1f ms, p90 %.1f ms; per candidate-step median %.2f us; "
+              "%.2f components per step, %.1f %% of guard samples by the exact path; %d candidates failed\n",
+              percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), percentile(candidate_step_us, 0.5),
+              segment_steps / (per_batch * single.horizon), 100.0 * exact_samples / std::max(1.0, samples), failed);
+  return failed == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int bench_batch(int argc, char** argv) {
@@ -179,6 +278,14 @@ int bench_batch(int argc, char** argv) {
   if (!parse(argc, argv, &o, &error)) {
     std::fprintf(stderr, "hgp-bench batch: %s\n", error.c_str());
     return 2;
+  }
+  if (o.local) {
+    hgp::Scenario scenario;
+    if (!hgp::read_scenario(o.scenario, &scenario, &error)) {
+      std::fprintf(stderr, "hgp-bench batch: %s\n", error.c_str());
+      return 2;
+    }
+    return bench_batch_local(o, scenario);
   }
   if (!in_private_netns()) {
     reexec_in_private_netns(argc, argv, o.in_namespace ? "" : "--in-namespace", &error);
