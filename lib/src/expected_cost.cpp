@@ -61,23 +61,32 @@ void quadratic_cost_moments(int d, const double* mean, const double* cov, const 
   double* r = scratch + d * d;   // mean - target
   double* mr = r + d;            // M r
   for (int i = 0; i < d; ++i) r[i] = mean[i] - target[i];
+  // M S row by row as a sum of rows of S, skipping M's zeros (a planner's weight is often
+  // diagonal or block-diagonal: Q and R in one matrix); S is finite, so a skipped term
+  // would have added a zero. Every entry still sums in ascending k.
   for (int i = 0; i < d; ++i) {
+    const double* m_row = weight + size_t(i) * d;
+    double* ms_row = ms + size_t(i) * d;
     double sum = 0;
-    for (int k = 0; k < d; ++k) sum += weight[i * d + k] * r[k];
-    mr[i] = sum;
-    for (int j = 0; j < d; ++j) {
-      double s = 0;
-      for (int k = 0; k < d; ++k) s += weight[i * d + k] * cov[k * d + j];
-      ms[i * d + j] = s;
+    for (int j = 0; j < d; ++j) ms_row[j] = 0;
+    for (int k = 0; k < d; ++k) {
+      const double m = m_row[k];
+      if (m == 0) continue;
+      sum += m * r[k];
+      const double* s_row = cov + size_t(k) * d;
+      for (int j = 0; j < d; ++j) ms_row[j] += m * s_row[j];
     }
+    mr[i] = sum;
   }
   double trace = 0, trace_sq = 0, rmr = 0, msm = 0;
   for (int i = 0; i < d; ++i) {
     trace += ms[i * d + i];
+    double s_mr = 0;  // (S M r)_i
     for (int j = 0; j < d; ++j) {
       trace_sq += ms[i * d + j] * ms[j * d + i];
-      msm += mr[i] * cov[i * d + j] * mr[j];  // r' M S M r
+      s_mr += cov[i * d + j] * mr[j];
     }
+    msm += mr[i] * s_mr;  // r' M S M r
     rmr += r[i] * mr[i];
   }
   const double mean_cost = trace + rmr;

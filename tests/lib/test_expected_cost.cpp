@@ -177,3 +177,51 @@ TEST_CASE("the closed forms are exact at a point mass and for a singular weight"
   CHECK(f == Approx(1 - std::exp(-0.25)).epsilon(1e-14));
   CHECK(s == Approx(std::pow(1 - std::exp(-0.25), 2)).epsilon(1e-13));
 }
+
+TEST_CASE("the quadratic cost's moments are the trace formulas for dense and sparse weights", "[lib][cost]") {
+  // E c = tr(M S) + r' M r and Var c = 2 tr(M S M S) + 4 r' M S M r, summed directly here;
+  // the closed form skips M's zeros, so a dense, a block-diagonal and a diagonal M.
+  const int d = 7;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  const std::vector<double> cov = random_spd(d, 1.0, 0.1, rng);
+  std::vector<double> mean(d), target(d);
+  for (int i = 0; i < d; ++i) {
+    mean[size_t(i)] = normal(rng);
+    target[size_t(i)] = normal(rng);
+  }
+  const std::vector<double> dense = random_spd(d, 1.0, 0.2, rng);
+  std::vector<double> block(size_t(d) * d, 0.0), diagonal(size_t(d) * d, 0.0);
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j < d; ++j) {
+      if ((i < 4) == (j < 4)) block[size_t(i) * d + j] = dense[size_t(i) * d + j];
+      if (i == j) diagonal[size_t(i) * d + j] = dense[size_t(i) * d + j];
+    }
+  for (const std::vector<double>* weight : std::vector<const std::vector<double>*>{&dense, &block, &diagonal}) {
+    const std::vector<double>& m = *weight;
+    std::vector<double> ms(size_t(d) * d, 0.0), r(d), mr(d, 0.0);
+    for (int i = 0; i < d; ++i) r[size_t(i)] = mean[size_t(i)] - target[size_t(i)];
+    for (int i = 0; i < d; ++i)
+      for (int j = 0; j < d; ++j) {
+        mr[size_t(i)] += m[size_t(i) * d + j] * r[size_t(j)];
+        for (int k = 0; k < d; ++k) ms[size_t(i) * d + j] += m[size_t(i) * d + k] * cov[size_t(k) * d + j];
+      }
+    double trace = 0, trace_sq = 0, rmr = 0, msm = 0;
+    for (int i = 0; i < d; ++i) {
+      trace += ms[size_t(i) * d + i];
+      rmr += r[size_t(i)] * mr[size_t(i)];
+      for (int j = 0; j < d; ++j) {
+        trace_sq += ms[size_t(i) * d + j] * ms[size_t(j) * d + i];
+        msm += mr[size_t(i)] * cov[size_t(i) * d + j] * mr[size_t(j)];
+      }
+    }
+    const double expected_first = trace + rmr;
+    const double expected_second = 2 * trace_sq + 4 * msm + expected_first * expected_first;
+    std::vector<double> scratch(hgp::expected_cost_scratch(d));
+    double first = 0, second = 0;
+    hgp::quadratic_cost_moments(d, mean.data(), cov.data(), target.data(), m.data(), scratch.data(), &first,
+                                &second);
+    CHECK(first == Approx(expected_first).epsilon(1e-13));
+    CHECK(second == Approx(expected_second).epsilon(1e-13));
+  }
+}
