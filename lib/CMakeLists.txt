@@ -5,6 +5,7 @@
 # static archive and the shared library.
 set(HGP_KERNEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/gp_kernels.cpp
                        ${CMAKE_CURRENT_SOURCE_DIR}/src/guard_fast_kernels.cpp
+                       ${CMAKE_CURRENT_SOURCE_DIR}/src/linearised_kernels.cpp
                        ${CMAKE_CURRENT_SOURCE_DIR}/src/kernel_path.cpp)
 file(GLOB HGP_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM HGP_RUNTIME_SOURCES ${HGP_KERNEL_SOURCES})

@@ -7,7 +7,8 @@ namespace hgp {
 namespace HGP_ISA_NAMESPACE {
 
 const KernelTable kTable = {simd::kPathName, gp_predict_kernel, gp_predict_shared_kernel,
-                             gp_linearise_kernel, guard_fast_block, guard_exp2};
+                             gp_linearise_kernel, guard_fast_block, guard_exp2,
+                             linearised_moments_kernel};
 
 }  // namespace HGP_ISA_NAMESPACE
 }  // namespace hgp

@@ -21,6 +21,9 @@ void gp_linearise_kernel(const GpView& gp, const double* query, bool include_noi
                          double* jacobian, double* variance, const GpLineariseArrays& scratch);
 void guard_fast_block(const SvmView& svm, const GuardFastBlock& block, const double* points, int count);
 void guard_exp2(const double* arguments, double* values, int n);
+void linearised_moments_kernel(int n, int d, bool adds_state, const double* mu, const double* factor,
+                               const double* gp_mean, const double* jacobian, double* scratch, double* mean,
+                               double* cov);
 
 extern const KernelTable kTable;
 

@@ -1,6 +1,6 @@
 // kernel_table.hpp - runtime instruction-set dispatch of the hot kernels.
 //
-// The kernel sources (gp_kernels.cpp, guard_fast_kernels.cpp) are compiled once per
+// The kernel sources (gp_kernels.cpp, guard_fast_kernels.cpp, linearised_kernels.cpp) are compiled once per
 // x86-64 path: SSE2 (the baseline every x86-64 CPU has), AVX2 + FMA, AVX-512F, each into
 // its own namespace (hgp::isa_sse2, isa_avx2, isa_avx512) with its own table of function
 // pointers. active_kernels() picks the widest path the CPU and the OS support (cpuid
@@ -93,6 +93,10 @@ struct KernelTable {
                            int count);
   // 2^y as the fast guard computes it, for n arguments (tests of its error bound).
   void (*guard_exp2)(const double* arguments, double* values, int n);
+  // The first-order moments (linearised_propagation.hpp: linearised_moments).
+  void (*linearised_moments)(int n, int d, bool adds_state, const double* mu, const double* factor,
+                             const double* gp_mean, const double* jacobian, double* scratch, double* mean,
+                             double* cov);
 };
 
 enum class KernelPath { kSse2 = 0, kAvx2, kAvx512, kScalar, kCount };

@@ -8,13 +8,20 @@
 // does not (README: the propagation's accuracy on both experiments).
 #pragma once
 
+#include <cstddef>
+
 namespace hgp {
 
 // mean (n) and cov (n x n, symmetric PSD by construction) of y. factor: L (d x d lower,
 // column-major); gp_mean (n) and jacobian (d x n, row-major: row k is d mean / dx_k of every
-// output) at mu; product: d x n scratch.
+// output) at mu; scratch: linearised_moments_scratch(n, d) doubles, 64-byte aligned.
+// Computed by the active kernel path (kernel_table.hpp): as G L by columns of L, then
+// (G L)(G L)^T as a sum of outer products, every entry summed in ascending index.
 void linearised_moments(int n, int d, bool adds_state, const double* mu, const double* factor,
-                        const double* gp_mean, const double* jacobian, double* product, double* mean,
+                        const double* gp_mean, const double* jacobian, double* scratch, double* mean,
                         double* cov);
+
+// Doubles of scratch linearised_moments needs: (2 d + n) rows of the outputs padded to 8.
+inline size_t linearised_moments_scratch(size_t n, size_t d) { return (2 * d + n) * ((n + 7) / 8 * 8); }
 
 }  // namespace hgp

@@ -501,7 +501,7 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
       return HGP_ERR_NUMERICAL;
     flops += gp_linearise_flops(gp, true);
     linearised_moments(n, d, !reset, a.split_mean, a.split_factor, a.gp_mean, a.gp_jacobian,
-                       a.linearised_product, mean, cov);
+                       a.linearised_scratch, mean, cov);
   } else {
     ut_sigma_points(ut, a.split_mean, a.split_factor, a.sigma_points);
     // The variance's UT expectation, or its value at the centre (sigma point 0).

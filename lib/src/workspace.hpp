@@ -12,6 +12,7 @@
 
 #include "arena.hpp"
 #include "hgp/hgp.h"
+#include "linearised_propagation.hpp"
 #include "model_view.hpp"
 
 namespace hgp {
@@ -62,7 +63,7 @@ struct WorkspaceDims {
   X(double, gp_mean, D.n * D.points)                                \
   X(double, expected_var, D.n)                                      \
   X(double, gp_jacobian, D.n * D.d)                                 \
-  X(double, linearised_product, D.d * D.n)                          \
+  X(double, linearised_scratch, linearised_moments_scratch(D.n, D.d)) \
   X(double, ut_point_weight, D.points)                              \
   X(double, centre_point_weight, D.points)                          \
   X(double, sv_rows, D.guard_sv * D.guard_in)                       \

@@ -99,34 +99,50 @@ TEST_CASE("gp_linearise reports too-small scratch instead of overrunning", "[lib
   CHECK_FALSE(hgp::gp_linearise(view, x.data(), true, mean.data(), jacobian.data(), var.data(), scratch));
 }
 
-TEST_CASE("linearised_moments are the exact moments of a linear map", "[lib][linearised]") {
-  const int n = 3, d = 5;
-  std::mt19937_64 rng(11);
-  std::normal_distribution<double> z(0, 1);
-  Eigen::MatrixXd a(d, d), jacobian(n, d);
-  for (int r = 0; r < d; ++r)
-    for (int c = 0; c < d; ++c) a(r, c) = z(rng);
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < d; ++c) jacobian(r, c) = z(rng);
-  const Eigen::MatrixXd covariance = a * a.transpose() + Eigen::MatrixXd::Identity(d, d);
-  const Eigen::MatrixXd factor = covariance.llt().matrixL();  // column-major, lower
-  Eigen::VectorXd mu(d), gp_mean(n);
-  for (int r = 0; r < d; ++r) mu(r) = z(rng);
-  for (int r = 0; r < n; ++r) gp_mean(r) = z(rng);
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_rows = jacobian.transpose();
-  for (const bool adds_state : {true, false}) {
-    INFO("adds_state " << adds_state);
-    Eigen::MatrixXd g = jacobian;
-    if (adds_state) g.leftCols(n) += Eigen::MatrixXd::Identity(n, n);
-    const Eigen::MatrixXd expected_cov = g * covariance * g.transpose();
-    const Eigen::VectorXd expected_mean = adds_state ? Eigen::VectorXd(mu.head(n) + gp_mean) : gp_mean;
-    std::vector<double> product(size_t(d) * n), mean(n), cov(size_t(n) * n);
-    hgp::linearised_moments(n, d, adds_state, mu.data(), factor.data(), gp_mean.data(), jacobian_rows.data(),
-                            product.data(), mean.data(), cov.data());
-    for (int r = 0; r < n; ++r) {
-      CHECK_THAT(mean[r], Catch::Matchers::WithinAbs(expected_mean(r), 1e-14));
-      for (int s = 0; s < n; ++s)
-        CHECK_THAT(cov[size_t(r) * n + s], Catch::Matchers::WithinAbs(expected_cov(r, s), 1e-11));
+TEST_CASE("linearised_moments are the exact moments of a linear map, the same bits on every kernel path",
+          "[lib][linearised]") {
+  struct Shape {
+    int n, d;
+  };
+  for (const Shape shape : {Shape{3, 5}, Shape{14, 21}, Shape{2, 3}, Shape{9, 12}}) {
+    const int n = shape.n, d = shape.d;
+    INFO("n " << n << ", d " << d);
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> z(0, 1);
+    Eigen::MatrixXd a(d, d), jacobian(n, d);
+    for (int r = 0; r < d; ++r)
+      for (int c = 0; c < d; ++c) a(r, c) = z(rng);
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < d; ++c) jacobian(r, c) = z(rng);
+    const Eigen::MatrixXd covariance = a * a.transpose() + Eigen::MatrixXd::Identity(d, d);
+    const Eigen::MatrixXd factor = covariance.llt().matrixL();  // column-major, lower
+    Eigen::VectorXd mu(d), gp_mean(n);
+    for (int r = 0; r < d; ++r) mu(r) = z(rng);
+    for (int r = 0; r < n; ++r) gp_mean(r) = z(rng);
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_rows = jacobian.transpose();
+    hgp_test::AlignedBuffer scratch(sizeof(double) * hgp::linearised_moments_scratch(size_t(n), size_t(d)));
+    for (const bool adds_state : {true, false}) {
+      INFO("adds_state " << adds_state);
+      Eigen::MatrixXd g = jacobian;
+      if (adds_state) g.leftCols(n) += Eigen::MatrixXd::Identity(n, n);
+      const Eigen::MatrixXd expected_cov = g * covariance * g.transpose();
+      const Eigen::VectorXd expected_mean = adds_state ? Eigen::VectorXd(mu.head(n) + gp_mean) : gp_mean;
+      std::vector<double> first_cov;
+      for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
+        INFO("path " << path->path);
+        std::vector<double> mean(n), cov(size_t(n) * n);
+        path->linearised_moments(n, d, adds_state, mu.data(), factor.data(), gp_mean.data(), jacobian_rows.data(),
+                                 reinterpret_cast<double*>(scratch.data), mean.data(), cov.data());
+        for (int r = 0; r < n; ++r) {
+          CHECK_THAT(mean[r], Catch::Matchers::WithinAbs(expected_mean(r), 1e-14));
+          for (int s = 0; s < n; ++s) {
+            CHECK_THAT(cov[size_t(r) * n + s], Catch::Matchers::WithinAbs(expected_cov(r, s), 1e-10 * expected_cov.norm()));
+            CHECK(cov[size_t(r) * n + s] == cov[size_t(s) * n + r]);  // symmetric to the bit
+          }
+        }
+        if (first_cov.empty()) first_cov = cov;
+        CHECK(cov == first_cov);
+      }
     }
   }
 }
