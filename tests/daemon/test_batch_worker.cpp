@@ -178,14 +178,24 @@ TEST_CASE("a 64-candidate cost reply is under 8 KB", "[daemon][batch]") {
   CHECK(bytes <= 8192);
 }
 
-TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][batch][exact]") {
+namespace {
+
+// A batch asking for `propagation` whose deadline fits the cheapest rung but not the
+// asked-for one (priced by the calibrated cost model, so no timing decides the outcome):
+// refused at once when exact; degraded (within its propagation's ladder) when not; with
+// room, served exactly at the asked-for rung.
+void check_exact_refused_where_plain_degraded(int8_t propagation) {
   BatchServer server(hgpd_test::small_model());
-  // A deadline that fits the cheapest rung but not the asked-for one (from the calibrated
-  // cost model, so no timing decides the outcome).
   const hgpd::CostModel& cost = server.holder.get()->cost();
+  const bool linearised = propagation == hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
+  const hgp_propagation asked = linearised ? HGP_PROPAGATE_LINEARISED : HGP_PROPAGATE_UNSCENTED;
+  // The UT's ladder ends at the centre-point variance; the linearised one stays linearised.
+  const hgp_propagation cheapest = linearised ? HGP_PROPAGATE_LINEARISED : HGP_PROPAGATE_CENTRE_VARIANCE;
+  if (linearised) REQUIRE(cost.per_step_linearised_s > 0);  // calibrated, not the UT's price
   hgp::rollout_batch_request_t r = hgpd_test::batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
-  const double full_s = 8 * cost.rollout_s(30, 3, 64, HGP_PROPAGATE_UNSCENTED);
-  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, HGP_PROPAGATE_CENTRE_VARIANCE);
+  r.propagation = propagation;
+  const double full_s = 8 * cost.rollout_s(30, 3, 64, asked);
+  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, cheapest);
   INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
   REQUIRE(full_s > 3 * cheap_s);
   r.deadline_us = int32_t(1000 + 0.5 * full_s * 1e6);  // the worker's 1 ms delivery margin first
@@ -194,19 +204,28 @@ TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][b
   INFO(exact.message);
   CHECK(exact.status == ResponseStatus::kOverloaded);
   CHECK(exact.n_candidates == 0);
+  CHECK(exact.variance_at_centre == asked);  // the rung asked for
   CHECK_THAT(exact.message, Catch::Contains("exact"));
+  if (linearised) CHECK_THAT(exact.message, Catch::Contains("linearised"));
   r.exact = 0;
   const hgpd::BatchResponse plain = server.one(r);
   INFO(plain.message);
   CHECK((plain.status == ResponseStatus::kDegraded || plain.status == ResponseStatus::kDeadlineTruncated));
-  CHECK((plain.mc_samples < 64 || plain.variance_at_centre == 1 || plain.max_components < 4));
-  // With room, the exact request is served at the asked-for rung.
+  if (linearised) CHECK(plain.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // never back to the UT
+  CHECK((plain.mc_samples < 64 || plain.variance_at_centre != asked || plain.max_components < 4));
   r.exact = 1;
   r.deadline_us = 0;
   const hgpd::BatchResponse room = server.one(r);
   INFO(room.message);
   CHECK(room.status == ResponseStatus::kOk);
+  CHECK(room.variance_at_centre == asked);
   CHECK(room.mc_samples == 64);
+}
+
+}  // namespace
+
+TEST_CASE("an exact batch is refused where a plain one is degraded", "[daemon][batch][exact]") {
+  check_exact_refused_where_plain_degraded(hgp::rollout_batch_request_t::PROPAGATE_UNSCENTED);
 }
 
 TEST_CASE("every truncation and bad count of a batch request is answered, and old requests still are", "[daemon][batch]") {
@@ -455,36 +474,7 @@ TEST_CASE("a linearised batch is served linearised, bit for bit the library's", 
 
 TEST_CASE("an exact linearised batch is refused where a plain one is degraded, and stays linearised",
           "[daemon][batch][exact][linearised]") {
-  BatchServer server(hgpd_test::small_model());
-  const hgpd::CostModel& cost = server.holder.get()->cost();
-  REQUIRE(cost.per_step_linearised_s > 0);  // calibrated, not the UT's price
-  hgp::rollout_batch_request_t r = hgpd_test::batch_request(8, 30, hgp::rollout_batch_request_t::REPLY_COST);
-  r.propagation = hgp::rollout_batch_request_t::PROPAGATE_LINEARISED;
-  const double full_s = 8 * cost.rollout_s(30, 3, 64, HGP_PROPAGATE_LINEARISED);
-  const double cheap_s = 8 * cost.rollout_s(30, 1, 8, HGP_PROPAGATE_LINEARISED);
-  INFO("full " << full_s * 1e6 << " us, cheapest " << cheap_s * 1e6 << " us");
-  REQUIRE(full_s > 3 * cheap_s);
-  r.deadline_us = int32_t(1000 + 0.5 * full_s * 1e6);  // the worker's 1 ms delivery margin first
-  r.exact = 1;
-  const hgpd::BatchResponse exact = server.one(r);
-  INFO(exact.message);
-  CHECK(exact.status == ResponseStatus::kOverloaded);
-  CHECK(exact.n_candidates == 0);
-  CHECK(exact.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // the rung asked for
-  CHECK_THAT(exact.message, Catch::Contains("exact") && Catch::Contains("linearised"));
-  r.exact = 0;
-  const hgpd::BatchResponse plain = server.one(r);
-  INFO(plain.message);
-  CHECK((plain.status == ResponseStatus::kDegraded || plain.status == ResponseStatus::kDeadlineTruncated));
-  CHECK(plain.variance_at_centre == HGP_PROPAGATE_LINEARISED);  // never back to the UT
-  CHECK((plain.mc_samples < 64 || plain.max_components < 4));
-  r.exact = 1;
-  r.deadline_us = 0;
-  const hgpd::BatchResponse room = server.one(r);
-  INFO(room.message);
-  CHECK(room.status == ResponseStatus::kOk);
-  CHECK(room.variance_at_centre == HGP_PROPAGATE_LINEARISED);
-  CHECK(room.mc_samples == 64);
+  check_exact_refused_where_plain_degraded(hgp::rollout_batch_request_t::PROPAGATE_LINEARISED);
 }
 
 TEST_CASE("a propagation that does not exist is refused with the reason", "[daemon][batch]") {
