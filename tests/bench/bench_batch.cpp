@@ -55,12 +55,13 @@ void usage() {
       "  today's kind (full replies, up to 2 per worker outstanding).\n"
       "  --candidates N (64)  --horizon T (the scenario's)  --repeats R (20)  --workers W (2)\n"
       "  --deadline-ms D (30000, per request)  --hgpd PATH\n"
+      "  --local              no hgpd: the same batch computed here on one thread, candidate by\n"
+      "                       candidate as a worker does (thread CPU per batch and candidate-step)\n"
       "  The rung asked for (the single requests ask for the same samples and components):\n"
       "  --mc-samples S (hgpd's)  --max-components K (hgpd's)\n"
       "  --propagation P      the batch's: unscented (default), centre or linearised\n"
       "  --exact              exact-or-refuse: the batch served at exactly this rung or refused\n"
-      "  --local              no hgpd: the same batch computed here on one thread, candidate by\n"
-      "                       candidate as a worker does (thread CPU per batch and candidate-step)\n"
+
       "  The output names the rung that served the batch (hgpd may degrade a batch without\n"
       "  --exact).\n");
 }
