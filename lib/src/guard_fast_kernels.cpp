@@ -138,8 +138,10 @@ template <int ROWS>
 inline void partial_rows(const double* coef0, int n_sv, int n_c, const double* kernel_rows, int vectors,
                          double* out0) {
   constexpr int VG = kPartialVectors;
-  for (int vg = 0; vg < vectors; vg += VG)
-    partial_tile<ROWS, VG>(coef0, n_sv, n_c, kernel_rows, vg, out0);
+  int vg = 0;
+  for (; vg + VG <= vectors; vg += VG) partial_tile<ROWS, VG>(coef0, n_sv, n_c, kernel_rows, vg, out0);
+  for (; vg < vectors; vg += kDotVectors)  // a short block's last kernel tile
+    partial_tile<ROWS, kDotVectors>(coef0, n_sv, n_c, kernel_rows, vg, out0);
 }
 
 void class_partials(const SvmView& svm, const double* kernel, int vectors, double* partial) {
@@ -218,11 +220,11 @@ void guard_fast_block(const SvmView& svm, const GuardFastBlock& b, const double*
   double *s_block = b.s_block, *s_scaled_norm = b.s_scaled_norm, *kernel_error = b.kernel_error;
   double *point_ok = b.point_ok, *best_class = b.best_class, *certain = b.certain;
   double *kernel = b.kernel, *partial = b.partial, *votes = b.votes;
-  // Only the tiles that hold the count points are computed: a short block (a rollout's
-  // few samples per component) costs what its points cost.
-  constexpr int kTileVectors = kDotVectors > kPartialVectors ? kDotVectors : kPartialVectors;
-  static_assert(kTileVectors % kDotVectors == 0 && kTileVectors % kPartialVectors == 0, "whole tiles");
-  const int vectors = ((count + W * kTileVectors - 1) / (W * kTileVectors)) * kTileVectors;
+  // Only the kernel tiles that hold the count points are computed (kDotVectors vectors:
+  // 8 points with AVX2): a short block (a rollout's few samples per component) costs what
+  // its points cost.
+  static_assert(kPartialVectors % kDotVectors == 0, "a partial tile is whole kernel tiles");
+  const int vectors = ((count + W * kDotVectors - 1) / (W * kDotVectors)) * kDotVectors;
   const int lanes = vectors * W;
   // Gather the block as [feature][point] (lanes beyond count repeat the last point),
   // then standardise exactly as the exact path does (same expression, same doubles).
