@@ -148,6 +148,23 @@ void check_fast_guard(const FastGuardFixture& f, int n_random, int n_boundaries,
                               scratch));
     CHECK(dispatched == exact);
   }
+
+  // The boundary points in short blocks, as a rollout's few samples per component come
+  // (only the kernel tiles that hold them are computed), on every path.
+  const double* boundary = points.data() + size_t(n_random) * d;
+  const int n_boundary_points = n_points - n_random;
+  for (const hgp::KernelTable* path : hgp_test::kernel_paths())
+    for (int batch : {hgp::kGuardFastMin, 5, 7, 8, 9, 12, 16, 17}) {
+      INFO("kernel path " << path->path << ", blocks of " << batch);
+      int wrong = 0;
+      std::vector<int32_t> got(batch, -1);
+      for (int first = 0; first + batch <= n_boundary_points; first += batch) {
+        REQUIRE(hgp::svm_classify_fast_on(*path, view, sv_rows.data(), boundary + size_t(first) * d, batch,
+                                          got.data(), scratch));
+        for (int p = 0; p < batch; ++p) wrong += got[size_t(p)] != expected[size_t(n_random + first + p)] ? 1 : 0;
+      }
+      CHECK(wrong == 0);
+    }
 }
 
 }  // namespace
