@@ -137,8 +137,11 @@ struct Rollout {
   int64_t segment_steps = 0;         // components summed over the steps run
   int64_t centre_segment_steps = 0;  // of which with the GP variance at the centre (or linearised)
   long guard_samples = 0, guard_exact_samples = 0;
-  int linear_misses = 0, linear_rest = 0;  // the linearised guard's recent record (process_segment)
-  int linear_rest_length = 0;               // of the next rest; 0: the shortest
+  // The linearised guard's recent record (process_segment), the workspace's: it carries
+  // over from one rollout to the next.
+  int32_t& linear_misses = ws.guard_linear_misses;
+  int32_t& linear_rest = ws.guard_linear_rest;
+  int32_t& linear_rest_length = ws.guard_linear_rest_length;  // of the next rest; 0: the shortest
 
   Rollout(const ModelView& m, hgp_workspace& w, const hgp_rollout_request& r,
           hgp_rollout_result* res, hgp_moments* mom, const hgp_cost* c, hgp_cost_summary* co)

@@ -105,6 +105,11 @@ struct hgp_workspace {
   void* owned_memory = nullptr;  // set by hgp_workspace_new
   size_t bytes = 0;              // total, header included
   double last_flops = 0;         // analytic flop count of the last rollout (benchmarks)
+  // The linearised guard's record (rollout.cpp, process_segment), kept from one rollout to
+  // the next, so a guard it never certifies (the arm's) stays resting instead of being
+  // tried again at every rollout's start. It decides which path labels a sample, never
+  // the label.
+  int32_t guard_linear_misses = 0, guard_linear_rest = 0, guard_linear_rest_length = 0;
 };
 
 namespace hgp {
