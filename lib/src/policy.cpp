@@ -32,6 +32,28 @@ void policy_action(const PolicyStep& step, const double* x, const double* e, dou
   }
 }
 
+void policy_joint_factor(const PolicyStep& step, const double* x_factor, const double* noise_factor,
+                         double* joint_factor) {
+  const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;
+  for (int c = 0; c < n_x; ++c) {
+    double* column = joint_factor + size_t(c) * d;
+    const double* l = x_factor + size_t(c) * n_x;  // L_P(.., c): zero above c
+    for (int i = 0; i < c; ++i) column[i] = 0;
+    for (int i = c; i < n_x; ++i) column[i] = l[i];
+    for (int r = 0; r < n_u; ++r) {  // (K L_P)(r, c)
+      const double* gain_row = step.gain + size_t(r) * n_x;
+      double value = 0;
+      for (int k = c; k < n_x; ++k) value += gain_row[k] * l[k];
+      column[n_x + r] = value;
+    }
+  }
+  for (int c = 0; c < n_u; ++c) {
+    double* column = joint_factor + size_t(n_x + c) * d;
+    for (int i = 0; i < n_x; ++i) column[i] = 0;
+    for (int r = 0; r < n_u; ++r) column[n_x + r] = noise_factor[size_t(c) * n_u + r];
+  }
+}
+
 void policy_joint_exact(const PolicyStep& step, const double* x_mean, const double* x_cov,
                         double* joint_mean, double* joint_cov) {
   const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;

@@ -30,6 +30,12 @@ void policy_action(const PolicyStep& step, const double* x, const double* e, dou
 void policy_joint_exact(const PolicyStep& step, const double* x_mean, const double* x_cov,
                         double* joint_mean, double* joint_cov);
 
+// A lower Cholesky factor of policy_joint_exact's covariance from those of P (x_factor,
+// n_x x n_x) and S (noise_factor, n_u x n_u), all column-major: [[L_P, 0]; [K L_P, L_S]],
+// so no factorisation of the n_xu x n_xu matrix is needed.
+void policy_joint_factor(const PolicyStep& step, const double* x_factor, const double* noise_factor,
+                         double* joint_factor);
+
 // True when the clip cannot act, to n_sigma standard deviations: for every action r with
 // a bound, the unclipped joint's u marginal (joint_mean, joint_cov from policy_joint_exact,
 // n_xu x n_xu) has u_min[r] < mean - n_sigma sd and mean + n_sigma sd < u_max[r]. Then the

@@ -157,7 +157,7 @@ struct Rollout {
   int initial_mode = -1;  // the request's, or the guard's with -2
   hgp_status step(int t);
   hgp_status process_segment(int t, const PolicyStep& policy, int s, int rank);
-  hgp_status propagate_split(int from_mode, int to_mode, double weight);
+  hgp_status propagate_split(int from_mode, int to_mode, double weight, bool factored);
   int cap_modes(double* kept_total);
   void cap_and_merge();
   void cap_and_reduce();
@@ -487,10 +487,11 @@ void Rollout::write_step(int t) {
 }
 
 // Propagates the split in a.split_mean / a.split_cov (n_xu) from mode `from_mode` into
-// mode `to_mode` and stores it as an arrival of weight `weight`.
-hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight) {
+// mode `to_mode` and stores it as an arrival of weight `weight`; factored: a.split_factor
+// already holds split_cov's factor.
+hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight, bool factored) {
   ++propagations;
-  if (!factor_covariance(d, a.split_cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
+  if (!factored && !factor_covariance(d, a.split_cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
   // The mode's own dynamics add to x; a reset map gives the next state itself. Without
   // reset maps (the ablation) a mode change takes the destination's dynamics.
   const bool reset = to_mode != from_mode && request.ignore_reset_maps == 0;
@@ -542,7 +543,8 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int 
   // 1. p(x, u): exact unless the clip can act within kClipSigmas standard deviations.
   constexpr double kClipSigmas = 8;
   policy_joint_exact(policy, x_mean, x_cov, a.joint_mean, a.joint_cov);
-  if (policy.clipped() && !policy_clip_inactive(policy, a.joint_mean, a.joint_cov, kClipSigmas))
+  const bool joint_exact = !policy.clipped() || policy_clip_inactive(policy, a.joint_mean, a.joint_cov, kClipSigmas);
+  if (!joint_exact)
     policy_joint_unscented(policy, ut, x_mean, a.x_factor, a.noise_factor, a.sigma_points,
                            a.sigma_outputs, a.joint_factor, a.joint_mean, a.joint_cov);
   if (cost_out && !add_cost(t, w, x_mean, x_cov, a.joint_mean, a.joint_cov)) return HGP_ERR_NUMERICAL;
@@ -610,9 +612,11 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int 
       step_mass_dropped += weight;
       continue;
     }
-    if (count == N) {
+    const bool whole = count == N;  // the joint itself, whose factor the policy gives when exact
+    if (whole) {
       std::memcpy(a.split_mean, a.joint_mean, sizeof(double) * d);
       std::memcpy(a.split_cov, a.joint_cov, sizeof(double) * d * d);
+      if (joint_exact) policy_joint_factor(policy, a.x_factor, a.noise_factor, a.split_factor);
     } else {
       for (int r = 0; r < d; ++r) a.split_mean[r] = 0;
       for (int k = 0; k < N; ++k)
@@ -639,7 +643,7 @@ hgp_status Rollout::process_segment(int t, const PolicyStep& policy, int s, int 
               (a.split_cov[c * d + r] + prior * a.joint_cov[c * d + r]) / denominator;
       symmetrize_from_lower(d, a.split_cov);
     }
-    const hgp_status status = propagate_split(i, j, weight);
+    const hgp_status status = propagate_split(i, j, weight, whole && joint_exact);
     if (status != HGP_OK) return status;
   }
   return HGP_OK;

@@ -65,6 +65,31 @@ TEST_CASE("unclipped joint p(x,u) is exact", "[lib][policy]") {
   CHECK(jc == jc.transpose());
 }
 
+TEST_CASE("the joint's factor from those of P and S is a Cholesky factor of the exact joint", "[lib][policy]") {
+  const int n_x = 4, n_u = 3, d = n_x + n_u;
+  hgp::Rng rng(9, 2);
+  RowMajor K(n_u, n_x);
+  rng.normals(K.data(), K.size());
+  Eigen::VectorXd k(n_u), mu(n_x);
+  rng.normals(k.data(), n_u);
+  rng.normals(mu.data(), n_x);
+  Eigen::MatrixXd a(n_x, n_x), b(n_u, n_u - 1);
+  rng.normals(a.data(), a.size());
+  rng.normals(b.data(), b.size());
+  // P positive definite, S of rank n_u - 1 (semidefinite: a zero column in its factor).
+  const Eigen::MatrixXd P = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n_x, n_x), S = b * b.transpose();
+  hgp_policy policy{1, K.data(), k.data(), S.data(), nullptr, nullptr};
+  const hgp::PolicyStep step = hgp::policy_step(policy, n_x, n_u, 0);
+  Eigen::MatrixXd p_factor(n_x, n_x), s_factor(n_u, n_u), joint_factor(d, d), jc(d, d);
+  REQUIRE(hgp::psd_cholesky(n_x, P.data(), p_factor.data()) == hgp::FactorResult::kPositiveDefinite);
+  REQUIRE(hgp::psd_cholesky(n_u, S.data(), s_factor.data()) == hgp::FactorResult::kSemidefinite);
+  Eigen::VectorXd jm(d);
+  hgp::policy_joint_exact(step, mu.data(), P.data(), jm.data(), jc.data());
+  hgp::policy_joint_factor(step, p_factor.data(), s_factor.data(), joint_factor.data());
+  CHECK(joint_factor.isLowerTriangular());
+  CHECK((joint_factor * joint_factor.transpose() - jc).cwiseAbs().maxCoeff() < 1e-12 * jc.cwiseAbs().maxCoeff());
+}
+
 TEST_CASE("clipped joint by UT matches Monte Carlo of the clipped policy", "[lib][policy]") {
   const int n_x = 2, n_u = 1, d = 3;
   const double K[2] = {1.0, 0.5}, k[1] = {0.1}, S[1] = {0.04};
