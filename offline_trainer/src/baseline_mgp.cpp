@@ -15,6 +15,7 @@
 
 #include "elapsed_time.hpp"
 #include "gp_marginal_likelihood.hpp"
+#include "numeric_constants.hpp"
 #include "parallel_for.hpp"
 
 #if defined(__SSE2__)
@@ -23,9 +24,6 @@
 
 namespace hgp {
 namespace {
-
-constexpr double kLog2Pi = 1.8378770664093454836;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Flushes subnormal results and operands to zero on this thread while alive (x86 MXCSR FTZ and
 // DAZ). Learnt features spread far apart relative to a short lengthscale put kernel entries

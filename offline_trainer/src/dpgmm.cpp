@@ -36,7 +36,8 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 const double kLog2 = std::log(2.0);
-const double kLog2Pi = std::log(2.0 * M_PI);
+// As sklearn computes it (np.log(2 * np.pi)): one ulp below numeric_constants.hpp's kLog2Pi.
+const double kSklearnLog2Pi = std::log(2.0 * M_PI);
 
 double log_gamma(double x) {
   int sign = 0;
@@ -319,7 +320,7 @@ void weighted_log_prob(const Eigen::MatrixXd& points, const Posterior& post, int
   for (int k = 0; k < n_components; ++k) {
     double log_lambda = d * kLog2;
     for (int j = 0; j < d; ++j) log_lambda += digamma(0.5 * (post.dof(k) - j));
-    offset(k) = post.log_det_precision_chol(k) - 0.5 * d * kLog2Pi - 0.5 * d * std::log(post.dof(k)) +
+    offset(k) = post.log_det_precision_chol(k) - 0.5 * d * kSklearnLog2Pi - 0.5 * d * std::log(post.dof(k)) +
                 0.5 * (log_lambda - d / post.mean_precision(k)) + log_weights(k);
     whitened_means.col(k) = post.whitening.middleRows(static_cast<Eigen::Index>(k) * d, d) * post.means.col(k);
   }
@@ -422,7 +423,7 @@ void fit_one(const Eigen::MatrixXd& points, const Prior& prior, const DpgmmOptio
   out->ok = true;
 }
 
-bool fail(std::string* error, const std::string& message) {
+bool fail_dpgmm(std::string* error, const std::string& message) {
   if (error != nullptr) *error = "dpgmm: " + message;
   return false;
 }
@@ -432,21 +433,21 @@ bool fail(std::string* error, const std::string& message) {
 bool fit_dpgmm(const Eigen::MatrixXd& data, const DpgmmOptions& options, DpgmmResult* result, std::string* error) {
   *result = DpgmmResult();
   const Eigen::Index n = data.rows();
-  if (options.kmax < 1) return fail(error, "kmax must be >= 1");
-  if (!(options.alpha > 0.0)) return fail(error, "alpha must be > 0");
-  if (options.max_iter < 1 || options.n_init < 1) return fail(error, "max_iter and n_init must be >= 1");
-  if (!(options.tol >= 0.0) || !(options.reg_covar >= 0.0)) return fail(error, "tol and reg_covar must be >= 0");
+  if (options.kmax < 1) return fail_dpgmm(error, "kmax must be >= 1");
+  if (!(options.alpha > 0.0)) return fail_dpgmm(error, "alpha must be > 0");
+  if (options.max_iter < 1 || options.n_init < 1) return fail_dpgmm(error, "max_iter and n_init must be >= 1");
+  if (!(options.tol >= 0.0) || !(options.reg_covar >= 0.0)) return fail_dpgmm(error, "tol and reg_covar must be >= 0");
   if (n < 2 || n < options.kmax)
-    return fail(error, std::to_string(n) + " samples; at least max(2, kmax = " + std::to_string(options.kmax) +
+    return fail_dpgmm(error, std::to_string(n) + " samples; at least max(2, kmax = " + std::to_string(options.kmax) +
                            ") are needed");
-  if (data.cols() < 1) return fail(error, "data have no columns");
-  if (!data.allFinite()) return fail(error, "data contain NaN or Inf");
+  if (data.cols() < 1) return fail_dpgmm(error, "data have no columns");
+  if (!data.allFinite()) return fail_dpgmm(error, "data contain NaN or Inf");
   if (!options.initial_labels.empty()) {
     if (static_cast<Eigen::Index>(options.initial_labels.size()) != n)
-      return fail(error, "initial_labels has " + std::to_string(options.initial_labels.size()) + " entries for " +
+      return fail_dpgmm(error, "initial_labels has " + std::to_string(options.initial_labels.size()) + " entries for " +
                              std::to_string(n) + " samples");
     for (int label : options.initial_labels)
-      if (label < 0 || label >= options.kmax) return fail(error, "initial label outside 0..kmax-1");
+      if (label < 0 || label >= options.kmax) return fail_dpgmm(error, "initial label outside 0..kmax-1");
   }
 
   // Standardise, dropping zero-variance columns (nothing to cluster on, singular prior).
@@ -456,7 +457,7 @@ bool fit_dpgmm(const Eigen::MatrixXd& data, const DpgmmOptions& options, DpgmmRe
   for (Eigen::Index c = 0; c < data.cols(); ++c)
     if (std_dev(c) > 16.0 * kEps * std::abs(mean(c)) && std_dev(c) > 0.0)
       result->kept_columns.push_back(static_cast<int>(c));
-  if (result->kept_columns.empty()) return fail(error, "every column is constant");
+  if (result->kept_columns.empty()) return fail_dpgmm(error, "every column is constant");
   const int d = static_cast<int>(result->kept_columns.size());
   result->column_mean = Eigen::VectorXd::Zero(d);
   result->column_scale = Eigen::VectorXd::Ones(d);
@@ -491,7 +492,7 @@ bool fit_dpgmm(const Eigen::MatrixXd& data, const DpgmmOptions& options, DpgmmRe
   for (int i = 0; i < options.n_init; ++i) {
     RunOutput& output = outputs[i];
     result->covariance_repairs += output.repairs;
-    if (!output.ok) return fail(error, "initialisation " + std::to_string(i) + ": " + output.error);
+    if (!output.ok) return fail_dpgmm(error, "initialisation " + std::to_string(i) + ": " + output.error);
     const double bound = output.run.lower_bound_history.back();
     if (best < 0 || bound > best_bound) {
       best = i;

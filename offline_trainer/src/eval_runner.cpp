@@ -309,7 +309,7 @@ bool file_checksum(const std::string& path, std::string* checksum, std::string* 
 namespace {
 
 // run_eval after its inputs are loaded: the workspace, the rollouts and their scores.
-bool predict_and_score(hgp_model* model, const Scenario& scenario, const TrialSet& test, const EvalOptions& options,
+bool predict_and_score_model(hgp_model* model, const Scenario& scenario, const TrialSet& test, const EvalOptions& options,
                        std::chrono::steady_clock::time_point start, double load_seconds, PredictionReport* report,
                        std::string* error) {
   if (options.mc_samples < 1 || options.seeds < 1 || options.max_components < 0) {
@@ -465,7 +465,7 @@ bool run_eval(const EvalOptions& options, PredictionReport* report, TrialSet* te
   Scenario scenario;
   if (!read_scenario(options.scenario_path, &scenario, error)) return false;
   if (!read_trial_csv(options.test_path, test, error)) return false;
-  return predict_and_score(model.get(), scenario, *test, options, start, seconds_since(start), report, error);
+  return predict_and_score_model(model.get(), scenario, *test, options, start, seconds_since(start), report, error);
 }
 
 bool run_eval_in_memory(const std::vector<uint8_t>& model_bytes, const Scenario& scenario, const TrialSet& test,
@@ -480,7 +480,7 @@ bool run_eval_in_memory(const std::vector<uint8_t>& model_bytes, const Scenario&
     return false;
   }
   std::unique_ptr<hgp_model, ModelCloser> model(raw_model);
-  return predict_and_score(model.get(), scenario, test, options, start, seconds_since(start), report, error);
+  return predict_and_score_model(model.get(), scenario, test, options, start, seconds_since(start), report, error);
 }
 
 }  // namespace hgp

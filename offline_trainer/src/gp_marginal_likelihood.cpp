@@ -4,10 +4,10 @@
 #include <cmath>
 #include <utility>
 
+#include "numeric_constants.hpp"
+
 namespace hgp {
 namespace {
-
-constexpr double kLog2Pi = 1.8378770664093454836;
 
 bool all_finite(const double* p, int n) {
   for (int i = 0; i < n; ++i)

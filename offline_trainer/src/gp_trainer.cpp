@@ -14,6 +14,7 @@
 #include <thread>
 #include <utility>
 
+#include "numeric_constants.hpp"
 #include "parallel_for.hpp"
 #include "seed_mix.hpp"
 #include "shared_kernel_objective.hpp"
@@ -22,8 +23,6 @@
 
 namespace hgp {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The soft box of every output on its own parameters, summed: a shared lengthscale meets
 // one wall per output, as its likelihood gradient is a sum over the outputs.

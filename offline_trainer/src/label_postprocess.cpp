@@ -8,7 +8,7 @@ namespace hgp {
 
 namespace {
 
-bool fail(std::string* error, const std::string& message) {
+bool fail_postprocess(std::string* error, const std::string& message) {
   if (error != nullptr) *error = "label postprocess: " + message;
   return false;
 }
@@ -52,21 +52,21 @@ bool postprocess_labels(const LabelPostprocessOptions& options, const Eigen::Mat
   const int n = static_cast<int>(labels->size());
   long total = 0;
   for (int length : trial_lengths) {
-    if (length < 0) return fail(error, "negative trial length");
+    if (length < 0) return fail_postprocess(error, "negative trial length");
     total += length;
   }
   if (total != n)
-    return fail(error, "trial lengths sum to " + std::to_string(total) + " but there are " + std::to_string(n) +
+    return fail_postprocess(error, "trial lengths sum to " + std::to_string(total) + " but there are " + std::to_string(n) +
                            " labels");
   int n_in = 0;
   for (int label : *labels) {
-    if (label < 0) return fail(error, "negative label " + std::to_string(label));
+    if (label < 0) return fail_postprocess(error, "negative label " + std::to_string(label));
     n_in = std::max(n_in, label + 1);
   }
   const bool reassign = options.min_cluster_size > 1;
   if (reassign) {
     if (log_responsibility.rows() != n || log_responsibility.cols() < n_in)
-      return fail(error, "log_responsibility is " + std::to_string(log_responsibility.rows()) + " x " +
+      return fail_postprocess(error, "log_responsibility is " + std::to_string(log_responsibility.rows()) + " x " +
                              std::to_string(log_responsibility.cols()) + ", expected " + std::to_string(n) +
                              " x >= " + std::to_string(n_in));
     n_in = std::max(n_in, static_cast<int>(log_responsibility.cols()));

@@ -6,7 +6,7 @@
 namespace hgp {
 namespace {
 
-bool fail(std::string* error, const std::string& message) {
+bool fail_comparison(std::string* error, const std::string& message) {
   *error = message;
   return false;
 }
@@ -24,12 +24,12 @@ bool method_track(const nlohmann::json& doc, const std::string& source, MethodTr
   const std::string where = source + ": ";
   if (!doc.is_object() || !doc.contains("scenario") || !doc["scenario"].is_object() ||
       !doc["scenario"].contains("n_x") || !doc["scenario"]["n_x"].is_number_integer())
-    return fail(error, where + "not an hgp-train eval/baseline JSON (no scenario.n_x)");
+    return fail_comparison(error, where + "not an hgp-train eval/baseline JSON (no scenario.n_x)");
   const int n_x = doc["scenario"]["n_x"].get<int>();
-  if (n_x < 1) return fail(error, where + "scenario.n_x must be >= 1");
+  if (n_x < 1) return fail_comparison(error, where + "scenario.n_x must be >= 1");
   if (!doc.contains("per_step") || !doc["per_step"].is_object() || !doc["per_step"].contains("mixture") ||
       !doc["per_step"]["mixture"].is_array() || doc["per_step"]["mixture"].empty())
-    return fail(error, where + "no per_step.mixture");
+    return fail_comparison(error, where + "no per_step.mixture");
   track->label = doc.value("method", std::string("?"));
   track->nll = doc.contains("nll_mean") && doc["nll_mean"].is_number() ? doc["nll_mean"].get<double>() : NAN;
   track->rmse = doc.contains("rmse") && doc["rmse"].is_number() ? doc["rmse"].get<double>() : NAN;
@@ -40,16 +40,16 @@ bool method_track(const nlohmann::json& doc, const std::string& source, MethodTr
   for (size_t t = 0; t < steps.size(); ++t) {
     const nlohmann::json& components = steps[t];
     const std::string at = where + "per_step.mixture[" + std::to_string(t) + "]";
-    if (!components.is_array() || components.empty()) return fail(error, at + " has no components");
+    if (!components.is_array() || components.empty()) return fail_comparison(error, at + " has no components");
     const nlohmann::json* best = nullptr;
     double best_weight = -1;
     for (const auto& c : components) {
       if (!c.is_object() || !c.contains("weight") || !c["weight"].is_number() || !c.contains("mean") ||
           !is_number_array(c["mean"], size_t(n_x)) || !c.contains("cov") || !c["cov"].is_array() ||
           c["cov"].size() != size_t(n_x))
-        return fail(error, at + ": a component without weight, mean (" + std::to_string(n_x) + ") or cov");
+        return fail_comparison(error, at + ": a component without weight, mean (" + std::to_string(n_x) + ") or cov");
       for (const auto& row : c["cov"])
-        if (!is_number_array(row, size_t(n_x))) return fail(error, at + ": a covariance row is not " + std::to_string(n_x) + " numbers");
+        if (!is_number_array(row, size_t(n_x))) return fail_comparison(error, at + ": a covariance row is not " + std::to_string(n_x) + " numbers");
       if (c["weight"].get<double>() > best_weight) {  // the first of equal weights, as RMSE takes it
         best_weight = c["weight"].get<double>();
         best = &c;
@@ -68,19 +68,19 @@ bool method_track(const nlohmann::json& doc, const std::string& source, MethodTr
 
 bool comparison_plot_data(const std::vector<MethodTrack>& methods, const std::vector<int>& dims, double dt,
                           const TrialSet& test, const std::string& title, nlohmann::json* data, std::string* error) {
-  if (methods.empty()) return fail(error, "no method to compare");
+  if (methods.empty()) return fail_comparison(error, "no method to compare");
   const size_t n_x = methods[0].mean.front().size();
   for (const MethodTrack& m : methods)
     if (m.mean.front().size() != n_x)
-      return fail(error, m.label + " predicts " + std::to_string(m.mean.front().size()) + " state dimensions, " +
+      return fail_comparison(error, m.label + " predicts " + std::to_string(m.mean.front().size()) + " state dimensions, " +
                              methods[0].label + " " + std::to_string(n_x));
   if (test.n_x != int(n_x))
-    return fail(error, "the test trials have n_x = " + std::to_string(test.n_x) + ", the predictions " +
+    return fail_comparison(error, "the test trials have n_x = " + std::to_string(test.n_x) + ", the predictions " +
                            std::to_string(n_x));
-  if (dims.empty()) return fail(error, "no dimension to draw");
+  if (dims.empty()) return fail_comparison(error, "no dimension to draw");
   for (int d : dims)
     if (d < 0 || size_t(d) >= n_x)
-      return fail(error, "dimension " + std::to_string(d) + " outside 0.." + std::to_string(n_x - 1));
+      return fail_comparison(error, "dimension " + std::to_string(d) + " outside 0.." + std::to_string(n_x - 1));
   nlohmann::json out;
   out["title"] = title;
   out["dt"] = dt;

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <limits>
 
+#include "numeric_constants.hpp"
+
 namespace hgp {
 namespace {
-
-constexpr double kLog2Pi = 1.8378770664093454835606594728112;
 
 // Lower Cholesky factor of the symmetric part of `cov`. When it is not positive definite, adds
 // jitter * I with jitter = 1e-12, 1e-11, ... 1e-2 times the mean diagonal (1 if that is not

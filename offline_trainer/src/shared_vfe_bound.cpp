@@ -3,12 +3,11 @@
 #include <cmath>
 #include <utility>
 
+#include "numeric_constants.hpp"
 #include "sparse_gp_trainer.hpp"
 
 namespace hgp {
 namespace {
-
-constexpr double kLog2Pi = 1.8378770664093454836;
 
 // Frobenius inner product of two matrices of the same shape.
 double inner(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a.array() * b.array()).sum(); }

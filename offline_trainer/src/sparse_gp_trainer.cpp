@@ -7,13 +7,9 @@
 #include <random>
 #include <utility>
 
+#include "numeric_constants.hpp"
+
 namespace hgp {
-namespace {
-
-constexpr double kLog2Pi = 1.8378770664093454836;
-
-
-}  // namespace
 
 void se_input_gradient(const Eigen::MatrixXd& v, const Eigen::MatrixXd& u, const Eigen::MatrixXd& x_scaled,
                        const Eigen::MatrixXd& z_scaled, const Eigen::VectorXd& inv_lengthscale,

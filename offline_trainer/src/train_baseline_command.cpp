@@ -64,7 +64,7 @@ constexpr const char* kGpUsage =
     "  --seeds R          R predictions with seeds S..S+R-1 from one trained GP (default 1)\n"
     "  --threads N        GP training threads (default: cores)\n";
 
-int fail(const char* what, const std::string& message) {
+int fail_baseline(const char* what, const std::string& message) {
   std::fprintf(stderr, "hgp-train baseline %s: %s\n", what, message.c_str());
   return 2;
 }
@@ -200,19 +200,19 @@ int write_outputs(const char* what, const BaselineResult& result, const TrialSet
                   const std::string& json_path, const std::string& plot_path,
                   const std::string& calibration_path) {
   std::string error;
-  if (!check_report_finite(result.report, &error)) return fail(what, error);
+  if (!check_report_finite(result.report, &error)) return fail_baseline(what, error);
   std::fputs(format_prediction_table(result.report).c_str(), stdout);
   if (!json_path.empty()) {
-    if (!write_json_file(json_path, prediction_report_json(result.report), &error)) return fail(what, error);
+    if (!write_json_file(json_path, prediction_report_json(result.report), &error)) return fail_baseline(what, error);
     std::printf("wrote %s\n", json_path.c_str());
   }
   if (!plot_path.empty()) {
     if (!draw_prediction_plot(result.report, test, result.particles, plot_path, HGP_PYTHON3, &error))
-      return fail(what, error);
+      return fail_baseline(what, error);
     std::printf("wrote %s\n", plot_path.c_str());
   }
   if (!calibration_path.empty()) {
-    if (!draw_calibration_plot(result.report, calibration_path, HGP_PYTHON3, &error)) return fail(what, error);
+    if (!draw_calibration_plot(result.report, calibration_path, HGP_PYTHON3, &error)) return fail_baseline(what, error);
     std::printf("wrote %s\n", calibration_path.c_str());
   }
   return 0;
@@ -229,17 +229,17 @@ int run_mgp(int argc, char** argv) {
   std::string error, arch, activation;
   int32_t max_points = options.mgp.max_points, iterations = options.mgp.iterations,
           restarts = options.mgp.restarts;
-  if (!parse_common_flags(&flags, &common, &error)) return fail("mgp", error);
+  if (!parse_common_flags(&flags, &common, &error)) return fail_baseline("mgp", error);
   if (!flags.get_string("arch", &arch) || !flags.get_string("activation", &activation) ||
       !flags.get_int("max-points", 0, 1 << 20, &max_points) ||
       !flags.get_int("iterations", 1, 100000, &iterations) || !flags.get_int("restarts", 1, 100, &restarts) ||
       !flags.finish())
-    return fail("mgp", flags.error());
-  if (!check_required(common, &error)) return fail("mgp", error);
+    return fail_baseline("mgp", flags.error());
+  if (!check_required(common, &error)) return fail_baseline("mgp", error);
   if (!arch.empty()) {
     std::vector<int> widths;
     if (!parse_layer_widths(arch, &widths) || widths.size() < 2)
-      return fail("mgp", "--arch wants hidden widths and the feature count, e.g. 32,32,2");
+      return fail_baseline("mgp", "--arch wants hidden widths and the feature count, e.g. 32,32,2");
     options.mgp.features = widths.back();
     widths.pop_back();
     options.mgp.hidden = widths;
@@ -247,7 +247,7 @@ int run_mgp(int argc, char** argv) {
   if (!activation.empty() && (!parse_activation(activation, &options.mgp.activation) ||
                               (options.mgp.activation != Activation::kTanh &&
                                options.mgp.activation != Activation::kSigmoid)))
-    return fail("mgp", "--activation must be tanh or sigmoid");
+    return fail_baseline("mgp", "--activation must be tanh or sigmoid");
   options.train_path = common.train_path;
   options.test_path = common.test_path;
   options.scenario_path = common.scenario_path;
@@ -259,7 +259,7 @@ int run_mgp(int argc, char** argv) {
   options.mgp.threads = common.threads;
   BaselineResult result;
   TrialSet test;
-  if (!run_mgp_baseline(options, &result, &test, &error)) return fail("mgp", error);
+  if (!run_mgp_baseline(options, &result, &test, &error)) return fail_baseline("mgp", error);
   return write_outputs("mgp", result, test, common.json_path, common.plot_path, common.calibration_path);
 }
 
@@ -274,17 +274,17 @@ int run_uann(int argc, char** argv) {
   std::string error, arch, propagation;
   int32_t members = options.uann.members, steps = options.uann.steps, batch = options.uann.batch;
   double learning_rate = options.uann.adam.learning_rate;
-  if (!parse_common_flags(&flags, &common, &error)) return fail("uann", error);
+  if (!parse_common_flags(&flags, &common, &error)) return fail_baseline("uann", error);
   if (!flags.get_string("arch", &arch) || !flags.get_string("propagation", &propagation) ||
       !flags.get_int("members", 1, 100, &members) || !flags.get_int("steps", 1, 10000000, &steps) ||
       !flags.get_int("batch", 1, 1 << 20, &batch) ||
       !flags.get_double("learning-rate", 1e-8, 1.0, &learning_rate) || !flags.finish())
-    return fail("uann", flags.error());
-  if (!check_required(common, &error)) return fail("uann", error);
+    return fail_baseline("uann", flags.error());
+  if (!check_required(common, &error)) return fail_baseline("uann", error);
   if (!arch.empty() && !parse_layer_widths(arch, &options.uann.hidden))
-    return fail("uann", "--arch wants hidden widths, e.g. 16,16,16");
+    return fail_baseline("uann", "--arch wants hidden widths, e.g. 16,16,16");
   if (!propagation.empty() && !parse_propagation(propagation, &options.propagation))
-    return fail("uann", "--propagation must be ts-inf or average");
+    return fail_baseline("uann", "--propagation must be ts-inf or average");
   options.train_path = common.train_path;
   options.test_path = common.test_path;
   options.scenario_path = common.scenario_path;
@@ -297,7 +297,7 @@ int run_uann(int argc, char** argv) {
   options.uann.threads = common.threads;
   BaselineResult result;
   TrialSet test;
-  if (!run_uann_baseline(options, &result, &test, &error)) return fail("uann", error);
+  if (!run_uann_baseline(options, &result, &test, &error)) return fail_baseline("uann", error);
   return write_outputs("uann", result, test, common.json_path, common.plot_path, common.calibration_path);
 }
 
@@ -321,12 +321,12 @@ int run_gp(int argc, char** argv) {
       !flags.get_int("gp-iterations", 1, 100000, &iterations) || !flags.get_int("kmax", 1, 100, &kmax) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
       !flags.get_int("threads", 1, 256, &threads) || !flags.finish())
-    return fail("gp", flags.error());
-  if (options.train_path.empty()) return fail("gp", "--data TRAIN.csv is required");
-  if (options.test_path.empty()) return fail("gp", "--test TEST.csv is required");
-  if (options.scenario_path.empty()) return fail("gp", "--scenario S.json is required");
+    return fail_baseline("gp", flags.error());
+  if (options.train_path.empty()) return fail_baseline("gp", "--data TRAIN.csv is required");
+  if (options.test_path.empty()) return fail_baseline("gp", "--test TEST.csv is required");
+  if (options.scenario_path.empty()) return fail_baseline("gp", "--scenario S.json is required");
   std::string output_error;
-  if (!check_outputs(json_path, plot_path, calibration_path, &output_error)) return fail("gp", output_error);
+  if (!check_outputs(json_path, plot_path, calibration_path, &output_error)) return fail_baseline("gp", output_error);
   options.covariance_floor = !no_floor;
   options.particles = particles;
   options.inducing = inducing;
@@ -338,7 +338,7 @@ int run_gp(int argc, char** argv) {
   GpBaselineResult result;
   TrialSet test;
   std::string error;
-  if (!run_gp_baseline(options, &result, &test, &error)) return fail("gp", error);
+  if (!run_gp_baseline(options, &result, &test, &error)) return fail_baseline("gp", error);
   return write_outputs("gp", result, test, json_path, plot_path, calibration_path);
 }
 
@@ -351,13 +351,13 @@ int run_switching_gp(int argc, char** argv) {
   CommonBaselineFlags common;
   SwitchingGpBaselineOptions options;
   std::string error;
-  if (!parse_common_flags(&flags, &common, &error)) return fail("switching-gp", error);
+  if (!parse_common_flags(&flags, &common, &error)) return fail_baseline("switching-gp", error);
   if (!flags.get_int("mode-kmax", 1, 100, &options.dpgmm.kmax) ||
       !flags.get_double("mode-alpha", 1e-6, 1e6, &options.dpgmm.alpha) ||
       !flags.get_int("inducing", 0, 4096, &options.gp.max_inducing) ||
       !flags.get_int("min-mode-pairs", 2, 1 << 20, &options.min_mode_pairs) || !flags.finish())
-    return fail("switching-gp", flags.error());
-  if (!check_required(common, &error)) return fail("switching-gp", error);
+    return fail_baseline("switching-gp", flags.error());
+  if (!check_required(common, &error)) return fail_baseline("switching-gp", error);
   options.train_path = common.train_path;
   options.test_path = common.test_path;
   options.scenario_path = common.scenario_path;
@@ -368,7 +368,7 @@ int run_switching_gp(int argc, char** argv) {
   options.threads = common.threads;
   BaselineResult result;
   TrialSet test;
-  if (!run_switching_gp_baseline(options, &result, &test, &error)) return fail("switching-gp", error);
+  if (!run_switching_gp_baseline(options, &result, &test, &error)) return fail_baseline("switching-gp", error);
   return write_outputs("switching-gp", result, test, common.json_path, common.plot_path, common.calibration_path);
 }
 
@@ -388,17 +388,17 @@ int run_no_reset(int argc, char** argv) {
       !flags.get_int("mc-samples", 2, 1 << 20, &mc_samples) ||
       !flags.get_int("max-components", 1, 1024, &max_components) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) || !flags.finish())
-    return fail("no-reset", flags.error());
-  if (options.model_path.empty()) return fail("no-reset", "--model MODEL is required");
-  if (options.test_path.empty()) return fail("no-reset", "--test TEST.csv is required");
-  if (options.scenario_path.empty()) return fail("no-reset", "--scenario S.json is required");
-  if (!check_outputs(json_path, plot_path, calibration_path, &error)) return fail("no-reset", error);
+    return fail_baseline("no-reset", flags.error());
+  if (options.model_path.empty()) return fail_baseline("no-reset", "--model MODEL is required");
+  if (options.test_path.empty()) return fail_baseline("no-reset", "--test TEST.csv is required");
+  if (options.scenario_path.empty()) return fail_baseline("no-reset", "--scenario S.json is required");
+  if (!check_outputs(json_path, plot_path, calibration_path, &error)) return fail_baseline("no-reset", error);
   options.mc_samples = mc_samples;
   options.max_components = max_components;
   options.seeds = seeds;
   BaselineResult result;
   TrialSet test;
-  if (!run_eval(options, &result.report, &test, &error)) return fail("no-reset", error);
+  if (!run_eval(options, &result.report, &test, &error)) return fail_baseline("no-reset", error);
   result.report.method = "no-reset";
   return write_outputs("no-reset", result, test, json_path, plot_path, calibration_path);
 }

@@ -59,7 +59,7 @@ constexpr const char* kEvalUsage =
     "  --seed S              rollout seed (default 1)\n"
     "  --seeds R             R rollouts with seeds S..S+R-1, scores pooled (default 1)\n";
 
-int fail(const std::string& message) {
+int fail_eval(const std::string& message) {
   std::fprintf(stderr, "hgp-train eval: %s\n", message.c_str());
   return 2;
 }
@@ -90,16 +90,16 @@ int run_eval_command(int argc, char** argv) {
       !flags.get_int("pace-min-mc-samples", 1, 1 << 20, &options.pace_min_mc_samples) ||
       !flags.get_uint64("seed", &options.seed) || !flags.get_int("seeds", 1, 1000, &seeds) ||
       !flags.finish())
-    return fail(flags.error());
-  if (options.model_path.empty()) return fail("--model MODEL is required");
-  if (options.test_path.empty()) return fail("--test TEST.csv is required");
-  if (options.scenario_path.empty()) return fail("--scenario S.json is required");
+    return fail_eval(flags.error());
+  if (options.model_path.empty()) return fail_eval("--model MODEL is required");
+  if (options.test_path.empty()) return fail_eval("--test TEST.csv is required");
+  if (options.scenario_path.empty()) return fail_eval("--scenario S.json is required");
   if (options.pace_min_mc_samples > 0 && options.deadline_ms <= 0)
-    return fail("--pace-min-mc-samples needs --deadline-ms");
-  if (no_pruning && options.prune_weight > 0) return fail("--prune-weight and --no-pruning contradict each other");
+    return fail_eval("--pace-min-mc-samples needs --deadline-ms");
+  if (no_pruning && options.prune_weight > 0) return fail_eval("--prune-weight and --no-pruning contradict each other");
   if (no_pruning) options.prune_weight = -1;
   if (options.linearised && options.variance_at_centre)
-    return fail("--linearised and --centre-variance are two propagations: give one");
+    return fail_eval("--linearised and --centre-variance are two propagations: give one");
   options.mc_samples = mc_samples;
   options.max_components = max_components;
   options.seeds = seeds;
@@ -108,21 +108,21 @@ int run_eval_command(int argc, char** argv) {
   TrialSet test;
   std::string error;
   for (const std::string* path : {&json_path, &plot_path, &calibration_path})
-    if (!path->empty() && !check_output_path(*path, &error)) return fail(error);
-  if (!run_eval(options, &report, &test, &error)) return fail(error);
-  if (!check_report_finite(report, &error)) return fail(error);
+    if (!path->empty() && !check_output_path(*path, &error)) return fail_eval(error);
+  if (!run_eval(options, &report, &test, &error)) return fail_eval(error);
+  if (!check_report_finite(report, &error)) return fail_eval(error);
   std::fputs(format_prediction_table(report).c_str(), stdout);
   if (!json_path.empty()) {
-    if (!write_json_file(json_path, prediction_report_json(report), &error)) return fail(error);
+    if (!write_json_file(json_path, prediction_report_json(report), &error)) return fail_eval(error);
     std::printf("wrote %s\n", json_path.c_str());
   }
   if (!plot_path.empty()) {
     if (!draw_prediction_plot(report, test, {}, plot_path, HGP_PYTHON3, &error))
-      return fail(error);
+      return fail_eval(error);
     std::printf("wrote %s\n", plot_path.c_str());
   }
   if (!calibration_path.empty()) {
-    if (!draw_calibration_plot(report, calibration_path, HGP_PYTHON3, &error)) return fail(error);
+    if (!draw_calibration_plot(report, calibration_path, HGP_PYTHON3, &error)) return fail_eval(error);
     std::printf("wrote %s\n", calibration_path.c_str());
   }
   return 0;

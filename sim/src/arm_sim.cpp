@@ -14,9 +14,7 @@ namespace hgp {
 namespace {
 
 // Each trial's stream: (seed, set, trial index) mixed (sim_random.hpp).
-enum : std::uint64_t { kTrainStream = 1, kTestStream = 2, kPolicyStream = 3 };
-
-std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t set, std::uint64_t trial) {
+std::uint64_t arm_stream_seed(std::uint64_t seed, std::uint64_t set, std::uint64_t trial) {
   return sim_mix(sim_mix(sim_mix(seed) ^ set) ^ trial);
 }
 
@@ -68,7 +66,7 @@ namespace {
 // One trial with `action(t, &trial)` as the controller (it reads trial->X.row(t)): x_0 drawn
 // around the home posture, then per row the action's draws; u held over the step.
 template <class Action>
-ArmTrial run_trial(const ArmModel& model, const ArmParams& p, const ArmPlan& plan, std::mt19937_64& rng,
+ArmTrial run_arm_trial(const ArmModel& model, const ArmParams& p, const ArmPlan& plan, std::mt19937_64& rng,
                    mjData* d, const Action& action) {
   const mjModel* m = model.m;
   const int rows = p.horizon + 1;
@@ -122,7 +120,7 @@ ArmTrial simulate_arm_trial(const ArmModel& model, const ArmParams& p, const Arm
                             double gain_scale, std::mt19937_64& rng, mjData* d) {
   ArmController controller(model, p, plan, gain_scale);
   const double noise_std = std::sqrt(p.reference_noise_variance);
-  ArmTrial trial = run_trial(model, p, plan, rng, d, [&](int t, ArmTrial* trial) {
+  ArmTrial trial = run_arm_trial(model, p, plan, rng, d, [&](int t, ArmTrial* trial) {
     const Eigen::Vector2d noise(noise_std * standard_normal(rng), noise_std * standard_normal(rng));
     trial->reference_noise.row(t) = noise.transpose();
     trial->q_reference.row(t) = controller.update_reference(t, noise).transpose();
@@ -169,7 +167,7 @@ bool generate_arm_data(const ArmModel& model, const ArmParams& p, std::uint64_t 
 
   auto run = [&](std::uint64_t stream, int index, double scale, const char* set,
                  std::vector<ArmTrial>* trials) {
-    std::mt19937_64 rng(stream_seed(seed, stream, static_cast<std::uint64_t>(index)));
+    std::mt19937_64 rng(arm_stream_seed(seed, stream, static_cast<std::uint64_t>(index)));
     trials->push_back(simulate_arm_trial(model, p, data.plan, scale, rng, d.get()));
     return check_trial(trials->back(), set, index, error);
   };
@@ -207,8 +205,8 @@ bool simulate_arm_policy(const ArmModel& model, const ArmParams& p, const Linear
   ArmDataPtr d = make_arm_data(model);
   out->clear();
   for (int i = 0; i < trials; ++i) {
-    std::mt19937_64 rng(stream_seed(seed, kPolicyStream, static_cast<std::uint64_t>(i)));
-    out->push_back(run_trial(model, p, plan, rng, d.get(), [&](int t, ArmTrial* trial) {
+    std::mt19937_64 rng(arm_stream_seed(seed, kPolicyStream, static_cast<std::uint64_t>(i)));
+    out->push_back(run_arm_trial(model, p, plan, rng, d.get(), [&](int t, ArmTrial* trial) {
       return ArmVector(policy.act(t, trial->X.row(t).transpose(), rng, clipped));
     }));
     // A torque beyond the actuators' range (a policy without the scenario's u_min / u_max)

@@ -24,4 +24,7 @@ inline double standard_normal(std::mt19937_64& rng) {
 // Nearby seeds decorrelated by SplitMix64 (seed_mix.hpp).
 constexpr std::uint64_t sim_mix(std::uint64_t z) { return splitmix64_first(z); }
 
+// The streams a dataset's trials are drawn from, mixed into each trial's seed.
+enum : std::uint64_t { kTrainStream = 1, kTestStream = 2, kPolicyStream = 3 };
+
 }  // namespace hgp

@@ -89,8 +89,6 @@ SlidingMassState sliding_mass_step(const SlidingMassParams& p, const SlidingMass
 
 namespace {
 
-enum : std::uint64_t { kTrainStream = 1, kTestStream = 2, kPolicyStream = 3 };
-
 std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t set, std::uint64_t redraw,
                           std::uint64_t trial) {
   return sim_mix(sim_mix(sim_mix(sim_mix(seed) ^ set) ^ redraw) ^ trial);

@@ -12,12 +12,10 @@ using hgpd::RejectReason;
 
 namespace {
 
-hgpd::RequestLimits limits() { return hgpd_test::small_limits(); }
-
 hgpd::Validation check(const std::vector<uint8_t>& bytes, hgpd::RequestView* view = nullptr) {
   hgpd::RequestView local;
   hgpd::Validation v;
-  hgpd::validate_request(bytes.data(), bytes.size(), limits(), view ? view : &local, &v);
+  hgpd::validate_request(bytes.data(), bytes.size(), hgpd_test::small_limits(), view ? view : &local, &v);
   return v;
 }
 
@@ -41,7 +39,7 @@ TEST_CASE("a well-formed request validates and its view points at the values", "
   CHECK(view.horizon == 20);
   CHECK(hgpd::load_be_double(bytes.data() + view.x0_mean_offset + 8) == -3.5);
   CHECK(hgpd::load_be_double(bytes.data() + view.u_max_offset) == 2.0);
-  CHECK(bytes.size() <= hgpd::max_request_bytes(limits()));
+  CHECK(bytes.size() <= hgpd::max_request_bytes(hgpd_test::small_limits()));
 }
 
 // One entry per state x_0..x_50, as hgp-plan writes a policy: the runtime takes
@@ -61,7 +59,7 @@ TEST_CASE("a time-varying policy of horizon + 1 entries at the largest horizon f
   const hgpd::Validation v = check(bytes);
   INFO(v.message);
   CHECK(v.ok());
-  CHECK(bytes.size() == hgpd::max_request_bytes(limits()));
+  CHECK(bytes.size() == hgpd::max_request_bytes(hgpd_test::small_limits()));
 
   r.policy_steps = 52;
   r.K.push_back(r.K[0]);
@@ -141,7 +139,7 @@ TEST_CASE("every truncation of a good request is refused without reading past th
     std::vector<uint8_t> prefix(bytes.begin(), bytes.begin() + long(n));
     hgpd::RequestView view;
     hgpd::Validation v;
-    hgpd::validate_request(prefix.data(), prefix.size(), limits(), &view, &v);
+    hgpd::validate_request(prefix.data(), prefix.size(), hgpd_test::small_limits(), &view, &v);
     CHECK_FALSE(v.ok());
   }
 }
@@ -161,7 +159,7 @@ TEST_CASE("random bytes and random damage never validate by accident or crash", 
     }
     hgpd::RequestView view;
     hgpd::Validation v;
-    hgpd::validate_request(bytes.data(), bytes.size(), limits(), &view, &v);
+    hgpd::validate_request(bytes.data(), bytes.size(), hgpd_test::small_limits(), &view, &v);
     if (trial % 2 == 0) CHECK_FALSE(v.ok());
     if (!v.ok() && v.answerable) ++answerable;
     if (v.ok()) {  // damage only in values: every offset must still lie inside the message

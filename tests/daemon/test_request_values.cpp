@@ -12,15 +12,13 @@ using hgpd::RejectReason;
 
 namespace {
 
-hgpd::RequestLimits limits() { return hgpd_test::small_limits(); }
-
 RejectReason decode(const hgp::rollout_request_t& r, hgp_rollout_request* out = nullptr) {
   const std::vector<uint8_t> bytes = hgpd_test::encode(r);
   hgpd::RequestView view;
   hgpd::Validation v;
-  hgpd::validate_request(bytes.data(), bytes.size(), limits(), &view, &v);
+  hgpd::validate_request(bytes.data(), bytes.size(), hgpd_test::small_limits(), &view, &v);
   REQUIRE(v.ok());
-  hgpd::RequestValues values(limits());
+  hgpd::RequestValues values(hgpd_test::small_limits());
   hgp_rollout_request request;
   values.decode(bytes.data(), view, out ? out : &request, &v);
   return v.reason;

@@ -11,7 +11,7 @@
 
 namespace {
 
-struct Component {
+struct CostComponent {
   double weight;
   std::vector<double> mean, cov, lower;  // cov row-major, lower its Cholesky factor
 };
@@ -45,9 +45,9 @@ std::vector<double> random_spd(int d, double scale, double floor, std::mt19937_6
   return out;
 }
 
-std::vector<Component> random_mixture(int d, std::mt19937_64& rng) {
+std::vector<CostComponent> random_mixture(int d, std::mt19937_64& rng) {
   std::normal_distribution<double> normal;
-  std::vector<Component> mix(3);
+  std::vector<CostComponent> mix(3);
   const double weights[3] = {0.5, 0.3, 0.2};
   for (int c = 0; c < 3; ++c) {
     mix[size_t(c)].weight = weights[c];
@@ -64,7 +64,7 @@ struct MonteCarlo {
 
 // Samples of cost(z) from the mixture.
 template <typename Cost>
-MonteCarlo monte_carlo(const std::vector<Component>& mix, int d, int samples, uint64_t seed, Cost cost) {
+MonteCarlo monte_carlo(const std::vector<CostComponent>& mix, int d, int samples, uint64_t seed, Cost cost) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> uniform(0, 1);
@@ -101,7 +101,7 @@ MonteCarlo monte_carlo(const std::vector<Component>& mix, int d, int samples, ui
 TEST_CASE("the quadratic cost's closed form matches Monte Carlo on a mixture", "[lib][cost]") {
   const int n = 3, nu = 2, d = n + nu;
   std::mt19937_64 rng(11);
-  const std::vector<Component> mix = random_mixture(d, rng);
+  const std::vector<CostComponent> mix = random_mixture(d, rng);
   // blockdiag(Q, R), Q and R SPD; target (x*, u*).
   std::vector<double> weight(size_t(d) * d, 0.0);
   const std::vector<double> q = random_spd(n, 1.0, 0.1, rng), r = random_spd(nu, 0.2, 0.05, rng);
@@ -113,7 +113,7 @@ TEST_CASE("the quadratic cost's closed form matches Monte Carlo on a mixture", "
 
   std::vector<double> scratch(hgp::expected_cost_scratch(d));
   double first = 0, second = 0;
-  for (const Component& c : mix) {
+  for (const CostComponent& c : mix) {
     double f = 0, s = 0;
     hgp::quadratic_cost_moments(d, c.mean.data(), c.cov.data(), target.data(), weight.data(),
                                 scratch.data(), &f, &s);
@@ -138,12 +138,12 @@ TEST_CASE("the quadratic cost's closed form matches Monte Carlo on a mixture", "
 TEST_CASE("the saturating cost's closed form matches Monte Carlo on a mixture", "[lib][cost]") {
   const int n = 4;
   std::mt19937_64 rng(23);
-  const std::vector<Component> mix = random_mixture(n, rng);
+  const std::vector<CostComponent> mix = random_mixture(n, rng);
   const std::vector<double> w = random_spd(n, 2.0, 0.2, rng);
   const std::vector<double> target = {0.2, 0.1, -0.3, 0.4};
   std::vector<double> scratch(hgp::expected_cost_scratch(n));
   double first = 0, second = 0;
-  for (const Component& c : mix) {
+  for (const CostComponent& c : mix) {
     double f = 0, s = 0;
     REQUIRE(hgp::saturating_cost_moments(n, c.mean.data(), c.cov.data(), target.data(), w.data(),
                                          scratch.data(), &f, &s));

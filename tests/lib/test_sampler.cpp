@@ -14,7 +14,7 @@
 namespace {
 
 // P(Z <= z) for a standard normal, in long double.
-double normal_cdf(double z) { return double(0.5L * std::erfc(-(long double)(z) / std::sqrt(2.0L))); }
+double precise_normal_cdf(double z) { return double(0.5L * std::erfc(-(long double)(z) / std::sqrt(2.0L))); }
 // P(|Z| > t).
 double two_sided_tail(double t) { return double(std::erfc((long double)(t) / std::sqrt(2.0L))); }
 
@@ -131,7 +131,7 @@ TEST_CASE("normals pass chi-square on 0.1-wide bins and Kolmogorov-Smirnov", "[l
   for (int b = 0; b < bins; ++b) {
     const double lo = b == 0 ? -INFINITY : -4 + 0.1 * (b - 1);
     const double hi = b == bins - 1 ? INFINITY : -4 + 0.1 * b;
-    const double expected = count * (normal_cdf(hi) - normal_cdf(lo));
+    const double expected = count * (precise_normal_cdf(hi) - precise_normal_cdf(lo));
     chi2 += (observed[size_t(b)] - expected) * (observed[size_t(b)] - expected) / expected;
   }
   const double dof = bins - 1;
@@ -140,7 +140,7 @@ TEST_CASE("normals pass chi-square on 0.1-wide bins and Kolmogorov-Smirnov", "[l
   std::sort(z.begin(), z.end());
   double ks = 0;
   for (size_t i = 0; i < count; ++i) {
-    const double p = normal_cdf(z[i]);
+    const double p = precise_normal_cdf(z[i]);
     ks = std::max({ks, std::fabs(p - double(i) / count), std::fabs(double(i + 1) / count - p)});
   }
   INFO("Kolmogorov-Smirnov D " << ks);

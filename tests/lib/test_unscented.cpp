@@ -14,7 +14,7 @@
 
 namespace {
 
-Eigen::MatrixXd random_cov(int n, hgp::Rng& rng) {
+Eigen::MatrixXd random_covariance(int n, hgp::Rng& rng) {
   Eigen::MatrixXd a(n, n);
   rng.normals(a.data(), a.size());
   Eigen::MatrixXd c = a * a.transpose() / n;
@@ -44,7 +44,7 @@ TEST_CASE("UT is exact through linear maps", "[lib][ut]") {
                         std::array<double, 3>{1, 2, 0}}) {
       hgp::UtWeights w;
       REQUIRE(hgp::ut_weights(n, params[0], params[1], params[2], &w));
-      const Eigen::MatrixXd cov = random_cov(n, rng);
+      const Eigen::MatrixXd cov = random_covariance(n, rng);
       Eigen::VectorXd mean(n);
       rng.normals(mean.data(), n);
       Eigen::MatrixXd factor(n, n);

@@ -111,7 +111,7 @@ int clusters_with_at_least(const std::vector<int>& labels, int min_size) {
 // sklearn oracle: runs tests/trainer/sklearn_dpgmm_oracle.py with Debian's interpreter.
 
 // A per-process scratch directory (concurrent runs do not collide), removed at exit.
-fs::path scratch_dir() {
+fs::path dpgmm_scratch_dir() {
   static const hgp_test::TempDir dir("hgp_test_dpgmm");
   return dir.path;
 }
@@ -147,10 +147,10 @@ OracleOutput run_sklearn(const std::string& name, const Eigen::MatrixXd& data, c
   const std::string python = HGP_PYTHON3;
   INFO("HGP_PYTHON3 = '" << python << "' (Debian's /usr/bin/python3 with python3-sklearn; scripts/deps.sh)");
   REQUIRE_FALSE(python.empty());
-  const fs::path data_path = scratch_dir() / (name + "_data.csv");
-  const fs::path labels_path = scratch_dir() / (name + "_sklearn_labels.txt");
-  const fs::path history_path = scratch_dir() / (name + "_sklearn_history.txt");
-  const fs::path init_path = scratch_dir() / (name + "_init.txt");
+  const fs::path data_path = dpgmm_scratch_dir() / (name + "_data.csv");
+  const fs::path labels_path = dpgmm_scratch_dir() / (name + "_sklearn_labels.txt");
+  const fs::path history_path = dpgmm_scratch_dir() / (name + "_sklearn_history.txt");
+  const fs::path init_path = dpgmm_scratch_dir() / (name + "_init.txt");
   write_matrix_csv(data_path, data);
   std::ostringstream command;
   command.precision(17);
@@ -162,7 +162,7 @@ OracleOutput run_sklearn(const std::string& name, const Eigen::MatrixXd& data, c
     write_ints(init_path, *initial_labels);
     command << " --init-labels '" << init_path.string() << "' --history '" << history_path.string() << "'";
   }
-  command << " > '" << (scratch_dir() / (name + "_sklearn.log")).string() << "' 2>&1";
+  command << " > '" << (dpgmm_scratch_dir() / (name + "_sklearn.log")).string() << "' 2>&1";
   INFO("command: " << command.str());
   REQUIRE(std::system(command.str().c_str()) == 0);
   OracleOutput output;

@@ -12,7 +12,7 @@
 namespace {
 
 // Inputs (n x d) and centred targets of a smooth function plus noise, seeded.
-void make_data(int n, int d, uint64_t seed, Eigen::MatrixXd* x, Eigen::VectorXd* y) {
+void make_likelihood_data(int n, int d, uint64_t seed, Eigen::MatrixXd* x, Eigen::VectorXd* y) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0, 1);
   x->resize(n, d);
@@ -29,7 +29,7 @@ void make_data(int n, int d, uint64_t seed, Eigen::MatrixXd* x, Eigen::VectorXd*
 TEST_CASE("exact NLML equals the dense Gaussian log density", "[trainer][gp]") {
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
-  make_data(25, 3, 11, &x, &y);
+  make_likelihood_data(25, 3, 11, &x, &y);
   Eigen::VectorXd p(5);
   p << std::log(0.7), std::log(1.3), std::log(2.0), std::log(0.8), std::log(0.05);
   hgp::ExactGpNlml nlml(x, y);
@@ -53,7 +53,7 @@ TEST_CASE("exact NLML equals the dense Gaussian log density", "[trainer][gp]") {
 TEST_CASE("exact NLML gradient matches central differences", "[trainer][gp]") {
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
-  make_data(40, 4, 7, &x, &y);
+  make_likelihood_data(40, 4, 7, &x, &y);
   hgp::ExactGpNlml nlml(x, y);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> normal(0, 0.5);

@@ -42,7 +42,7 @@ struct Data {
 };
 
 // Outputs are smooth functions of the first few inputs in different units, plus noise.
-Data make_data(int n, int n_in, int n_out, double noise_std, uint64_t seed) {
+Data make_trainer_data(int n, int n_in, int n_out, double noise_std, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0, 1);
   Data data;
@@ -64,7 +64,7 @@ Data make_data(int n, int n_in, int n_out, double noise_std, uint64_t seed) {
   return data;
 }
 
-fs::path scratch_dir(const std::string& tag) {
+fs::path gp_scratch_dir(const std::string& tag) {
   fs::path dir = fs::temp_directory_path() / ("hgp_test_gp_" + tag + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir;
@@ -75,7 +75,7 @@ fs::path scratch_dir(const std::string& tag) {
 TEST_CASE("GP optimum matches scikit-learn's GaussianProcessRegressor", "[trainer][gp][oracle]") {
   const std::string python = HGP_PYTHON3;
   REQUIRE_FALSE(python.empty());
-  const Data data = make_data(80, 3, 1, 0.1, 2024);
+  const Data data = make_trainer_data(80, 3, 1, 0.1, 2024);
   hgp::GpTrainOptions options;
   options.max_inducing = 0;  // exact
   options.random_starts = 3;
@@ -84,7 +84,7 @@ TEST_CASE("GP optimum matches scikit-learn's GaussianProcessRegressor", "[traine
   REQUIRE_FALSE(gp.sparse);
   const hgp::TrainedGpOutput& out = gp.outputs[0];
 
-  const fs::path dir = scratch_dir("oracle");
+  const fs::path dir = gp_scratch_dir("oracle");
   {
     std::ofstream csv(dir / "data.csv");
     csv << "x0,x1,x2,y\n";
@@ -127,8 +127,8 @@ TEST_CASE("GP optimum matches scikit-learn's GaussianProcessRegressor", "[traine
 }
 
 TEST_CASE("GP training is deterministic and independent of the thread count", "[trainer][gp]") {
-  const Data exact_data = make_data(18, 4, 3, 0.05, 1);
-  const Data sparse_data = make_data(150, 4, 2, 0.05, 2);
+  const Data exact_data = make_trainer_data(18, 4, 3, 0.05, 1);
+  const Data sparse_data = make_trainer_data(150, 4, 2, 0.05, 2);
   std::vector<hgp::GpDataset> sets = {exact_data.set("exact"), sparse_data.set("sparse")};
   hgp::GpTrainOptions options;
   options.max_inducing = 20;
@@ -189,8 +189,8 @@ TEST_CASE("GP trainer reports bad data instead of throwing", "[trainer][gp]") {
 }
 
 TEST_CASE("exported GpSpec predicts what the trainer predicts", "[trainer][gp][export]") {
-  const Data exact_data = make_data(15, 3, 2, 0.05, 5);
-  const Data sparse_data = make_data(120, 3, 2, 0.05, 6);
+  const Data exact_data = make_trainer_data(15, 3, 2, 0.05, 5);
+  const Data sparse_data = make_trainer_data(120, 3, 2, 0.05, 6);
   hgp::GpTrainOptions options;
   options.max_inducing = 16;
   options.max_iterations = 50;
@@ -198,7 +198,7 @@ TEST_CASE("exported GpSpec predicts what the trainer predicts", "[trainer][gp][e
   INFO("shared kernel " << options.shared_kernel);
   const std::vector<hgp::TrainedGp> gps =
       hgp::train_gps({exact_data.set(), sparse_data.set()}, options);
-  const Data queries = make_data(30, 3, 1, 0, 7);
+  const Data queries = make_trainer_data(30, 3, 1, 0, 7);
   for (int g = 0; g < 2; ++g) {
     const Data& data = g == 0 ? exact_data : sparse_data;
     const hgp::TrainedGp& gp = gps[g];
@@ -253,8 +253,8 @@ TEST_CASE("exported GpSpec predicts what the trainer predicts", "[trainer][gp][e
 
 TEST_CASE("shared-kernel training: one kernel per GP, its own variances per output, any thread count",
           "[trainer][gp][shared]") {
-  const Data exact_data = make_data(18, 4, 3, 0.05, 1);
-  const Data sparse_data = make_data(150, 4, 3, 0.05, 2);
+  const Data exact_data = make_trainer_data(18, 4, 3, 0.05, 1);
+  const Data sparse_data = make_trainer_data(150, 4, 3, 0.05, 2);
   std::vector<hgp::GpDataset> sets = {exact_data.set("exact"), sparse_data.set("sparse")};
   hgp::GpTrainOptions options;
   options.max_inducing = 20;
@@ -326,8 +326,8 @@ TEST_CASE("a shared kernel finds the input no output depends on", "[trainer][gp]
 }
 
 TEST_CASE("a shared kernel of a single output trains as the output alone", "[trainer][gp][shared]") {
-  const Data exact_data = make_data(20, 3, 1, 0.05, 12);
-  const Data sparse_data = make_data(100, 3, 1, 0.05, 13);
+  const Data exact_data = make_trainer_data(20, 3, 1, 0.05, 12);
+  const Data sparse_data = make_trainer_data(100, 3, 1, 0.05, 13);
   hgp::GpTrainOptions options;
   options.max_inducing = 16;
   options.max_iterations = 40;
@@ -345,7 +345,7 @@ TEST_CASE("a shared kernel of a single output trains as the output alone", "[tra
 // Timing of arm-sized mode GPs: 600 points, 21 inputs (14 state + 7 action), 14 outputs,
 // sparse (the arm's modes are above M); the exact GP on 2 of the outputs for reference.
 TEST_CASE("bench: arm-sized mode GP training", "[.bench][trainer][gp]") {
-  const Data data = make_data(600, 21, 14, 0.05, 99);
+  const Data data = make_trainer_data(600, 21, 14, 0.05, 99);
   for (int max_inducing : {64, 0}) {
     Data subset = data;
     if (max_inducing == 0) {

@@ -43,7 +43,7 @@ hgp::SharedKernelSum independent_sum(const Problem& p, bool train_inducing, doub
   return hgp::SharedKernelSum(kInputs, std::move(outputs));
 }
 
-Eigen::VectorXd random_params(const hgp::SharedKernelObjective& objective, const Problem& p, std::mt19937_64* rng) {
+Eigen::VectorXd random_bound_params(const hgp::SharedKernelObjective& objective, const Problem& p, std::mt19937_64* rng) {
   std::normal_distribution<double> normal(0, 0.5);
   Eigen::VectorXd params(objective.NumParameters());
   for (int i = 0; i < kInputs; ++i) params(i) = std::log(1.5) + normal(*rng);
@@ -69,7 +69,7 @@ TEST_CASE("SharedVfeBound equals the sum of the outputs' VfeBounds, value and gr
       hgp::SharedKernelSum sum = independent_sum(p, train_inducing, jitter);
       REQUIRE(shared.NumParameters() == sum.NumParameters());
       for (int trial = 0; trial < 3; ++trial) {
-        const Eigen::VectorXd params = random_params(shared, p, &rng);
+        const Eigen::VectorXd params = random_bound_params(shared, p, &rng);
         Eigen::VectorXd g_shared(params.size()), g_sum(params.size());
         double v_shared = 0, v_sum = 0;
         REQUIRE(shared.Evaluate(params.data(), &v_shared, g_shared.data()));
@@ -93,7 +93,7 @@ TEST_CASE("SharedVfeBound gradient matches central differences", "[trainer][shar
     hgp::SharedVfeBound shared(p.x, p.y, p.z, train_inducing);
     double worst = 0;
     for (int trial = 0; trial < 3; ++trial)
-      worst = std::max(worst, hgp_test::gradient_check(shared, random_params(shared, p, &rng), 1e-5));
+      worst = std::max(worst, hgp_test::gradient_check(shared, random_bound_params(shared, p, &rng), 1e-5));
     INFO("train inducing " << train_inducing << ": worst relative gradient error " << worst);
     CHECK(worst < 1e-6);
   }

@@ -17,7 +17,7 @@ double test_function(const Eigen::VectorXd& x) {
   return std::sin(2 * x(0)) + 0.5 * std::cos(x(1)) * x(0) + 0.2 * x.squaredNorm();
 }
 
-void make_data(int n, int d, double noise_std, uint64_t seed, Eigen::MatrixXd* x,
+void make_sparse_data(int n, int d, double noise_std, uint64_t seed, Eigen::MatrixXd* x,
                Eigen::VectorXd* y) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0, 1);
@@ -35,7 +35,7 @@ TEST_CASE("VFE gradient matches central differences (hyperparameters and inducin
           "[trainer][sparse]") {
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
-  make_data(60, 3, 0.1, 5, &x, &y);
+  make_sparse_data(60, 3, 0.1, 5, &x, &y);
   y.array() -= y.mean();
   const int m = 8;
   const Eigen::MatrixXd z = hgp::kmeans_inducing(x, m, 9);
@@ -66,7 +66,7 @@ TEST_CASE("VFE gradient matches central differences (hyperparameters and inducin
 TEST_CASE("VFE is an upper bound on the exact NLML, tight with Z = X", "[trainer][sparse]") {
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
-  make_data(50, 2, 0.1, 8, &x, &y);
+  make_sparse_data(50, 2, 0.1, 8, &x, &y);
   y.array() -= y.mean();
   Eigen::VectorXd hyper(4);
   hyper << std::log(0.9), std::log(1.4), std::log(1.1), std::log(0.02);
@@ -89,7 +89,7 @@ TEST_CASE("k-means inducing inputs are deterministic and spread over the data",
           "[trainer][sparse]") {
   Eigen::MatrixXd x;
   Eigen::VectorXd y;
-  make_data(300, 2, 0.1, 4, &x, &y);
+  make_sparse_data(300, 2, 0.1, 4, &x, &y);
   const Eigen::MatrixXd a = hgp::kmeans_inducing(x, 16, 77);
   const Eigen::MatrixXd b = hgp::kmeans_inducing(x, 16, 77);
   CHECK(a == b);
@@ -110,8 +110,8 @@ TEST_CASE("sparse GP (VFE, M = 40) is close to the exact GP on held-out data",
   const int n_train = 500, n_test = 400, d = 3;
   Eigen::MatrixXd x_train, x_test;
   Eigen::VectorXd y_train, y_test;
-  make_data(n_train, d, 0.1, 31, &x_train, &y_train);
-  make_data(n_test, d, 0.1, 32, &x_test, &y_test);
+  make_sparse_data(n_train, d, 0.1, 31, &x_train, &y_train);
+  make_sparse_data(n_test, d, 0.1, 32, &x_test, &y_test);
   const Eigen::MatrixXd inputs = x_train.transpose();  // (d x n), the dataset layout
   const Eigen::MatrixXd queries = x_test.transpose();
   hgp::GpDataset set;

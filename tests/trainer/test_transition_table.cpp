@@ -29,7 +29,7 @@ std::vector<std::pair<int32_t, int32_t>> trial_steps(const std::vector<StepRef>&
 using Steps = std::vector<std::pair<int32_t, int32_t>>;
 
 // States and actions for kLabels' trials (n_x = 2, n_u = 1), all distinct.
-hgp::TrialSet make_data(bool constant_action) {
+hgp::TrialSet make_trials(bool constant_action) {
   hgp::TrialSet set;
   set.n_x = 2;
   set.n_u = 1;
@@ -135,7 +135,7 @@ TEST_CASE("transition table: rare transitions get fixed, data-derived reset hype
   CHECK(text.find("2 -> 0: 1 samples, reset map fixed") != std::string::npos);
   CHECK(text.find("0 -> 1: 2 samples, reset map learned") != std::string::npos);
 
-  const hgp::TrialSet data = make_data(false);
+  const hgp::TrialSet data = make_trials(false);
   const auto& X = [&](int k, int t, int d) { return data.trials[k].X(t, d); };
   const auto& U = [&](int k, int t) { return data.trials[k].U(t, 0); };
 
@@ -177,7 +177,7 @@ TEST_CASE("transition table: rare transitions get fixed, data-derived reset hype
   }
 
   SECTION("an input constant everywhere gets lengthscale 1") {
-    const hgp::TrialSet flat = make_data(true);
+    const hgp::TrialSet flat = make_trials(true);
     hgp::FixedResetHyper h;
     REQUIRE(hgp::fixed_reset_hyperparameters(table, 2, flat, options, &h, &error));
     CHECK(h.hyper[0].lengthscale[2] == 1.0);
@@ -198,7 +198,7 @@ TEST_CASE("transition table: gather_pairs lays out inputs and targets for the GP
   TransitionTable table;
   std::string error;
   REQUIRE(hgp::build_transition_table(kLabels, 0, TransitionTableOptions{}, &table, &error));
-  const hgp::TrialSet data = make_data(false);
+  const hgp::TrialSet data = make_trials(false);
   std::vector<double> inputs, next;
   hgp::gather_pairs(data, table.transitions[0].samples, &inputs, &next);  // (0,2), (1,1)
   REQUIRE(inputs.size() == 6);

@@ -19,13 +19,13 @@ namespace {
 namespace fs = std::filesystem;
 
 // A per-process scratch directory (concurrent runs do not collide), removed at exit.
-fs::path scratch_dir() {
+fs::path csv_scratch_dir() {
   static const hgp_test::TempDir dir("hgp_test_trial_csv");
   return dir.path;
 }
 
 std::string write_text(const std::string& name, const std::string& text) {
-  const fs::path path = scratch_dir() / name;
+  const fs::path path = csv_scratch_dir() / name;
   std::ofstream(path, std::ios::binary) << text;
   return path.string();
 }
@@ -111,7 +111,7 @@ TEST_CASE("trial csv: write then read round-trips every double exactly", "[train
   set.trials[0].X(0, 2) = -0.0;
   set.trials[0].X(0, 3) = 0.1;
 
-  const std::string path = (scratch_dir() / "roundtrip.csv").string();
+  const std::string path = (csv_scratch_dir() / "roundtrip.csv").string();
   std::string error;
   REQUIRE(hgp::write_trial_csv(path, set, &error));
   hgp::TrialSet back;
@@ -138,12 +138,12 @@ TEST_CASE("trial csv: writer rejects an inconsistent set", "[trainer][io]") {
   trial.U = Eigen::MatrixXd::Zero(2, 1);  // wrong number of rows
   set.trials.push_back(trial);
   std::string error;
-  CHECK_FALSE(hgp::write_trial_csv((scratch_dir() / "bad_write.csv").string(), set, &error));
+  CHECK_FALSE(hgp::write_trial_csv((csv_scratch_dir() / "bad_write.csv").string(), set, &error));
   CHECK(error.find("shapes") != std::string::npos);
 
   set.trials[0].U = Eigen::MatrixXd::Zero(3, 1);
   set.trials[0].X(1, 1) = std::nan("");
-  CHECK_FALSE(hgp::write_trial_csv((scratch_dir() / "bad_write.csv").string(), set, &error));
+  CHECK_FALSE(hgp::write_trial_csv((csv_scratch_dir() / "bad_write.csv").string(), set, &error));
   CHECK(error.find("NaN") != std::string::npos);
 }
 
@@ -152,7 +152,7 @@ TEST_CASE("trial csv: empty file and missing file", "[trainer][io]") {
   CHECK_THAT(read_error("header_only.csv", kHeader), Catch::Contains("no data rows"));
   hgp::TrialSet set;
   std::string error;
-  CHECK_FALSE(hgp::read_trial_csv((scratch_dir() / "does_not_exist.csv").string(), &set, &error));
+  CHECK_FALSE(hgp::read_trial_csv((csv_scratch_dir() / "does_not_exist.csv").string(), &set, &error));
   CHECK_THAT(error, Catch::Contains("cannot open"));
 }
 
@@ -277,7 +277,7 @@ TEST_CASE("trial csv: bytes outside printable ASCII are escaped in messages", "[
 }
 
 TEST_CASE("trial csv: a FIFO or device as the data file is refused at once", "[trainer][io]") {
-  const fs::path fifo = scratch_dir() / "data.fifo";
+  const fs::path fifo = csv_scratch_dir() / "data.fifo";
   REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   hgp::TrialSet set;
   std::string error;
