@@ -2,6 +2,11 @@ include(Catch)
 # One Catch2 executable per area; each area's folder holds one test file per source file.
 add_library(hgp_catch_main OBJECT catch_main.cpp)
 target_link_libraries(hgp_catch_main PUBLIC Catch2::Catch2)
+# Catch2's implementation is not code under test: in the sanitizer build it is compiled without
+# the sanitizers and linked into the instrumented test executables like any uninstrumented library.
+get_target_property(HGP_CATCH_MAIN_OPTIONS hgp_catch_main COMPILE_OPTIONS)
+list(REMOVE_ITEM HGP_CATCH_MAIN_OPTIONS ${HGP_SANITIZE_FLAGS})
+set_target_properties(hgp_catch_main PROPERTIES COMPILE_OPTIONS "${HGP_CATCH_MAIN_OPTIONS}")
 
 foreach(area common support lib c_api trainer sim daemon)
   add_subdirectory(${area})
