@@ -16,6 +16,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(HGP_NATIVE "Compile with -march=native (benchmarks print which build they ran)" OFF)
 option(HGP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HGP_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(HGP_UNITY_BUILD "Unity-build every target outside lib/ (scripts/test.sh's sanitizer tree)" OFF)
 
 if(HGP_NATIVE)
   add_compile_options(-march=native)
@@ -54,6 +55,10 @@ include(GNUInstallDirs)
 
 add_subdirectory(support)
 add_subdirectory(lib)
+# Everything after the runtime may be compiled a few files to a translation unit (fewer copies
+# of the same Eigen and standard-library code to compile). The runtime never is: its inlining
+# is part of its measured speed, and its kernels are compiled once per instruction set.
+set(CMAKE_UNITY_BUILD ${HGP_UNITY_BUILD})
 add_subdirectory(lcm_types)
 add_subdirectory(offline_trainer)
 add_subdirectory(sim)

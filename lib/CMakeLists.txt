@@ -3,6 +3,7 @@
 # The hot kernels (kernel_table.hpp) are compiled once per instruction-set path and chosen at
 # run time; everything else once, for the build's target. One set of objects makes both the
 # static archive and the shared library.
+set(CMAKE_UNITY_BUILD OFF)  # see HGP_UNITY_BUILD
 set(HGP_KERNEL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/gp_kernels.cpp
                        ${CMAKE_CURRENT_SOURCE_DIR}/src/guard_fast_kernels.cpp
                        ${CMAKE_CURRENT_SOURCE_DIR}/src/kernel_path.cpp)
