@@ -15,6 +15,9 @@ target_link_libraries(hgp_io PUBLIC hgp_support nlohmann_json::nlohmann_json Eig
 # The trainer: Algorithm 1 with Ceres and libsvm.
 file(GLOB HGP_TRAINER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(hgp_trainer STATIC ${HGP_TRAINER_SOURCES})
+# LibsvmGuard::Impl holds types of the file's anonymous namespace: fine in its own translation
+# unit, a -Wsubobject-linkage warning when the file is included into a unity source.
+set_source_files_properties(src/guard_trainer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # Eigen and the JSON reader are most of each trainer file's parse time: parsed once.
 target_precompile_headers(hgp_trainer PRIVATE <Eigen/Dense> <nlohmann/json.hpp> <algorithm> <cmath>
                           <string> <vector>)
