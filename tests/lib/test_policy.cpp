@@ -15,7 +15,25 @@
 
 namespace {
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Standard normal entries, in order, from rng.
+Eigen::MatrixXd normals(hgp::Rng& rng, int rows, int cols) {
+  Eigen::MatrixXd m(rows, cols);
+  rng.normals(m.data(), m.size());
+  return m;
 }
+
+// A random gain K, offset k and state mean mu, drawn in that order from rng.
+struct RandomGainAndMean {
+  RandomGainAndMean(hgp::Rng& rng, int n_x, int n_u) : K(n_u, n_x), k(n_u), mu(n_x) {
+    rng.normals(K.data(), K.size());
+    rng.normals(k.data(), n_u);
+    rng.normals(mu.data(), n_x);
+  }
+  RowMajor K;
+  Eigen::VectorXd k, mu;
+};
+}  // namespace
 
 TEST_CASE("policy step indexing and clipping", "[lib][policy]") {
   const int n_x = 2, n_u = 1;
@@ -44,14 +62,10 @@ TEST_CASE("policy step indexing and clipping", "[lib][policy]") {
 TEST_CASE("unclipped joint p(x,u) is exact", "[lib][policy]") {
   const int n_x = 3, n_u = 2, d = 5;
   hgp::Rng rng(5, 5);
-  RowMajor K(n_u, n_x);
-  rng.normals(K.data(), K.size());
-  Eigen::VectorXd k(n_u), mu(n_x);
-  rng.normals(k.data(), n_u);
-  rng.normals(mu.data(), n_x);
-  Eigen::MatrixXd a(n_x, n_x), b(n_u, n_u);
-  rng.normals(a.data(), a.size());
-  rng.normals(b.data(), b.size());
+  const RandomGainAndMean random(rng, n_x, n_u);
+  const RowMajor& K = random.K;
+  const Eigen::VectorXd &k = random.k, &mu = random.mu;
+  const Eigen::MatrixXd a = normals(rng, n_x, n_x), b = normals(rng, n_u, n_u);
   const Eigen::MatrixXd P = a * a.transpose(), S = b * b.transpose();
   hgp_policy policy{1, K.data(), k.data(), S.data(), nullptr, nullptr};
   Eigen::VectorXd jm(d);
@@ -68,14 +82,10 @@ TEST_CASE("unclipped joint p(x,u) is exact", "[lib][policy]") {
 TEST_CASE("the joint's factor from those of P and S is a Cholesky factor of the exact joint", "[lib][policy]") {
   const int n_x = 4, n_u = 3, d = n_x + n_u;
   hgp::Rng rng(9, 2);
-  RowMajor K(n_u, n_x);
-  rng.normals(K.data(), K.size());
-  Eigen::VectorXd k(n_u), mu(n_x);
-  rng.normals(k.data(), n_u);
-  rng.normals(mu.data(), n_x);
-  Eigen::MatrixXd a(n_x, n_x), b(n_u, n_u - 1);
-  rng.normals(a.data(), a.size());
-  rng.normals(b.data(), b.size());
+  const RandomGainAndMean random(rng, n_x, n_u);
+  const RowMajor& K = random.K;
+  const Eigen::VectorXd &k = random.k, &mu = random.mu;
+  const Eigen::MatrixXd a = normals(rng, n_x, n_x), b = normals(rng, n_u, n_u - 1);
   // P positive definite, S of rank n_u - 1 (semidefinite: a zero column in its factor).
   const Eigen::MatrixXd P = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n_x, n_x), S = b * b.transpose();
   hgp_policy policy{1, K.data(), k.data(), S.data(), nullptr, nullptr};
