@@ -524,9 +524,11 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight, b
     ut_moments(ut, n, a.sigma_outputs, mean, cov);
   }
   for (int i = 0; i < n; ++i) cov[i * n + i] += a.expected_var[i] > 0 ? a.expected_var[i] : 0.0;
-  // Check (and with a negative centre weight possibly repair) the arrival's covariance;
-  // split_factor is free again as scratch.
-  if (!factor_covariance(n, cov, a.split_factor, &repairs)) return HGP_ERR_NUMERICAL;
+  // Check (and with a negative centre weight possibly repair) the UT's arrival; split_factor
+  // is free again as scratch. A linearised arrival is (G L)(G L)^T plus a positive diagonal
+  // (the loader requires noise_var > 0): its check is its segment's factorisation next step.
+  if (propagation != HGP_PROPAGATE_LINEARISED && !factor_covariance(n, cov, a.split_factor, &repairs))
+    return HGP_ERR_NUMERICAL;
   a.child_weight[slot] = weight;
   a.mode_total[to_mode] += weight;
   return HGP_OK;
