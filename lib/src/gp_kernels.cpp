@@ -320,6 +320,24 @@ inline double offsets_dot_in_eights(const double* __restrict weights, const doub
   return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
 }
 
+// offsets_dot_in_eights of W consecutive inputs first.. at once (their eights share the
+// weights' loads and are summed by sum_eights), each scaled by its a^2: the same bits.
+inline V offsets_dots_of_inputs(const double* __restrict weights, const double* __restrict by_input,
+                                const double* __restrict x, const double* __restrict inverse_lengthscale,
+                                int first, int rows) {
+  constexpr int kVectorsPerEight = 8 / W;
+  V part[W * kVectorsPerEight];
+  for (V& p : part) p = simd::zero();
+  for (int p = 0; p < rows; p += 8)
+    for (int v = 0; v < kVectorsPerEight; ++v) {
+      const V w = simd::load(weights + p + v * W);
+      for (int k = 0; k < W; ++k)
+        part[k * kVectorsPerEight + v] += w * (simd::load(by_input + size_t(first + k) * rows + p + v * W) - x[first + k]);
+    }
+  const V a = simd::load(inverse_lengthscale + first);
+  return (a * a) * simd::sum_eights(part);
+}
+
 }  // namespace
 
 void gp_predict_kernel(const GpView& gp, const double* queries, int n_points, int padded, int pairs,
@@ -425,7 +443,13 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     }
     for (int j = m; j < padded; ++j) s.weighted_kernel[j] = 0;
     mean[d] = gp.output_mean[d] + sum;
-    for (int i = 0; i < n_in; ++i) {
+    int i = 0;
+    for (; i + W <= n_in; i += W) {
+      alignas(64) double column[W];
+      simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, by_input, x, s.inverse_lengthscale, i, padded));
+      for (int k = 0; k < W; ++k) jacobian[size_t(i + k) * n_out + d] = column[k];
+    }
+    for (; i < n_in; ++i) {
       const double a = s.inverse_lengthscale[i];
       jacobian[size_t(i) * n_out + d] =
           a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);

@@ -167,6 +167,32 @@ inline VI shift_left(VI a, int n) { return int64_t(uint64_t(a) << n); }
 inline V lookup16(const double* table, VI index) { return table[index]; }
 #endif
 
+// The sums of W eights, one per lane: parts[k (8 / W) + v] holds lanes v W .. v W + W - 1
+// of eight k, and lane k of the result is ((e0 + e1) + (e2 + e3)) + ((e4 + e5) + (e6 + e7))
+// of eight k, the order in which every path sums an eight.
+inline V sum_eights(const V* parts) {
+#if defined(__AVX512F__) || !defined(__SSE2__)
+  alignas(64) double e[8 * W], sums[W];
+  for (int k = 0; k < 8; ++k) store(e + k * W, parts[k]);
+  for (int k = 0; k < W; ++k) {
+    const double* x = e + 8 * k;
+    sums[k] = ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
+  }
+  return load(sums);
+#elif defined(__AVX2__)
+  V half[2];  // half[v]: (e_4v + e_4v+1) + (e_4v+2 + e_4v+3) of the four eights
+  for (int v = 0; v < 2; ++v) {
+    const V ab = _mm256_hadd_pd(parts[v], parts[2 + v]), cd = _mm256_hadd_pd(parts[4 + v], parts[6 + v]);
+    half[v] = _mm256_permute2f128_pd(ab, cd, 0x20) + _mm256_permute2f128_pd(ab, cd, 0x31);
+  }
+  return half[0] + half[1];
+#else
+  V pair[4];  // pair[v]: e_2v + e_2v+1 of the two eights
+  for (int v = 0; v < 4; ++v) pair[v] = _mm_unpacklo_pd(parts[v], parts[4 + v]) + _mm_unpackhi_pd(parts[v], parts[4 + v]);
+  return (pair[0] + pair[1]) + (pair[2] + pair[3]);
+#endif
+}
+
 inline V zero() { return set1(0.0); }
 inline V add(V a, V b) { return a + b; }
 inline V sub(V a, V b) { return a - b; }
