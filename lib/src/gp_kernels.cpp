@@ -4,6 +4,7 @@
 #include <cstddef>
 
 #include "kernel_path.hpp"
+#include "padding.hpp"
 #include "simd.hpp"
 
 namespace hgp {
@@ -233,7 +234,7 @@ void kernel_of_output(const GpView& gp, int d, const double* centre, int padded,
     s.inducing_half_norm[j] = norm * -0.5;
     for (int i = 0; i < n_in; ++i) zj[i] *= s.inverse_lengthscale[i];
   }
-  const int rows = pairs > 0 ? (pairs + 1 + 7) / 8 * 8 : padded;  // of the GEMM
+  const int rows = pairs > 0 ? padded_points(pairs + 1) : padded;  // of the GEMM
   for (int j = 0; j < m; ++j) {
     double* column = s.kernel + size_t(j) * padded;
     for (int p = 0; p < rows; ++p) column[p] = 0;
@@ -385,7 +386,7 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
   // a multiple of 8 keep finite kernel values, which their zero weights cancel.
   for (int p = 0; p < padded; ++p) s.accumulator[p] = 0;
   solve_lower_rows(gp.chol_kuu, m, s.kernel, padded, n_var, s.accumulator, s.inverse_diagonal);
-  const int rows = (n_var + 7) / 8 * 8;
+  const int rows = padded_points(n_var);
   for (int j = 0; j < m; ++j)
     for (int p = 0; p < rows; ++p)
       s.weighted_kernel[size_t(j) * padded + p] = s.point_weight[p] * s.kernel[size_t(j) * padded + p];
@@ -416,7 +417,7 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
 void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, double* mean,
                          double* jacobian, double* variance, const GpLineariseArrays& s) {
   const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
-  const int padded = (m + 7) / 8 * 8, outputs = (n_out + 7) / 8 * 8;
+  const int padded = padded_points(m), outputs = padded_points(n_out);
   if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite; the rest is written below
     for (int j = 0; j < m; ++j)
       for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = 0;

@@ -1,13 +1,9 @@
 // gp_predict.cpp - batched sparse GP prediction: scratch layout, then the active path's kernel.
 #include "gp_predict.hpp"
 
+#include "padding.hpp"
 
 namespace hgp {
-
-namespace {
-constexpr int kPadLanes = 8;  // kernel rows are padded to whole vectors of every path
-inline int padded_points(int n_points) { return (n_points + kPadLanes - 1) / kPadLanes * kPadLanes; }
-}  // namespace
 
 size_t gp_predict_scratch_bytes(int n_in, int m, int max_points, int n_out) {
   const size_t p = size_t(padded_points(max_points));
@@ -200,7 +196,7 @@ double gp_predict_expected_flops(const GpView& gp, int n_points, int n_variance_
   // One kernel (as one output of gp_predict), the means (a multiply-add per kernel entry
   // and output), one triangular solve, the weighted copy, the Gram matrix's lower
   // triangle over the points (to a multiple of 8), and m^2 per output for the trace.
-  const double rows = double((n_variance_points + 7) / 8 * 8);
+  const double rows = double(padded_points(n_variance_points));
   const double kernel = 3 * n_in * p + 5 * n_in * m + 2 * m * n_in * p + 3 * m * p;
   return n_in * p + kernel + 2 * m * p * gp.n_out + m * m * pv + m * rows +
          m * (m + 1) * rows + 2 * m * m * gp.n_out;

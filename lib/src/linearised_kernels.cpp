@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "kernel_path.hpp"
+#include "padding.hpp"
 #include "simd.hpp"
 
 namespace hgp {
@@ -17,7 +18,7 @@ using simd::W;
 void linearised_moments_kernel(int n, int d, bool adds_state, const double* mu, const double* factor,
                                const double* gp_mean, const double* jacobian, double* scratch, double* mean,
                                double* cov) {
-  const int outputs = (n + 7) / 8 * 8, vectors = outputs / W;
+  const int outputs = padded_points(n), vectors = outputs / W;
   double* gradients = scratch;                           // (d x P): the Jacobian's rows, padded
   double* product = gradients + size_t(d) * outputs;     // (d x P): row c = column c of G L
   double* moment = product + size_t(d) * outputs;        // (n x P): rows of the covariance

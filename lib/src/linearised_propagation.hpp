@@ -10,6 +10,8 @@
 
 #include <cstddef>
 
+#include "padding.hpp"
+
 namespace hgp {
 
 // mean (n) and cov (n x n, symmetric PSD by construction) of y. factor: L (d x d lower,
@@ -22,6 +24,6 @@ void linearised_moments(int n, int d, bool adds_state, const double* mu, const d
                         double* cov);
 
 // Doubles of scratch linearised_moments needs: (2 d + n) rows of the outputs padded to 8.
-inline size_t linearised_moments_scratch(size_t n, size_t d) { return (2 * d + n) * ((n + 7) / 8 * 8); }
+inline size_t linearised_moments_scratch(size_t n, size_t d) { return (2 * d + n) * size_t(padded_points(int(n))); }
 
 }  // namespace hgp
