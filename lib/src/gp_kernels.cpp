@@ -415,9 +415,11 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
 // forward substitutions of the kernel column by columns of the factor (every entry still
 // subtracts in ascending j, as solve_lower_rows does).
 void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, double* mean,
-                         double* jacobian, double* variance, const GpLineariseArrays& s) {
+                         double* jacobian, int jacobian_stride, double* variance, const GpLineariseArrays& s) {
   const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
   const int padded = padded_points(m), outputs = padded_points(n_out);
+  for (int i = 0; i < n_in; ++i)
+    for (int d = n_out; d < jacobian_stride; ++d) jacobian[size_t(i) * jacobian_stride + d] = 0;
   if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite; the rest is written below
     for (int j = 0; j < m; ++j)
       for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = 0;
@@ -448,11 +450,11 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     for (; i + W <= n_in; i += W) {
       alignas(64) double column[W];
       simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, by_input, x, s.inverse_lengthscale, i, padded));
-      for (int k = 0; k < W; ++k) jacobian[size_t(i + k) * n_out + d] = column[k];
+      for (int k = 0; k < W; ++k) jacobian[size_t(i + k) * jacobian_stride + d] = column[k];
     }
     for (; i < n_in; ++i) {
       const double a = s.inverse_lengthscale[i];
-      jacobian[size_t(i) * n_out + d] =
+      jacobian[size_t(i) * jacobian_stride + d] =
           a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
     }
     if (!variance) continue;

@@ -146,12 +146,14 @@ void derive_linearise_arrays(GpView* gp, double* memory) {
 }
 
 bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
-                  double* jacobian, double* variance, ScratchArena& scratch) {
-  return gp_linearise_on(active_kernels(), gp, x, include_noise, mean, jacobian, variance, scratch);
+                  double* jacobian, int jacobian_stride, double* variance, ScratchArena& scratch) {
+  return gp_linearise_on(active_kernels(), gp, x, include_noise, mean, jacobian, jacobian_stride, variance,
+                         scratch);
 }
 
 bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double* x, bool include_noise,
-                     double* mean, double* jacobian, double* variance, ScratchArena& scratch) {
+                     double* mean, double* jacobian, int jacobian_stride, double* variance,
+                     ScratchArena& scratch) {
   const int m = gp.n_inducing;
   ScratchScope scope(scratch);
   GpLineariseArrays arrays;
@@ -162,7 +164,7 @@ bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double*
   arrays.norms_by_output = scratch.push<double>(2 * size_t(padded_points(gp.n_out)));
   arrays.inverse_diagonal = scratch.push<double>(m);
   if (!arrays.inverse_diagonal) return false;  // a failed push fails every later one
-  kernels.gp_linearise(gp, x, include_noise, mean, jacobian, variance, arrays);
+  kernels.gp_linearise(gp, x, include_noise, mean, jacobian, jacobian_stride, variance, arrays);
   return true;
 }
 

@@ -64,10 +64,10 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
                             double* mean, double* expected_variance, ScratchArena& scratch);
 
 // The first-order view of a GP at one point x (n_in): the mean (n_out), its Jacobian
-// d mean_d / d x_i (n_in x n_out, row-major: row i is the derivative of every output by x_i)
-// and, when
-// variance is not nullptr, the predictive variance (n_out, noise included when
-// include_noise): the mean and variance are gp_predict's at x bit for bit. For the
+// d mean_d / d x_i (n_in rows of jacobian_stride >= n_out doubles: row i is the derivative
+// of every output by x_i, then zeros to the stride) and, when variance is not nullptr, the
+// predictive variance (n_out, noise included when include_noise): the mean and variance are
+// gp_predict's at x bit for bit. For the
 // linearised propagation (HGP_PROPAGATE_LINEARISED): one kernel evaluation per output
 // instead of one per sigma point. Returns false only when scratch is too small.
 size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out);
@@ -78,9 +78,10 @@ constexpr int kFactorsByOutputMaxInducing = 64;
 size_t linearise_arrays_doubles(const GpView& gp);
 void derive_linearise_arrays(GpView* gp, double* memory);
 bool gp_linearise(const GpView& gp, const double* x, bool include_noise, double* mean,
-                  double* jacobian, double* variance, ScratchArena& scratch);
+                  double* jacobian, int jacobian_stride, double* variance, ScratchArena& scratch);
 bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double* x, bool include_noise,
-                     double* mean, double* jacobian, double* variance, ScratchArena& scratch);
+                     double* mean, double* jacobian, int jacobian_stride, double* variance,
+                     ScratchArena& scratch);
 // Its floating-point operations, counted as gp_predict_flops counts.
 double gp_linearise_flops(const GpView& gp, bool with_variance);
 

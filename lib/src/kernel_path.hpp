@@ -18,7 +18,8 @@ void gp_predict_shared_kernel(const GpView& gp, const double* queries, int n_poi
                               int pairs, const double* weights, int n_variance_points, bool include_noise,
                               double* mean, double* expected_variance, const GpPredictArrays& scratch);
 void gp_linearise_kernel(const GpView& gp, const double* query, bool include_noise, double* mean,
-                         double* jacobian, double* variance, const GpLineariseArrays& scratch);
+                         double* jacobian, int jacobian_stride, double* variance,
+                         const GpLineariseArrays& scratch);
 void guard_fast_block(const SvmView& svm, const GuardFastBlock& block, const double* points, int count);
 void guard_exp2(const double* arguments, double* values, int n);
 void linearised_moments_kernel(int n, int d, bool adds_state, const double* mu, const double* factor,

@@ -86,7 +86,8 @@ struct KernelTable {
                             const GpPredictArrays& scratch);
   // Mean, Jacobian and predictive variance at one point (gp_predict.hpp: gp_linearise).
   void (*gp_linearise)(const GpView& gp, const double* query, bool include_noise, double* mean,
-                       double* jacobian, double* variance, const GpLineariseArrays& scratch);
+                       double* jacobian, int jacobian_stride, double* variance,
+                       const GpLineariseArrays& scratch);
   // One fast-path block of `count` <= kGuardChunk raw points (n_in x count): lanes beyond
   // count repeat the last point.
   void (*guard_fast_block)(const SvmView& svm, const GuardFastBlock& block, const double* points,

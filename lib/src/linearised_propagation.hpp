@@ -15,15 +15,18 @@
 namespace hgp {
 
 // mean (n) and cov (n x n, symmetric PSD by construction) of y. factor: L (d x d lower,
-// column-major); gp_mean (n) and jacobian (d x n, row-major: row k is d mean / dx_k of every
-// output) at mu; scratch: linearised_moments_scratch(n, d) doubles, 64-byte aligned.
+// column-major); gp_mean (n) and jacobian (d rows of padded_points(n), 64-byte aligned: row k
+// is d mean / dx_k of every output, then zeros, as gp_linearise writes it) at mu; scratch:
+// linearised_moments_scratch(n, d) doubles, 64-byte aligned.
 // Computed by the active kernel path (kernel_table.hpp): as G L by columns of L, then
-// (G L)(G L)^T as a sum of outer products, every entry summed in ascending index.
+// (G L)(G L)^T's lower triangle row by row, mirrored, every entry summed in ascending index.
 void linearised_moments(int n, int d, bool adds_state, const double* mu, const double* factor,
                         const double* gp_mean, const double* jacobian, double* scratch, double* mean,
                         double* cov);
 
-// Doubles of scratch linearised_moments needs: (2 d + n) rows of the outputs padded to 8.
-inline size_t linearised_moments_scratch(size_t n, size_t d) { return (2 * d + n) * size_t(padded_points(int(n))); }
+// Doubles of scratch linearised_moments needs: d + n rows of the outputs padded.
+inline size_t linearised_moments_scratch(size_t n, size_t d) { return (d + n) * size_t(padded_points(int(n))); }
+// Doubles of its Jacobian: d rows of the outputs padded.
+inline size_t linearised_jacobian_doubles(size_t n, size_t d) { return d * size_t(padded_points(int(n))); }
 
 }  // namespace hgp

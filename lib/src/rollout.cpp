@@ -501,7 +501,8 @@ hgp_status Rollout::propagate_split(int from_mode, int to_mode, double weight, b
   double* mean = a.child_mean + slot * n;
   double* cov = a.child_cov + slot * size_t(n) * n;
   if (propagation == HGP_PROPAGATE_LINEARISED) {
-    if (!gp_linearise(gp, a.split_mean, true, a.gp_mean, a.gp_jacobian, a.expected_var, ws.scratch))
+    if (!gp_linearise(gp, a.split_mean, true, a.gp_mean, a.gp_jacobian, padded_points(n), a.expected_var,
+                      ws.scratch))
       return HGP_ERR_NUMERICAL;
     flops += gp_linearise_flops(gp, true);
     linearised_moments(n, d, !reset, a.split_mean, a.split_factor, a.gp_mean, a.gp_jacobian,

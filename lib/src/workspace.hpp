@@ -62,7 +62,7 @@ struct WorkspaceDims {
   X(double, sigma_outputs, D.d * D.points)                          \
   X(double, gp_mean, D.n * D.points)                                \
   X(double, expected_var, D.n)                                      \
-  X(double, gp_jacobian, D.n * D.d)                                 \
+  X(double, gp_jacobian, linearised_jacobian_doubles(D.n, D.d))    \
   X(double, linearised_scratch, linearised_moments_scratch(D.n, D.d)) \
   X(double, ut_point_weight, D.points)                              \
   X(double, centre_point_weight, D.points)                          \

@@ -60,10 +60,23 @@ TEST_CASE("gp_linearise: gp_predict's mean and variance bit for bit, and the mea
       std::vector<double> first_jacobian;
       for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
         INFO("path " << path->path);
-        std::vector<double> lin_mean(n_out), lin_var(n_out), jacobian(size_t(n_out) * n_in, -1);
-        REQUIRE(hgp::gp_linearise_on(*path, view, x.data(), true, lin_mean.data(), jacobian.data(),
-                                     lin_var.data(), scratch));
+        // Rows of the padded stride the propagation uses, its padding first not zero.
+        const int stride = hgp::padded_points(n_out);
+        std::vector<double> lin_mean(n_out), lin_var(n_out), padded_jacobian(size_t(stride) * n_in, -1);
+        REQUIRE(hgp::gp_linearise_on(*path, view, x.data(), true, lin_mean.data(), padded_jacobian.data(),
+                                     stride, lin_var.data(), scratch));
         CHECK(scratch.used() == 0);
+        std::vector<double> jacobian(size_t(n_out) * n_in);
+        for (int i = 0; i < n_in; ++i)
+          for (int d = 0; d < stride; ++d) {
+            if (d < n_out) jacobian[size_t(i) * n_out + d] = padded_jacobian[size_t(i) * stride + d];
+            else CHECK(padded_jacobian[size_t(i) * stride + d] == 0);
+          }
+        // The same rows at the unpadded stride.
+        std::vector<double> unpadded(size_t(n_out) * n_in, -1);
+        REQUIRE(hgp::gp_linearise_on(*path, view, x.data(), true, lin_mean.data(), unpadded.data(), n_out,
+                                     lin_var.data(), scratch));
+        CHECK(unpadded == jacobian);
         for (int d = 0; d < n_out; ++d) {
           CHECK(lin_mean[d] == mean[d]);
           CHECK(lin_var[d] == var[d]);
@@ -96,7 +109,7 @@ TEST_CASE("gp_linearise reports too-small scratch instead of overrunning", "[lib
   hgp_test::AlignedBuffer memory(hgp::gp_linearise_scratch_bytes(3, 8, 2) - 64);
   hgp::ScratchArena scratch(memory.data, memory.size);
   std::vector<double> x(3, 0.1), mean(2), jacobian(6), var(2);
-  CHECK_FALSE(hgp::gp_linearise(view, x.data(), true, mean.data(), jacobian.data(), var.data(), scratch));
+  CHECK_FALSE(hgp::gp_linearise(view, x.data(), true, mean.data(), jacobian.data(), 2, var.data(), scratch));
 }
 
 TEST_CASE("linearised_moments are the exact moments of a linear map, the same bits on every kernel path",
@@ -119,7 +132,12 @@ TEST_CASE("linearised_moments are the exact moments of a linear map, the same bi
     Eigen::VectorXd mu(d), gp_mean(n);
     for (int r = 0; r < d; ++r) mu(r) = z(rng);
     for (int r = 0; r < n; ++r) gp_mean(r) = z(rng);
-    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jacobian_rows = jacobian.transpose();
+    // gp_linearise's layout: row k = d mean / dx_k of every output, zeros to the padded stride.
+    const int stride = hgp::padded_points(n);
+    hgp_test::AlignedBuffer jacobian_memory(sizeof(double) * hgp::linearised_jacobian_doubles(size_t(n), size_t(d)));
+    double* jacobian_rows = reinterpret_cast<double*>(jacobian_memory.data);
+    for (int k = 0; k < d; ++k)
+      for (int r = 0; r < stride; ++r) jacobian_rows[size_t(k) * stride + r] = r < n ? jacobian(r, k) : 0.0;
     hgp_test::AlignedBuffer scratch(sizeof(double) * hgp::linearised_moments_scratch(size_t(n), size_t(d)));
     for (const bool adds_state : {true, false}) {
       INFO("adds_state " << adds_state);
@@ -131,7 +149,7 @@ TEST_CASE("linearised_moments are the exact moments of a linear map, the same bi
       for (const hgp::KernelTable* path : hgp_test::kernel_paths()) {
         INFO("path " << path->path);
         std::vector<double> mean(n), cov(size_t(n) * n);
-        path->linearised_moments(n, d, adds_state, mu.data(), factor.data(), gp_mean.data(), jacobian_rows.data(),
+        path->linearised_moments(n, d, adds_state, mu.data(), factor.data(), gp_mean.data(), jacobian_rows,
                                  reinterpret_cast<double*>(scratch.data), mean.data(), cov.data());
         for (int r = 0; r < n; ++r) {
           CHECK_THAT(mean[r], Catch::Matchers::WithinAbs(expected_mean(r), 1e-14));
