@@ -289,21 +289,51 @@ inline void squared_distances(const double* __restrict z, int stride, const doub
   for (int v = 0; v < V_; ++v) simd::store(out + v * W, norm[v]);
 }
 
-// Row i of the substitution of every output at once (gp_linearise_kernel), G vectors of
-// outputs from lane `first`: G independent subtraction chains over j < i.
-template <int G>
-inline void substitute_row(const double* __restrict row, double* y, const double* __restrict inverse,
-                           double* __restrict norms, int i, int outputs, int first) {
+// Rows i .. i + R - 1 (R = 1 or 2) of the substitution of every output at once
+// (gp_linearise_kernel), G vectors of outputs from lane `first`: R x G independent
+// subtraction chains over j < i sharing the loads of y_j; row i + 1 then subtracts its
+// j = i term, so every entry still subtracts in ascending j.
+template <int G, int R>
+inline void substitute_rows(const double* __restrict row, double* y, const double* __restrict inverse,
+                            double* __restrict norms, int i, int outputs, int first) {
+  static_assert(R == 1 || R == 2, "one or two rows");
   double* yi = y + size_t(i) * outputs + first;
-  V acc[G];
-  for (int g = 0; g < G; ++g) acc[g] = simd::load(yi + g * W);
+  const double* next_row = row + size_t(i + 1) * outputs + first;  // row i + 1 (row i has i + 1 entries)
+  V acc[R][G];
+  for (int r = 0; r < R; ++r)
+    for (int g = 0; g < G; ++g) acc[r][g] = simd::load(yi + size_t(r) * outputs + g * W);
   const double* yj = y + first;
-  for (const double* lj = row + first; yj != yi; lj += outputs, yj += outputs)  // j = 0 .. i - 1
-    for (int g = 0; g < G; ++g) acc[g] -= simd::load(lj + g * W) * simd::load(yj + g * W);
-  for (int g = 0; g < G; ++g) {
-    acc[g] *= simd::load(inverse + first + g * W);
-    simd::store(yi + g * W, acc[g]);
-    simd::store(norms + first + g * W, simd::load(norms + first + g * W) + acc[g] * acc[g]);
+  const double *lj = row + first, *next_j = next_row;
+  for (; yj != yi; yj += outputs, lj += outputs, next_j += outputs) {  // j = 0 .. i - 1
+    V yv[G];
+    for (int g = 0; g < G; ++g) yv[g] = simd::load(yj + g * W);
+    for (int g = 0; g < G; ++g) acc[0][g] -= simd::load(lj + g * W) * yv[g];
+    if (R == 2)
+      for (int g = 0; g < G; ++g) acc[R - 1][g] -= simd::load(next_j + g * W) * yv[g];
+  }
+  for (int r = 0; r < R; ++r) {
+    if (r == 1)  // next_j is at j = i
+      for (int g = 0; g < G; ++g) acc[r][g] -= simd::load(next_j + g * W) * acc[0][g];
+    for (int g = 0; g < G; ++g) {
+      acc[r][g] *= simd::load(inverse + size_t(r) * outputs + first + g * W);
+      simd::store(yi + size_t(r) * outputs + g * W, acc[r][g]);
+      simd::store(norms + first + g * W, simd::load(norms + first + g * W) + acc[r][g] * acc[r][g]);
+    }
+  }
+}
+
+// substitute_rows over every vector of outputs.
+template <int R>
+inline void substitute_rows_all(const double* row, double* y, const double* inverse, double* norms, int i,
+                                int outputs) {
+  const int vectors = outputs / W;
+  int v = 0;
+  for (; v + 4 <= vectors; v += 4) substitute_rows<4, R>(row, y, inverse, norms, i, outputs, v * W);
+  switch (vectors - v) {
+    case 3: substitute_rows<3, R>(row, y, inverse, norms, i, outputs, v * W); break;
+    case 2: substitute_rows<2, R>(row, y, inverse, norms, i, outputs, v * W); break;
+    case 1: substitute_rows<1, R>(row, y, inverse, norms, i, outputs, v * W); break;
+    default: break;
   }
 }
 
@@ -487,19 +517,13 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     const double* inverse = gp.inverse_diagonal_by_output + size_t(f) * m * outputs;
     double* norms = s.norms_by_output + size_t(f) * outputs;
     for (int v = 0; v < outputs; v += W) simd::store(norms + v, simd::zero());
-    const int vectors = outputs / W;
-    for (int i = 0; i < m; ++i) {
-      const double* row = l + size_t(i) * (i + 1) / 2 * outputs;
-      const double* inverse_i = inverse + size_t(i) * outputs;
-      int v = 0;
-      for (; v + 4 <= vectors; v += 4) substitute_row<4>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W);
-      switch (vectors - v) {
-        case 3: substitute_row<3>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
-        case 2: substitute_row<2>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
-        case 1: substitute_row<1>(row, s.kernel_by_output, inverse_i, norms, i, outputs, v * W); break;
-        default: break;
-      }
-    }
+    int i = 0;
+    for (; i + 2 <= m; i += 2)
+      substitute_rows_all<2>(l + size_t(i) * (i + 1) / 2 * outputs, s.kernel_by_output, inverse + size_t(i) * outputs,
+                             norms, i, outputs);
+    if (i < m)
+      substitute_rows_all<1>(l + size_t(i) * (i + 1) / 2 * outputs, s.kernel_by_output, inverse + size_t(i) * outputs,
+                             norms, i, outputs);
   }
   for (int d = 0; d < n_out; ++d) {
     const double latent = gp.signal_var[d] - s.norms_by_output[d] + s.norms_by_output[outputs + d];
