@@ -119,24 +119,28 @@ void lower_product(int n, const double* factor, const double* z, double* v) {
   }
 }
 
-// kPairs antithetic pairs at once, vectorised across the pairs' samples: the block's
-// normals and x are transposed into stack scratch so that each multiply-add of the
-// triangular and gain products is one lane of a two-lane vector (GCC's generic vectors:
+// kPairs antithetic pairs at once (kMostPairs, or half as many for a short batch),
+// vectorised across the pairs' samples: the block's normals and x are transposed into
+// stack scratch so that each multiply-add of the triangular and gain products is one
+// lane of a two-lane vector (GCC's generic vectors:
 // SSE2 on x86-64, and lane by lane IEEE, so the same bits as the scalar loop). Written
 // as plain loops GCC vectorises the wrong loop (in-order reductions over c).
 // Slots 0..kPairs-1 are the plus samples 0, 2, ..., slots kPairs.. the minus samples 1, 3, ...
 typedef double Lanes __attribute__((vector_size(16)));
-constexpr int kPairs = 8, kBlock = 2 * kPairs, kPairLanes = kPairs / 2, kBlockLanes = kBlock / 2;
+constexpr int kMostPairs = 8;
 constexpr int kScratchLanes = 1024;  // 16 KB of stack; the arm needs 3 KB
 
-bool block_fits(int n_x, int n_u) {
-  return size_t(n_x + n_u) * kPairLanes + size_t(n_x) * kBlockLanes <= size_t(kScratchLanes);
+bool block_fits(int n_x, int n_u) {  // for the largest block, so for every block
+  return size_t(n_x + n_u) * (kMostPairs / 2) + size_t(n_x) * kMostPairs <= size_t(kScratchLanes);
 }
 
 inline Lanes broadcast(double value) { return Lanes{value, value}; }
 
+template <int P>
 void draw_block(const PolicyStep& step, const double* x_mean, const double* x_factor,
                 const double* noise_factor, const double* normals, double* samples) {
+  static_assert(P % 2 == 0 && P <= kMostPairs, "whole lanes within the scratch");
+  constexpr int kPairs = P, kBlock = 2 * kPairs, kPairLanes = kPairs / 2, kBlockLanes = kBlock / 2;
   const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;
   Lanes scratch[kScratchLanes];
   Lanes* zt = scratch;                          // (d x kPairLanes): pair j's z[c] in zt[c][j / 2][j % 2]
@@ -204,10 +208,16 @@ void draw_policy_samples(const PolicyStep& step, const double* x_mean, const dou
                          double* samples) {
   const int n_x = step.n_x, n_u = step.n_u, d = n_x + n_u;
   int k = 0;
-  if (block_fits(n_x, n_u))
-    for (; k + kBlock <= n_samples; k += kBlock)
-      draw_block(step, x_mean, x_factor, noise_factor, normals + size_t(k / 2) * d,
-                 samples + size_t(k) * d);
+  if (block_fits(n_x, n_u)) {
+    for (; k + 2 * kMostPairs <= n_samples; k += 2 * kMostPairs)
+      draw_block<kMostPairs>(step, x_mean, x_factor, noise_factor, normals + size_t(k / 2) * d,
+                             samples + size_t(k) * d);
+    if (k + kMostPairs <= n_samples) {
+      draw_block<kMostPairs / 2>(step, x_mean, x_factor, noise_factor, normals + size_t(k / 2) * d,
+                                 samples + size_t(k) * d);
+      k += kMostPairs;
+    }
+  }
   for (; k < n_samples; k += 2) {
     const double* z = normals + size_t(k / 2) * d;
     double* plus = samples + size_t(k) * d;

@@ -220,11 +220,12 @@ TEST_CASE("draw_policy_samples is bitwise the rollout's sample loop", "[lib][pol
     int n_x, n_u, n_samples;
     bool lower, upper;
   };
-  // The arm's size (even and odd counts, one- and two-sided clips), a single sample, no
-  // clip, many actions, and a state too large for the blocked path (the per-pair one).
+  // The arm's size (even and odd counts, one- and two-sided clips; 8 and 29 samples: the
+  // short block, alone and after a long one), a single sample, no clip, many actions, and
+  // a state too large for the blocked path (the per-pair one).
   const Case cases[] = {{14, 7, 210, true, true}, {14, 7, 211, true, false}, {14, 7, 256, false, true},
-                        {14, 7, 1, true, true},   {3, 2, 2, false, false},   {5, 70, 33, true, true},
-                        {300, 2, 21, true, true}};
+                        {14, 7, 8, true, true},   {14, 7, 29, false, true},  {14, 7, 1, true, true},
+                        {3, 2, 2, false, false},  {5, 70, 33, true, true},   {300, 2, 21, true, true}};
   for (const Case& c : cases) {
     CAPTURE(c.n_x, c.n_u, c.n_samples, c.lower, c.upper);
     RandomPolicy p(c.n_x, c.n_u, uint64_t(c.n_x * 1000 + c.n_samples));
