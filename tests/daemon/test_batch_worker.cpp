@@ -106,6 +106,18 @@ struct LibraryBatch {
 
 bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
+// `steps` policy entries with one gain per candidate: S repeated and each candidate's offset
+// ramping by 0.002 a step from its own.
+void ramp_offsets(hgp::rollout_batch_request_t* r, int steps) {
+  r->policy_steps = steps;
+  r->S.assign(size_t(steps), r->S[0]);
+  for (auto& offsets : r->k) {
+    const double base = offsets[0][0];
+    offsets.assign(size_t(steps), {0.0});
+    for (int t = 0; t < steps; ++t) offsets[size_t(t)][0] = base + 0.002 * t;
+  }
+}
+
 // The reply's per-candidate costs (totals and, over n_steps, per step) and dropped masses are
 // the library batch's bit for bit.
 void check_costs_are_the_librarys(const hgpd::BatchResponse& reply, const LibraryBatch& lib, int n_candidates,
@@ -310,13 +322,7 @@ TEST_CASE("every truncation and bad count of a batch request is answered, and ol
 TEST_CASE("one gain per candidate serves as that gain repeated at every step", "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());
   hgp::rollout_batch_request_t r = hgpd_test::batch_request(4, 20, hgp::rollout_batch_request_t::REPLY_COST);
-  r.policy_steps = 20;
-  r.S.assign(20, r.S[0]);
-  for (auto& offsets : r.k) {
-    const double base = offsets[0][0];
-    offsets.assign(20, {0.0});
-    for (int t = 0; t < 20; ++t) offsets[size_t(t)][0] = base + 0.002 * t;
-  }
+  ramp_offsets(&r, 20);
   hgp::rollout_batch_request_t expanded = r;
   expanded.gain_steps = 20;
   for (auto& gains : expanded.K) gains.assign(20, gains[0]);
@@ -333,13 +339,7 @@ TEST_CASE("a batch policy of horizon + 1 entries at --max-horizon costs what its
           "[daemon][batch]") {
   BatchServer server(hgpd_test::small_model());  // --max-horizon 30
   hgp::rollout_batch_request_t r = hgpd_test::batch_request(4, 30, hgp::rollout_batch_request_t::REPLY_COST);
-  r.policy_steps = 31;  // one gain per candidate, expanded to 31 steps
-  r.S.assign(31, r.S[0]);
-  for (auto& offsets : r.k) {
-    const double base = offsets[0][0];
-    offsets.assign(31, {0.0});
-    for (int t = 0; t < 31; ++t) offsets[size_t(t)][0] = base + 0.002 * t;
-  }
+  ramp_offsets(&r, 31);  // one gain per candidate, expanded to 31 steps
   hgp::rollout_batch_request_t horizon_entries = r;
   horizon_entries.policy_steps = 30;
   horizon_entries.S.pop_back();
