@@ -16,19 +16,66 @@ namespace {
 using simd::V;
 using simd::W;
 
-// G vectors of row r of (G L)(G L)^T from lane `first`, in registers: sum over c in
-// ascending order of product(c, r) product(c, ..).
+// G vectors of row c of G L (column c of it) from lane `first`, in registers: the identity's
+// entry (when the state is added) plus sum over k >= c in ascending order of L(k, c) J(k, ..).
 template <int G>
-inline void moment_row(const double* __restrict product, int d, int outputs, int r, int first,
-                       double* __restrict out) {
+inline void product_row(const double* __restrict jacobian, const double* __restrict column, int c, int d,
+                        int outputs, int first, double* __restrict row) {
   V acc[G];
-  for (int g = 0; g < G; ++g) acc[g] = simd::zero();
+  for (int g = 0; g < G; ++g) acc[g] = simd::load(row + first + g * W);
+  for (int k = c; k < d; ++k) {
+    const double b = column[k];
+    const double* jk = jacobian + size_t(k) * outputs + first;
+    for (int g = 0; g < G; ++g) acc[g] = acc[g] + simd::load(jk + g * W) * b;
+  }
+  for (int g = 0; g < G; ++g) simd::store(row + first + g * W, acc[g]);
+}
+
+// G vectors from lane `first` of rows r .. r + R - 1 of (G L)(G L)^T, in registers: sum over c
+// in ascending order of product(c, r) product(c, ..); R rows share the loads and give R x G
+// independent chains.
+template <int G, int R>
+inline void moment_rows(const double* __restrict product, int d, int outputs, int r, int first,
+                        double* __restrict out) {
+  V acc[R][G];
+  for (int q = 0; q < R; ++q)
+    for (int g = 0; g < G; ++g) acc[q][g] = simd::zero();
   for (int c = 0; c < d; ++c) {
     const double* row = product + size_t(c) * outputs;
-    const double a = row[r];
-    for (int g = 0; g < G; ++g) acc[g] += a * simd::load(row + first + g * W);
+    V p[G];
+    for (int g = 0; g < G; ++g) p[g] = simd::load(row + first + g * W);
+    for (int q = 0; q < R; ++q) {
+      const double a = row[r + q];
+      for (int g = 0; g < G; ++g) acc[q][g] += a * p[g];
+    }
   }
-  for (int g = 0; g < G; ++g) simd::store(out + first + g * W, acc[g]);
+  for (int q = 0; q < R; ++q)
+    for (int g = 0; g < G; ++g) simd::store(out + size_t(q) * outputs + first + g * W, acc[q][g]);
+}
+
+// product_row and moment_rows over every vector they cover, up to 4 vectors at a time.
+void product_row_all(const double* jacobian, const double* column, int c, int d, int outputs, double* row) {
+  const int vectors = outputs / W;
+  int v = 0;
+  for (; v + 4 <= vectors; v += 4) product_row<4>(jacobian, column, c, d, outputs, v * W, row);
+  switch (vectors - v) {
+    case 3: product_row<3>(jacobian, column, c, d, outputs, v * W, row); break;
+    case 2: product_row<2>(jacobian, column, c, d, outputs, v * W, row); break;
+    case 1: product_row<1>(jacobian, column, c, d, outputs, v * W, row); break;
+    default: break;
+  }
+}
+
+template <int R>
+void moment_rows_all(const double* product, int d, int outputs, int r, int vectors, double* out) {
+  int v = 0;
+  for (; v + 4 <= vectors; v += 4) moment_rows<4, R>(product, d, outputs, r, v * W, out);
+  switch (vectors - v) {
+    case 3: moment_rows<3, R>(product, d, outputs, r, v * W, out); break;
+    case 2: moment_rows<2, R>(product, d, outputs, r, v * W, out); break;
+    case 1: moment_rows<1, R>(product, d, outputs, r, v * W, out); break;
+    default: break;
+  }
 }
 
 }  // namespace
@@ -36,7 +83,7 @@ inline void moment_row(const double* __restrict product, int d, int outputs, int
 void linearised_moments_kernel(int n, int d, bool adds_state, const double* mu, const double* factor,
                                const double* gp_mean, const double* jacobian, double* scratch, double* mean,
                                double* cov) {
-  const int outputs = padded_points(n), vectors = outputs / W;
+  const int outputs = padded_points(n);
   double* product = scratch;                         // (d x P): row c = column c of G L
   double* moment = product + size_t(d) * outputs;    // (n x P): the lower triangle's rows
   for (int r = 0; r < n; ++r) mean[r] = adds_state ? mu[r] + gp_mean[r] : gp_mean[r];
@@ -44,26 +91,19 @@ void linearised_moments_kernel(int n, int d, bool adds_state, const double* mu, 
     double* row = product + size_t(c) * outputs;
     const double* column = factor + size_t(c) * d;  // L(c.., c)
     for (int r = 0; r < outputs; ++r) row[r] = adds_state && r >= c && r < n ? column[r] : 0.0;
-    for (int v = 0; v < vectors; ++v) {
-      V acc = simd::load(row + v * W);
-      for (int k = c; k < d; ++k) acc = acc + simd::load(jacobian + size_t(k) * outputs + v * W) * column[k];
-      simd::store(row + v * W, acc);
-    }
+    product_row_all(jacobian, column, c, d, outputs, row);
   }
-  // Row r up to its diagonal (whole vectors), then mirrored: entry (r, s) and (s, r) are
-  // the same products (multiplication commutes), so the matrix is symmetric to the bit.
-  for (int r = 0; r < n; ++r) {
+  // Rows up to their diagonal (whole vectors), two at a time, then mirrored: entry (r, s) and
+  // (s, r) are the same products (multiplication commutes), so the matrix is symmetric to the bit.
+  for (int r = 0; r < n; r += 2) {
     double* out = moment + size_t(r) * outputs;
-    const int row_vectors = r / W + 1;
-    int v = 0;
-    for (; v + 4 <= row_vectors; v += 4) moment_row<4>(product, d, outputs, r, v * W, out);
-    switch (row_vectors - v) {
-      case 3: moment_row<3>(product, d, outputs, r, v * W, out); break;
-      case 2: moment_row<2>(product, d, outputs, r, v * W, out); break;
-      case 1: moment_row<1>(product, d, outputs, r, v * W, out); break;
-      default: break;
-    }
-    for (int s = 0; s <= r; ++s) cov[size_t(r) * n + s] = cov[size_t(s) * n + r] = out[s];
+    const int rows = r + 1 < n ? 2 : 1, row_vectors = (r + rows - 1) / W + 1;
+    if (rows == 2)
+      moment_rows_all<2>(product, d, outputs, r, row_vectors, out);
+    else
+      moment_rows_all<1>(product, d, outputs, r, row_vectors, out);
+    for (int q = r; q < r + rows; ++q)
+      for (int s = 0; s <= q; ++s) cov[size_t(q) * n + s] = cov[size_t(s) * n + q] = moment[size_t(q) * outputs + s];
   }
 }
 
