@@ -450,9 +450,8 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
   const int padded = padded_points(m), outputs = padded_points(n_out);
   for (int i = 0; i < n_in; ++i)
     for (int d = n_out; d < jacobian_stride; ++d) jacobian[size_t(i) * jacobian_stride + d] = 0;
-  if (variance && gp.factors_by_output)  // the padding outputs' lanes stay finite; the rest is written below
-    for (int j = 0; j < m; ++j)
-      for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = 0;
+  for (int j = 0; j < m; ++j)  // the padding outputs' lanes stay finite; the rest is written below
+    for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = s.weighted_by_output[size_t(j) * outputs + d] = 0;
   for (int d = 0; d < n_out; ++d) {
     const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
@@ -469,13 +468,11 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     for (int j = m; j < padded; ++j) s.kernel[j] = 0;
 
     const double* weights = gp.weights + size_t(d) * m;
-    double sum = 0;
     for (int j = 0; j < m; ++j) {
       s.weighted_kernel[j] = s.kernel[j] * weights[j];
-      sum += s.weighted_kernel[j];
+      s.weighted_by_output[size_t(j) * outputs + d] = s.weighted_kernel[j];
     }
     for (int j = m; j < padded; ++j) s.weighted_kernel[j] = 0;
-    mean[d] = gp.output_mean[d] + sum;
     int i = 0;
     for (; i + W <= n_in; i += W) {
       alignas(64) double column[W];
@@ -507,6 +504,14 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     }
     const double latent = gp.signal_var[d] - norms[0] + norms[1];
     variance[d] = (latent > 0 ? latent : 0.0) + (include_noise ? gp.noise_var[d] : 0.0);
+  }
+  // The means: every output's sum in ascending j at once, lane d output d's chain.
+  for (int v = 0; v < outputs; v += W) {
+    V sum = simd::zero();
+    for (int j = 0; j < m; ++j) sum += simd::load(s.weighted_by_output + size_t(j) * outputs + v);
+    alignas(64) double lanes[W];
+    simd::store(lanes, sum);
+    for (int k = 0; k < W && v + k < n_out; ++k) mean[v + k] = gp.output_mean[v + k] + lanes[k];
   }
   if (!variance || !gp.factors_by_output) return;
   // Row by row, a vector of outputs per entry: output d's lane subtracts in ascending j

@@ -103,7 +103,7 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
 size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out) {
   const size_t padded = size_t(padded_points(m)), outputs = size_t(padded_points(n_out));
   return aligned_bytes<double>(n_in) + aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
-         aligned_bytes<double>(size_t(m) * outputs) + aligned_bytes<double>(2 * outputs);
+         aligned_bytes<double>(size_t(m) * outputs) * 2 + aligned_bytes<double>(2 * outputs);
 }
 
 namespace {
@@ -161,6 +161,7 @@ bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double*
   arrays.kernel = scratch.push<double>(padded_points(m));
   arrays.weighted_kernel = scratch.push<double>(padded_points(m));
   arrays.kernel_by_output = scratch.push<double>(size_t(m) * padded_points(gp.n_out));
+  arrays.weighted_by_output = scratch.push<double>(size_t(m) * padded_points(gp.n_out));
   arrays.norms_by_output = scratch.push<double>(2 * size_t(padded_points(gp.n_out)));
   arrays.inverse_diagonal = scratch.push<double>(m);
   if (!arrays.inverse_diagonal) return false;  // a failed push fails every later one

@@ -47,6 +47,7 @@ struct GpLineariseArrays {
   double* kernel;              // (M): |D (z_j - x)|^2, then k(x, z_j), then the substitutions
   double* weighted_kernel;     // (M): weights_j k(x, z_j)
   double* kernel_by_output;    // (m x P): k_d(x, z_j) of every output d, then the substitutions
+  double* weighted_by_output;  // (m x P): weights_j k_d(x, z_j) of every output d
   double* norms_by_output;     // (2 x P): |V|^2, |W|^2 of every output
   double* inverse_diagonal;    // (m)
 };
