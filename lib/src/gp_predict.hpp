@@ -67,9 +67,9 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
 // d mean_d / d x_i (n_in rows of jacobian_stride >= n_out doubles: row i is the derivative
 // of every output by x_i, then zeros to the stride) and, when variance is not nullptr, the
 // predictive variance (n_out, noise included when include_noise): the mean and variance are
-// gp_predict's at x bit for bit. For the
-// linearised propagation (HGP_PROPAGATE_LINEARISED): one kernel evaluation per output
-// instead of one per sigma point. Returns false only when scratch is too small.
+// gp_predict's at x bit for bit. For the linearised propagation (HGP_PROPAGATE_LINEARISED):
+// one kernel evaluation per output instead of one per sigma point. Returns false only when
+// scratch is too small.
 size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out);
 // GpView's derived arrays for gp_linearise (inducing_by_input, and factors_by_output with
 // its inverse diagonals up to this many inducing points: above, the substitutions run one
