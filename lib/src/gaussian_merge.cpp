@@ -41,7 +41,24 @@ FactorResult psd_cholesky(int n, const double* a, double* lower) {
     }
     const double l_jj = std::sqrt(pivot);
     column_j[j] = l_jj;
-    for (int i = j + 1; i < n; ++i) {
+    // Four rows' sums at once (four independent chains over k), each still in ascending k.
+    int i = j + 1;
+    for (; i + 4 <= n; i += 4) {
+      double s0 = a[j * n + i], s1 = a[j * n + i + 1], s2 = a[j * n + i + 2], s3 = a[j * n + i + 3];
+      for (int k = 0; k < j; ++k) {
+        const double* column_k = lower + k * n;
+        const double l_jk = column_k[j];
+        s0 -= column_k[i] * l_jk;
+        s1 -= column_k[i + 1] * l_jk;
+        s2 -= column_k[i + 2] * l_jk;
+        s3 -= column_k[i + 3] * l_jk;
+      }
+      column_j[i] = s0 / l_jj;
+      column_j[i + 1] = s1 / l_jj;
+      column_j[i + 2] = s2 / l_jj;
+      column_j[i + 3] = s3 / l_jj;
+    }
+    for (; i < n; ++i) {
       double s = a[j * n + i];
       for (int k = 0; k < j; ++k) s -= lower[k * n + i] * lower[k * n + j];
       column_j[i] = s / l_jj;
