@@ -269,7 +269,7 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
       part[v] += simd::load(a + p + v * W) * simd::load(b + p + v * W);
   alignas(64) double lanes[8];
   for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
-  return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
+  return simd::sum_eight(lanes);
 }
 
 // out (V vectors of inducing points) = |D (z_j - x)|^2, summed in ascending coordinate;
@@ -348,7 +348,7 @@ inline double offsets_dot_in_eights(const double* __restrict weights, const doub
       part[v] += simd::load(weights + p + v * W) * (simd::load(z + p + v * W) - x);
   alignas(64) double lanes[8];
   for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
-  return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]));
+  return simd::sum_eight(lanes);
 }
 
 // offsets_dot_in_eights of W consecutive inputs first.. at once (their eights share the

@@ -167,17 +167,17 @@ inline VI shift_left(VI a, int n) { return int64_t(uint64_t(a) << n); }
 inline V lookup16(const double* table, VI index) { return table[index]; }
 #endif
 
+// The sum of an eight (8 doubles) in the order every path sums one.
+inline double sum_eight(const double* e) { return ((e[0] + e[1]) + (e[2] + e[3])) + ((e[4] + e[5]) + (e[6] + e[7])); }
+
 // The sums of W eights, one per lane: parts[k (8 / W) + v] holds lanes v W .. v W + W - 1
 // of eight k, and lane k of the result is ((e0 + e1) + (e2 + e3)) + ((e4 + e5) + (e6 + e7))
-// of eight k, the order in which every path sums an eight.
+// of eight k, summed as sum_eight does.
 inline V sum_eights(const V* parts) {
 #if defined(__AVX512F__) || !defined(__SSE2__)
   alignas(64) double e[8 * W], sums[W];
   for (int k = 0; k < 8; ++k) store(e + k * W, parts[k]);
-  for (int k = 0; k < W; ++k) {
-    const double* x = e + 8 * k;
-    sums[k] = ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
-  }
+  for (int k = 0; k < W; ++k) sums[k] = sum_eight(e + 8 * k);
   return load(sums);
 #elif defined(__AVX2__)
   V half[2];  // half[v]: (e_4v + e_4v+1) + (e_4v+2 + e_4v+3) of the four eights
