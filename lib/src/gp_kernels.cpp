@@ -453,12 +453,11 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
   for (int j = 0; j < m; ++j)  // the padding outputs' lanes stay finite; the rest is written below
     for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = s.weighted_by_output[size_t(j) * outputs + d] = 0;
   for (int d = 0; d < n_out; ++d) {
-    const double* lengthscale = gp.lengthscale + size_t(d) * n_in;
+    const double* inverse_lengthscale = gp.inverse_lengthscale_by_output + size_t(d) * padded_points(n_in);
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
-    for (int i = 0; i < n_in; ++i) s.inverse_lengthscale[i] = 1.0 / lengthscale[i];
     int g = 0;  // 32 inducing points at a time in registers, then eights
-    for (; g + 32 <= padded; g += 32) squared_distances<32 / W>(by_input + g, padded, x, s.inverse_lengthscale, n_in, s.kernel + g);
-    for (; g < padded; g += 8) squared_distances<8 / W>(by_input + g, padded, x, s.inverse_lengthscale, n_in, s.kernel + g);
+    for (; g + 32 <= padded; g += 32) squared_distances<32 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g);
+    for (; g < padded; g += 8) squared_distances<8 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g);
     alignas(64) double table[16];
     for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * gp.signal_var[d];
     for (int v = 0; v < padded; v += W) {
@@ -476,11 +475,11 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     int i = 0;
     for (; i + W <= n_in; i += W) {
       alignas(64) double column[W];
-      simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, by_input, x, s.inverse_lengthscale, i, padded));
+      simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, by_input, x, inverse_lengthscale, i, padded));
       for (int k = 0; k < W; ++k) jacobian[size_t(i + k) * jacobian_stride + d] = column[k];
     }
     for (; i < n_in; ++i) {
-      const double a = s.inverse_lengthscale[i];
+      const double a = inverse_lengthscale[i];
       jacobian[size_t(i) * jacobian_stride + d] =
           a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
     }

@@ -100,9 +100,9 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
   return true;
 }
 
-size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out) {
+size_t gp_linearise_scratch_bytes(int m, int n_out) {
   const size_t padded = size_t(padded_points(m)), outputs = size_t(padded_points(n_out));
-  return aligned_bytes<double>(n_in) + aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
+  return aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
          aligned_bytes<double>(size_t(m) * outputs) * 2 + aligned_bytes<double>(2 * outputs);
 }
 
@@ -113,9 +113,10 @@ inline bool has_factors_by_output(const GpView& gp) { return gp.n_inducing <= kF
 
 size_t linearise_arrays_doubles(const GpView& gp) {
   const size_t by_input = size_t(padded_points(gp.n_inducing)) * gp.n_in * gp.n_out;
-  if (!has_factors_by_output(gp)) return by_input;
+  const size_t inverse_lengthscales = size_t(padded_points(gp.n_in)) * gp.n_out;
+  if (!has_factors_by_output(gp)) return by_input + inverse_lengthscales;
   const size_t outputs = size_t(padded_points(gp.n_out));
-  return by_input + (2 * triangle(gp.n_inducing) + 2 * size_t(gp.n_inducing)) * outputs;
+  return by_input + inverse_lengthscales + (2 * triangle(gp.n_inducing) + 2 * size_t(gp.n_inducing)) * outputs;
 }
 
 void derive_linearise_arrays(GpView* gp, double* memory) {
@@ -128,9 +129,16 @@ void derive_linearise_arrays(GpView* gp, double* memory) {
         rows[size_t(i) * padded + j] = j < m ? inducing[size_t(j) * n_in + i] : 0.0;
   }
   gp->inducing_by_input = memory;
+  // The kernels' own 1.0 / lengthscale, the same bits, once instead of at every call.
+  const int inputs = padded_points(n_in);
+  double* inverse_lengthscale = memory + size_t(padded) * n_in * n_out;
+  for (int d = 0; d < n_out; ++d)
+    for (int i = 0; i < inputs; ++i)
+      inverse_lengthscale[size_t(d) * inputs + i] = i < n_in ? 1.0 / gp->lengthscale[size_t(d) * n_in + i] : 0.0;
+  gp->inverse_lengthscale_by_output = inverse_lengthscale;
   if (!has_factors_by_output(*gp)) return;
   const int outputs = padded_points(n_out);
-  double* factors = memory + size_t(padded) * n_in * n_out;
+  double* factors = inverse_lengthscale + size_t(inputs) * n_out;
   double* inverse_diagonal = factors + 2 * triangle(m) * outputs;
   for (int f = 0; f < 2; ++f)
     for (int i = 0; i < m; ++i)
@@ -157,7 +165,6 @@ bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double*
   const int m = gp.n_inducing;
   ScratchScope scope(scratch);
   GpLineariseArrays arrays;
-  arrays.inverse_lengthscale = scratch.push<double>(gp.n_in);
   arrays.kernel = scratch.push<double>(padded_points(m));
   arrays.weighted_kernel = scratch.push<double>(padded_points(m));
   arrays.kernel_by_output = scratch.push<double>(size_t(m) * padded_points(gp.n_out));

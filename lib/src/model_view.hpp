@@ -22,6 +22,8 @@ struct GpView {
   // by coordinate, row i holding coordinate i of every inducing point, zero-padded to M = m
   // rounded up to 8:
   const double* inducing_by_input = nullptr;      // (M x n_in x n_out)
+  // 1 / lengthscale of output d at [d N + i], N = n_in rounded up to 8 (zeros after n_in):
+  const double* inverse_lengthscale_by_output = nullptr;  // (N x n_out)
   // and, for m <= kFactorsByOutputMaxInducing, the two factors' lower triangles with the
   // outputs interleaved (one vector of outputs per entry), P = n_out rounded up to 8:
   //   factors_by_output[((f T + i (i + 1) / 2 + j) P + d] = L_f(i, j) of output d, j <= i,
