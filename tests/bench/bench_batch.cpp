@@ -10,8 +10,8 @@
 // quadratic, the scenario's mean x0 as the target, Q = I, R = 0.01 I. The batch asks for
 // --propagation, --mc-samples and --max-components (--exact: served at exactly that rung or
 // refused); the single requests ask for the same samples and components (they have no
-// propagation: always the UT). Latency is send to decoded reply; medians and 90th
-// percentiles over --repeats. --local computes the same batch in this process instead, on
+// propagation: always the UT). Latency is send to decoded reply; medians, 90th
+// percentiles and the fastest over --repeats. --local computes the same batch in this process instead, on
 // one thread and candidate by candidate as an hgpd worker does (the message encoded,
 // validated and decoded by hgpd's own code): hgpd's compute without the daemon, a run
 // that callgrind or perf can take apart.
@@ -259,9 +259,9 @@ int bench_batch_local(const BatchBenchOptions& o, const hgp::Scenario& scenario)
               "components, %s propagation%s\n",
               o.candidates, single.horizon, o.repeats, limits.mc_samples, limits.max_segments,
               hgpd::propagation_name(o.propagation), o.exact ? ", exact" : "");
-  std::printf("  thread CPU per batch: median %.1f ms, p90 %.1f ms; per candidate-step median %.2f us; "
-              "%.2f components per step, %.1f %% of guard samples by the exact path; %d candidates failed\n",
-              percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), percentile(candidate_step_us, 0.5),
+  std::printf("  thread CPU per batch: median %.1f ms, p90 %.1f ms, fastest %.1f ms; per candidate-step median "
+              "%.2f us; %.2f components per step, %.1f %% of guard samples by the exact path; %d candidates failed\n",
+              percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), fastest(batch_ms), percentile(candidate_step_us, 0.5),
               segment_steps / (per_batch * single.horizon), 100.0 * exact_samples / std::max(1.0, samples), failed);
   return failed == 0 ? 0 : 1;
 }
@@ -429,13 +429,14 @@ int bench_batch(int argc, char** argv) {
               o.candidates, single.horizon, o.repeats, o.workers, o.mc_samples, o.max_components,
               hgpd::propagation_name(o.propagation), o.exact ? ", exact" : "", rung_samples, rung_components,
               hgpd::propagation_name(rung_propagation));
-  std::printf("  batch (cost reply):   median %.1f ms, p90 %.1f ms end to end (hgpd compute median %.1f ms); "
-              "request %zu B, reply %zu B; %ld not fully served\n",
-              percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), percentile(batch_compute_ms, 0.5),
+  std::printf("  batch (cost reply):   median %.1f ms, p90 %.1f ms, fastest %.1f ms end to end (hgpd compute median "
+              "%.1f ms); request %zu B, reply %zu B; %ld not fully served\n",
+              percentile(batch_ms, 0.5), percentile(batch_ms, 0.9), fastest(batch_ms), percentile(batch_compute_ms, 0.5),
               batch_request_bytes, batch_reply_bytes, batch_bad);
-  std::printf("  %d single requests:  median %.1f ms, p90 %.1f ms for all replies; request %zu B, reply "
-              "about %.0f B each; %ld not ok\n",
-              o.candidates, percentile(singles_ms, 0.5), percentile(singles_ms, 0.9), single_request_bytes,
+  std::printf("  %d single requests:  median %.1f ms, p90 %.1f ms, fastest %.1f ms for all replies; request %zu B, "
+              "reply about %.0f B each; %ld not ok\n",
+              o.candidates, percentile(singles_ms, 0.5), percentile(singles_ms, 0.9), fastest(singles_ms),
+              single_request_bytes,
               single_reply_bytes, single_bad);
   if (!last_message.empty()) std::printf("  last message: %s\n", last_message.c_str());
   return 0;

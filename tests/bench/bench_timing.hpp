@@ -37,4 +37,9 @@ inline double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size(), rank) - 1];
 }
 
+// The smallest of v (the code's cost where a shared machine slows some repeats); NaN for none.
+inline double fastest(const std::vector<double>& v) {
+  return v.empty() ? NAN : *std::min_element(v.begin(), v.end());
+}
+
 }  // namespace hgp_bench
