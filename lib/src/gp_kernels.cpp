@@ -2,6 +2,7 @@
 // instruction set (kernel_table.hpp). Every operation is the same IEEE operation in
 // every lane and path (no FMA, fixed order), so all paths compute the same bits.
 #include <cstddef>
+#include <cstring>
 
 #include "kernel_path.hpp"
 #include "padding.hpp"
@@ -448,10 +449,12 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
                          double* jacobian, int jacobian_stride, double* variance, const GpLineariseArrays& s) {
   const int n_in = gp.n_in, n_out = gp.n_out, m = gp.n_inducing;
   const int padded = padded_points(m), outputs = padded_points(n_out);
-  for (int i = 0; i < n_in; ++i)
-    for (int d = n_out; d < jacobian_stride; ++d) jacobian[size_t(i) * jacobian_stride + d] = 0;
-  for (int j = 0; j < m; ++j)  // the padding outputs' lanes stay finite; the rest is written below
-    for (int d = n_out; d < outputs; ++d) s.kernel_by_output[size_t(j) * outputs + d] = s.weighted_by_output[size_t(j) * outputs + d] = 0;
+  // Zeros in the padding outputs' lanes (they stay finite): each array cleared whole, the
+  // outputs' lanes then written below (clearing the few padding lanes row by row is a call
+  // of memset per row).
+  std::memset(jacobian, 0, sizeof(double) * size_t(n_in) * jacobian_stride);
+  std::memset(s.kernel_by_output, 0, sizeof(double) * size_t(m) * outputs);
+  std::memset(s.weighted_by_output, 0, sizeof(double) * size_t(m) * outputs);
   for (int d = 0; d < n_out; ++d) {
     const double* inverse_lengthscale = gp.inverse_lengthscale_by_output + size_t(d) * padded_points(n_in);
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
