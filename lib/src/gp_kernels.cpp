@@ -307,7 +307,7 @@ inline void substitute_rows(const double* __restrict row, double* y, const doubl
   const double *lj = row + first, *next_j = next_row;
   for (; yj != yi; yj += outputs, lj += outputs, next_j += outputs) {  // j = 0 .. i - 1
     V yv[G];
-    for (int g = 0; g < G; ++g) yv[g] = simd::load(yj + g * W);
+    for (int g = 0; g < G; ++g) yv[g] = simd::in_register(simd::load(yj + g * W));
     for (int g = 0; g < G; ++g) acc[0][g] -= simd::load(lj + g * W) * yv[g];
     if (R == 2)
       for (int g = 0; g < G; ++g) acc[R - 1][g] -= simd::load(next_j + g * W) * yv[g];

@@ -199,6 +199,18 @@ inline V sub(V a, V b) { return a - b; }
 inline V mul(V a, V b) { return a * b; }
 inline V shift_bits_left_52(V a) { return from_bits(shift_left(bits(a), 52)); }
 
+// A loaded vector kept in its register for its later uses: GCC otherwise folds the load
+// into each use as a memory operand, one load per use, in loops bound by their loads. An
+// empty asm the compiler must assume changes v; no instruction, no other effect.
+inline V in_register(V v) {
+#if defined(__AVX512F__)
+  asm("" : "+v"(v));
+#elif defined(__SSE2__)
+  asm("" : "+x"(v));
+#endif
+  return v;
+}
+
 }  // namespace simd
 }  // namespace HGP_ISA_NAMESPACE
 }  // namespace hgp
