@@ -42,25 +42,37 @@ static_assert(kBlock % 8 == 0, "a block is whole vectors at every width");
 //     + 1023 + n, whose low 12 bits are 1023 + n in [2, 1024], so bits(kd) << 52 is
 //     exactly 2^n; p 2^n >= 0.7 2^-1021 is a normal double <= 2.9, the product exact.
 // tests/lib/test_guard_fast_path.cpp checks it against long double exp2l and std::exp2.
-inline V exp2_fast(V y) {
+// exp2_fast_each takes it of N vectors in place, each Horner step for all N at once: N
+// independent chains of multiply-adds instead of one at a time, the same operations per
+// lane (the same bits as exp2_fast of each).
+template <int N>
+inline void exp2_fast_each(V* y) {
   using namespace simd;
   constexpr double kShifter = 0x1.8p52 + 1023;
-  y = max_keep_nan(set1(-1021.0), y);
-  const V kd = add(y, set1(kShifter));
-  const V f = sub(y, sub(kd, set1(kShifter)));
-  V p = set1(0x1.e8cac7351bb25p-32);           // ln2^11 / 11!
-  p = fmadd(p, f, set1(0x1.e4cf5158b8ecap-28));  // ln2^10 / 10!
-  p = fmadd(p, f, set1(0x1.b5253d395e7c4p-24));
-  p = fmadd(p, f, set1(0x1.62c0223a5c824p-20));
-  p = fmadd(p, f, set1(0x1.ffcbfc588b0c7p-17));
-  p = fmadd(p, f, set1(0x1.430912f86c787p-13));
-  p = fmadd(p, f, set1(0x1.5d87fe78a6731p-10));
-  p = fmadd(p, f, set1(0x1.3b2ab6fba4e77p-7));
-  p = fmadd(p, f, set1(0x1.c6b08d704a0c0p-5));
-  p = fmadd(p, f, set1(0x1.ebfbdff82c58fp-3));
-  p = fmadd(p, f, set1(0x1.62e42fefa39efp-1));   // ln2
-  p = fmadd(p, f, set1(1.0));
-  return mul(p, shift_bits_left_52(kd));
+  constexpr double kCoefficients[] = {
+      0x1.e4cf5158b8ecap-28,  // ln2^10 / 10!
+      0x1.b5253d395e7c4p-24, 0x1.62c0223a5c824p-20, 0x1.ffcbfc588b0c7p-17, 0x1.430912f86c787p-13,
+      0x1.5d87fe78a6731p-10, 0x1.3b2ab6fba4e77p-7,  0x1.c6b08d704a0c0p-5,  0x1.ebfbdff82c58fp-3,
+      0x1.62e42fefa39efp-1,  // ln2
+      1.0};
+  V kd[N], f[N], p[N];
+  for (int n = 0; n < N; ++n) {
+    const V clamped = max_keep_nan(set1(-1021.0), y[n]);
+    kd[n] = add(clamped, set1(kShifter));
+    f[n] = sub(clamped, sub(kd[n], set1(kShifter)));
+    p[n] = set1(0x1.e8cac7351bb25p-32);  // ln2^11 / 11!
+  }
+  for (const double c : kCoefficients)
+    for (int n = 0; n < N; ++n) p[n] = fmadd(p[n], f[n], set1(c));
+  for (int n = 0; n < N; ++n) y[n] = mul(p[n], shift_bits_left_52(kd[n]));
+}
+
+// Vectors of a tile whose exponentials are taken at once (their chains fill the registers).
+constexpr int kExpGroup = 8;
+
+inline V exp2_fast(V y) {
+  exp2_fast_each<1>(&y);
+  return y;
 }
 
 // Kernel rows K[sv][point] = 2^y, y = gs_point + gv_sv + sum_i s'_i v_i with the block's
@@ -90,9 +102,12 @@ inline void kernel_tile(const double* sv_rows, const double* sv_scaled_norm, int
       for (int v = 0; v < VG; ++v) acc[j][v] = fmadd(s[v], b, acc[j][v]);
     }
   }
+  constexpr int kVectors = SG * VG, kGroup = kVectors < kExpGroup ? kVectors : kExpGroup;
+  static_assert(kVectors % kGroup == 0, "whole groups");
+  for (int e = 0; e < kVectors; e += kGroup) exp2_fast_each<kGroup>(&acc[0][0] + e);
   for (int j = 0; j < SG; ++j) {
     double* row = kernel + size_t(k + j) * kBlock;
-    for (int v = 0; v < VG; ++v) store(row + (vg + v) * W, exp2_fast(acc[j][v]));
+    for (int v = 0; v < VG; ++v) store(row + (vg + v) * W, acc[j][v]);
   }
 }
 
