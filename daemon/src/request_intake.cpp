@@ -74,7 +74,7 @@ void RequestIntake::on_oversized(const uint8_t* start, size_t start_size, size_t
     stats_->dropped_unanswerable.fetch_add(1);
     return;
   }
-  char message[256];
+  char message[512];  // the encoder cuts at kMaxMessageLength
   std::snprintf(message, sizeof(message),
                 "request of %zu bytes exceeds %zu, the largest this daemon reads for its model "
                 "and --max-horizon%s%s",

@@ -8,7 +8,7 @@
 #include "hgp/hgp.h"
 
 TEST_CASE("the ladder goes samples, centre variance, components, then stops", "[lib][ladder]") {
-  hgp_rung r{256, 0, 4};
+  hgp_rung r{256, 0, 4, 0};
   std::vector<hgp_rung> seen;
   while (hgp_rung_next(&r, 48, &r)) seen.push_back(r);
   REQUIRE(seen.size() == 6);
@@ -22,7 +22,7 @@ TEST_CASE("the ladder goes samples, centre variance, components, then stops", "[
   CHECK(seen[5].max_segments == 1);
   CHECK(seen[5].mc_samples == 48);
   // At the cheapest rung nothing is written.
-  hgp_rung out{7, 7, 7};
+  hgp_rung out{7, 7, 7, 7};
   CHECK(hgp_rung_next(&r, 48, &out) == 0);
   CHECK(out.mc_samples == 7);
   CHECK(hgp_rung_next(nullptr, 1, &out) == 0);
@@ -30,7 +30,7 @@ TEST_CASE("the ladder goes samples, centre variance, components, then stops", "[
 }
 
 TEST_CASE("a floor above the samples goes straight to the variance", "[lib][ladder]") {
-  hgp_rung r{16, 0, 2};
+  hgp_rung r{16, 0, 2, 0};
   REQUIRE(hgp_rung_next(&r, 32, &r));
   CHECK(r.mc_samples == 16);
   CHECK(r.variance_at_centre == 1);
