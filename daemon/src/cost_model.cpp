@@ -67,9 +67,8 @@ bool calibrate_cost_model(const hgp_model* model, hgp_workspace* workspace,
   calibration.request.deadline_ns = hgp::monotonic_ns() + int64_t(budget_s * 1e9);
   int runs = 0;
   // The fastest of 5: a stall or a preemption only ever adds time, and the load while
-  // serving is learned on top (CostTracker). On a host stalling ~10 times a second, ten
-  // starts on the arm D40 model priced a centre-variance step at 63-141 us with the median
-  // of 3, at 67-78 us with the fastest of 5 (and a sample at 0.06-0.79 / 0.30-0.51 us).
+  // serving is learned on top (CostTracker); BENCHMARKS.md section 12 has the spread the
+  // median of 3 gave on a stalling host.
   auto time_rollout = [&](int horizon, int samples, double* seconds,
                           int32_t propagation = HGP_PROPAGATE_UNSCENTED) {
     double times[5];

@@ -14,7 +14,7 @@
 // solves are done for all points at once: the kernel is kept transposed (points x
 // inducing) so each forward-substitution step is one contiguous vector operation across
 // the points (a hand-written TRSM, blocked over rows of the factor, multiplying by the
-// reciprocals of its diagonal; Eigen's TRSM is ~4x slower at m = 64).
+// reciprocals of its diagonal; faster than Eigen's at these sizes, BENCHMARKS.md section 12).
 #pragma once
 
 #include <cstddef>

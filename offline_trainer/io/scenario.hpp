@@ -40,8 +40,8 @@ namespace hgp {
 // reached 7e201 and its spread overflowed. No robot's states, gains or covariances come
 // near 1e12, and its fourth power still fits a double.
 constexpr double kScenarioMaxMagnitude = 1e12;
-// Longest horizon accepted: a rollout of the arm takes ~4 ms a step, so this is about 40 s
-// of prediction; a longer one is a typo more often than a plan.
+// Longest horizon accepted: a longer one is a typo more often than a plan (and would keep
+// a rollout busy for a long time).
 constexpr int kMaxScenarioHorizon = 10000;
 // Largest scenario file (a time-varying policy of kMaxScenarioHorizon steps fits).
 constexpr uint64_t kMaxScenarioBytes = uint64_t(256) << 20;

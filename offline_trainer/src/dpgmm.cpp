@@ -198,8 +198,8 @@ struct Posterior {
 // Responsibilities below this are left out of the M-step sums (N_k itself is summed in full).
 // What they would add is at most N * 1e-20 * max |x|^2 to quantities whose prior part is O(1)
 // on standardised data, i.e. rounding level, while skipping them avoids subnormal arithmetic
-// (~100x slower) and, with well-separated modes, most of the work (-27 % time on arm data,
-// identical labels and iteration counts).
+// and, with well-separated modes, most of the work, with identical labels and iteration
+// counts (BENCHMARKS.md section 12).
 constexpr double kNegligibleResponsibility = 1e-20;
 
 // Lower Cholesky factor of a component covariance; on failure adds escalating jitter (counted).

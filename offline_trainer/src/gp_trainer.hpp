@@ -35,13 +35,10 @@
 //     sharing them means the same kernel in natural units too; the exported outputs carry
 //     bitwise identical lengthscale and inducing arrays, which is how the runtime can tell.
 //
-// Timing (Release, no -march=native, one core of the 2-core dev box, n = 600, D = 21):
-// one VFE (M = 64) value + gradient 2.0 ms; exact 46 ms (Cholesky + K^-1, n^3).
-// With the default caps (3 starts x 15 + 60 joint iterations, ~150 evaluations) a
-// sparse output takes ~0.3 s of CPU, so an arm-sized mode GP (14 outputs) ~2.2 s on
-// 2 threads; an exact one at n = 600 ~40 s per output, which is why modes above M go
-// sparse. The joint stage still improves slowly at its cap (+0.006 nats/point from 60
-// to 150 iterations on that benchmark): the cap trades that for time.
+// Cost: an exact output's evaluation is cubic in its points, a sparse one's linear, which
+// is why modes above M points go sparse; the iteration caps (3 starts x 15 + 60 joint
+// iterations, ~150 evaluations) trade the joint stage's slow last gains for time
+// (BENCHMARKS.md section 12 has the timings).
 //
 // Bounds: a soft box, not priors and not a clamp. Ceres' GradientProblemSolver has no
 // bound constraints, and clamping inside Evaluate gives the line search flat,
