@@ -273,17 +273,22 @@ inline double dot_in_eights(const double* __restrict a, const double* __restrict
   return simd::sum_eight(lanes);
 }
 
-// out (V vectors of inducing points) = |D (z_j - x)|^2, summed in ascending coordinate;
-// z: their first coordinate, the next `stride` doubles on.
+// out (V vectors of inducing points) = |D (z_j - x)|^2, summed in ascending coordinate,
+// and the offsets z_j - x themselves (for the Jacobian); z and offsets: their first
+// coordinate, the next `stride` doubles on.
 template <int V_>
 inline void squared_distances(const double* __restrict z, int stride, const double* __restrict x,
-                              const double* __restrict inverse_lengthscale, int n_in, double* __restrict out) {
+                              const double* __restrict inverse_lengthscale, int n_in, double* __restrict out,
+                              double* __restrict offsets) {
   V norm[V_];
   for (int v = 0; v < V_; ++v) norm[v] = simd::zero();
   for (int i = 0; i < n_in; ++i) {
     const double* zi = z + size_t(i) * stride;
+    double* oi = offsets + size_t(i) * stride;
     for (int v = 0; v < V_; ++v) {
-      const V t = (simd::load(zi + v * W) - x[i]) * inverse_lengthscale[i];
+      const V offset = simd::load(zi + v * W) - x[i];
+      simd::store(oi + v * W, offset);
+      const V t = offset * inverse_lengthscale[i];
       norm[v] += t * t;
     }
   }
@@ -338,15 +343,15 @@ inline void substitute_rows_all(const double* row, double* y, const double* inve
   }
 }
 
-// sum_j weights[j] (z[j] - x) over `rows` (a multiple of 8), in eights as dot_in_eights.
-inline double offsets_dot_in_eights(const double* __restrict weights, const double* __restrict z, double x,
-                                    int rows) {
+// sum_j weights[j] offsets[j] (the offsets z_j - x) over `rows` (a multiple of 8), in eights
+// as dot_in_eights.
+inline double offsets_dot_in_eights(const double* __restrict weights, const double* __restrict offsets, int rows) {
   constexpr int kVectorsPerEight = 8 / W;
   V part[kVectorsPerEight];
   for (int v = 0; v < kVectorsPerEight; ++v) part[v] = simd::zero();
   for (int p = 0; p < rows; p += 8)
     for (int v = 0; v < kVectorsPerEight; ++v)
-      part[v] += simd::load(weights + p + v * W) * (simd::load(z + p + v * W) - x);
+      part[v] += simd::load(weights + p + v * W) * simd::load(offsets + p + v * W);
   alignas(64) double lanes[8];
   for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
   return simd::sum_eight(lanes);
@@ -354,9 +359,8 @@ inline double offsets_dot_in_eights(const double* __restrict weights, const doub
 
 // offsets_dot_in_eights of W consecutive inputs first.. at once (their eights share the
 // weights' loads and are summed by sum_eights), each scaled by its a^2: the same bits.
-inline V offsets_dots_of_inputs(const double* __restrict weights, const double* __restrict by_input,
-                                const double* __restrict x, const double* __restrict inverse_lengthscale,
-                                int first, int rows) {
+inline V offsets_dots_of_inputs(const double* __restrict weights, const double* __restrict offsets,
+                                const double* __restrict inverse_lengthscale, int first, int rows) {
   constexpr int kVectorsPerEight = 8 / W;
   V part[W * kVectorsPerEight];
   for (V& p : part) p = simd::zero();
@@ -364,7 +368,7 @@ inline V offsets_dots_of_inputs(const double* __restrict weights, const double* 
     for (int v = 0; v < kVectorsPerEight; ++v) {
       const V w = simd::load(weights + p + v * W);
       for (int k = 0; k < W; ++k)
-        part[k * kVectorsPerEight + v] += w * (simd::load(by_input + size_t(first + k) * rows + p + v * W) - x[first + k]);
+        part[k * kVectorsPerEight + v] += w * simd::load(offsets + size_t(first + k) * rows + p + v * W);
     }
   const V a = simd::load(inverse_lengthscale + first);
   return (a * a) * simd::sum_eights(part);
@@ -459,8 +463,10 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     const double* inverse_lengthscale = gp.inverse_lengthscale_by_output + size_t(d) * padded_points(n_in);
     const double* by_input = gp.inducing_by_input + size_t(d) * n_in * padded;
     int g = 0;  // 32 inducing points at a time in registers, then eights
-    for (; g + 32 <= padded; g += 32) squared_distances<32 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g);
-    for (; g < padded; g += 8) squared_distances<8 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g);
+    for (; g + 32 <= padded; g += 32)
+      squared_distances<32 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g, s.offsets + g);
+    for (; g < padded; g += 8)
+      squared_distances<8 / W>(by_input + g, padded, x, inverse_lengthscale, n_in, s.kernel + g, s.offsets + g);
     alignas(64) double table[16];
     for (int j = 0; j < 16; ++j) table[j] = kExp2Sixteenths[j] * gp.signal_var[d];
     for (int v = 0; v < padded; v += W) {
@@ -478,13 +484,13 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     int i = 0;
     for (; i + W <= n_in; i += W) {
       alignas(64) double column[W];
-      simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, by_input, x, inverse_lengthscale, i, padded));
+      simd::store(column, offsets_dots_of_inputs(s.weighted_kernel, s.offsets, inverse_lengthscale, i, padded));
       for (int k = 0; k < W; ++k) jacobian[size_t(i + k) * jacobian_stride + d] = column[k];
     }
     for (; i < n_in; ++i) {
       const double a = inverse_lengthscale[i];
       jacobian[size_t(i) * jacobian_stride + d] =
-          a * a * offsets_dot_in_eights(s.weighted_kernel, by_input + size_t(i) * padded, x[i], padded);
+          a * a * offsets_dot_in_eights(s.weighted_kernel, s.offsets + size_t(i) * padded, padded);
     }
     if (!variance) continue;
     if (gp.factors_by_output) {  // the substitutions of every output at once, below

@@ -100,9 +100,9 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
   return true;
 }
 
-size_t gp_linearise_scratch_bytes(int m, int n_out) {
+size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out) {
   const size_t padded = size_t(padded_points(m)), outputs = size_t(padded_points(n_out));
-  return aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
+  return aligned_bytes<double>(size_t(n_in) * padded) + aligned_bytes<double>(padded) * 2 + aligned_bytes<double>(m) +
          aligned_bytes<double>(size_t(m) * outputs) * 2 + aligned_bytes<double>(2 * outputs);
 }
 
@@ -165,6 +165,7 @@ bool gp_linearise_on(const KernelTable& kernels, const GpView& gp, const double*
   const int m = gp.n_inducing;
   ScratchScope scope(scratch);
   GpLineariseArrays arrays;
+  arrays.offsets = scratch.push<double>(size_t(gp.n_in) * padded_points(m));
   arrays.kernel = scratch.push<double>(padded_points(m));
   arrays.weighted_kernel = scratch.push<double>(padded_points(m));
   arrays.kernel_by_output = scratch.push<double>(size_t(m) * padded_points(gp.n_out));

@@ -70,7 +70,7 @@ bool gp_predict_expected_on(const KernelTable& kernels, const GpView& gp, const 
 // gp_predict's at x bit for bit. For the linearised propagation (HGP_PROPAGATE_LINEARISED):
 // one kernel evaluation per output instead of one per sigma point. Returns false only when
 // scratch is too small.
-size_t gp_linearise_scratch_bytes(int m, int n_out);
+size_t gp_linearise_scratch_bytes(int n_in, int m, int n_out);
 // GpView's derived arrays for gp_linearise (inducing_by_input, inverse_lengthscale_by_output,
 // and factors_by_output with its inverse diagonals up to this many inducing points: above,
 // the substitutions run one output at a time): their doubles, and the arrays computed into

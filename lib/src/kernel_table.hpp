@@ -43,6 +43,7 @@ struct GpPredictArrays {
 // Scratch of one gp_linearise call (gp_linearise_scratch_bytes), M = inducing points
 // padded to a multiple of 8.
 struct GpLineariseArrays {
+  double* offsets;             // (n_in x M): z_j - x of the output in hand, by coordinate
   double* kernel;              // (M): |D (z_j - x)|^2, then k(x, z_j), then the substitutions
   double* weighted_kernel;     // (M): weights_j k(x, z_j)
   double* kernel_by_output;    // (m x P): k_d(x, z_j) of every output d, then the substitutions

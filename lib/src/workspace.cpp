@@ -35,7 +35,7 @@ WorkspaceDims make_dims(const ModelView& model, const hgp_limits& limits) {
   D.guard_sv = size_t(model.guard.n_sv);
   D.guard_in = size_t(model.guard.n_in);
   const size_t gp_bytes = std::max(gp_predict_scratch_bytes(int(D.d), model.max_inducing, int(D.points), int(D.n)),
-                                    gp_linearise_scratch_bytes(model.max_inducing, int(D.n)));
+                                    gp_linearise_scratch_bytes(int(D.d), model.max_inducing, int(D.n)));
   D.scratch = std::max(gp_bytes, guard_linear_scratch_bytes(model.guard));
   return D;
 }

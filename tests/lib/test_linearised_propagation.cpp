@@ -46,7 +46,7 @@ TEST_CASE("gp_linearise: gp_predict's mean and variance bit for bit, and the mea
     const hgp::GpView& view = linearisable.view;
     CHECK((view.factors_by_output != nullptr) == interleaved);
     const size_t bytes = std::max(hgp::gp_predict_scratch_bytes(shape.n_in, shape.m, 3),
-                                  hgp::gp_linearise_scratch_bytes(shape.m, shape.n_out));
+                                  hgp::gp_linearise_scratch_bytes(shape.n_in, shape.m, shape.n_out));
     hgp_test::AlignedBuffer memory(bytes);
     hgp::ScratchArena scratch(memory.data, memory.size);
     std::mt19937_64 rng(7);
@@ -106,7 +106,7 @@ TEST_CASE("gp_linearise reports too-small scratch instead of overrunning", "[lib
   const hgp::GpSpec spec = hgp_test::random_gp_spec(3, 2, 8, 1);
   const LinearisableView linearisable(spec);
   const hgp::GpView& view = linearisable.view;
-  hgp_test::AlignedBuffer memory(hgp::gp_linearise_scratch_bytes(8, 2) - 64);
+  hgp_test::AlignedBuffer memory(hgp::gp_linearise_scratch_bytes(3, 8, 2) - 64);
   hgp::ScratchArena scratch(memory.data, memory.size);
   std::vector<double> x(3, 0.1), mean(2), jacobian(6), var(2);
   CHECK_FALSE(hgp::gp_linearise(view, x.data(), true, mean.data(), jacobian.data(), 2, var.data(), scratch));
