@@ -343,22 +343,9 @@ inline void substitute_rows_all(const double* row, double* y, const double* inve
   }
 }
 
-// sum_j weights[j] offsets[j] (the offsets z_j - x) over `rows` (a multiple of 8), in eights
-// as dot_in_eights.
-inline double offsets_dot_in_eights(const double* __restrict weights, const double* __restrict offsets, int rows) {
-  constexpr int kVectorsPerEight = 8 / W;
-  V part[kVectorsPerEight];
-  for (int v = 0; v < kVectorsPerEight; ++v) part[v] = simd::zero();
-  for (int p = 0; p < rows; p += 8)
-    for (int v = 0; v < kVectorsPerEight; ++v)
-      part[v] += simd::load(weights + p + v * W) * simd::load(offsets + p + v * W);
-  alignas(64) double lanes[8];
-  for (int v = 0; v < kVectorsPerEight; ++v) simd::store(lanes + v * W, part[v]);
-  return simd::sum_eight(lanes);
-}
-
-// offsets_dot_in_eights of W consecutive inputs first.. at once (their eights share the
-// weights' loads and are summed by sum_eights), each scaled by its a^2: the same bits.
+// dot_in_eights of the weights with the offsets z_j - x of W consecutive inputs first.. at
+// once (their eights share the weights' loads and are summed by sum_eights), each scaled by
+// its a^2: the same bits.
 inline V offsets_dots_of_inputs(const double* __restrict weights, const double* __restrict offsets,
                                 const double* __restrict inverse_lengthscale, int first, int rows) {
   constexpr int kVectorsPerEight = 8 / W;
@@ -490,7 +477,7 @@ void gp_linearise_kernel(const GpView& gp, const double* x, bool include_noise, 
     for (; i < n_in; ++i) {
       const double a = inverse_lengthscale[i];
       jacobian[size_t(i) * jacobian_stride + d] =
-          a * a * offsets_dot_in_eights(s.weighted_kernel, s.offsets + size_t(i) * padded, padded);
+          a * a * dot_in_eights(s.weighted_kernel, s.offsets + size_t(i) * padded, padded);
     }
     if (!variance) continue;
     if (gp.factors_by_output) {  // the substitutions of every output at once, below
