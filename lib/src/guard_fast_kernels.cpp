@@ -67,13 +67,13 @@ inline void exp2_fast_each(V* y) {
   for (int n = 0; n < N; ++n) y[n] = mul(p[n], shift_bits_left_52(kd[n]));
 }
 
-// Vectors of a tile whose exponentials are taken at once (their chains fill the registers).
-constexpr int kExpGroup = 8;
-
 inline V exp2_fast(V y) {
   exp2_fast_each<1>(&y);
   return y;
 }
+
+// Vectors of a tile whose exponentials are taken at once (their chains fill the registers).
+constexpr int kExpGroup = 8;
 
 // Kernel rows K[sv][point] = 2^y, y = gs_point + gv_sv + sum_i s'_i v_i with the block's
 // scaled coordinates s' = 2 c s, gs = -c |s|^2, gv = -c |v|^2, c = gamma log2(e): y is
@@ -161,11 +161,11 @@ inline void partial_rows(const double* coef0, int n_sv, int n_c, const double* k
 
 void class_partials(const SvmView& svm, const double* kernel, int vectors, double* partial) {
   // Rows per tile: up to 6 with 32 vector registers (24 accumulators), else 2. A block of
-  // one kernel tile of points (8 guard samples, say) takes up to 6 on every path (12
-  // accumulators): with 2 rows its few chains over the SVs would wait on each other.
+  // one kernel tile of points (8 guard samples, say) takes up to 6 on every path:
+  // partial_rows then runs one tile of kDotVectors (12 accumulators), and with 2 rows its
+  // few chains over the SVs would wait on each other.
   constexpr int kMaxRows = W == 8 ? 6 : 2;
-  const bool one_tile = vectors <= kDotVectors;
-  const int max_rows = one_tile ? 6 : kMaxRows;
+  const int max_rows = vectors <= kDotVectors ? 6 : kMaxRows;
   const int n_coef = svm.n_class - 1, n_sv = svm.n_sv;
   for (int c = 0; c < svm.n_class; ++c) {
     const int start = svm.sv_start[c], n_c = svm.n_sv_per_class[c];
@@ -176,24 +176,13 @@ void class_partials(const SvmView& svm, const double* kernel, int vectors, doubl
       const int take = left < max_rows ? left : max_rows;
       const double* coef = svm.sv_coef + size_t(j) * n_sv + start;
       double* o = out + size_t(j) * kBlock;
-      if (one_tile) {
-        switch (take) {
-          case 6: partial_tile<6, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-          case 5: partial_tile<5, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-          case 4: partial_tile<4, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-          case 3: partial_tile<3, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-          case 2: partial_tile<2, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-          default: partial_tile<1, kDotVectors>(coef, n_sv, n_c, rows, 0, o); break;
-        }
-      } else {
-        switch (take) {
-          case 6: partial_rows<kMaxRows >= 6 ? 6 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
-          case 5: partial_rows<kMaxRows >= 5 ? 5 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
-          case 4: partial_rows<kMaxRows >= 4 ? 4 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
-          case 3: partial_rows<kMaxRows >= 3 ? 3 : 1>(coef, n_sv, n_c, rows, vectors, o); break;
-          case 2: partial_rows<2>(coef, n_sv, n_c, rows, vectors, o); break;
-          default: partial_rows<1>(coef, n_sv, n_c, rows, vectors, o); break;
-        }
+      switch (take) {
+        case 6: partial_rows<6>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 5: partial_rows<5>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 4: partial_rows<4>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 3: partial_rows<3>(coef, n_sv, n_c, rows, vectors, o); break;
+        case 2: partial_rows<2>(coef, n_sv, n_c, rows, vectors, o); break;
+        default: partial_rows<1>(coef, n_sv, n_c, rows, vectors, o); break;
       }
       j += take;
     }
