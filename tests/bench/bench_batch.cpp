@@ -11,10 +11,10 @@
 // --propagation, --mc-samples and --max-components (--exact: served at exactly that rung or
 // refused); the single requests ask for the same samples and components (they have no
 // propagation: always the UT). Latency is send to decoded reply; medians, 90th
-// percentiles and the fastest over --repeats. --local computes the same batch in this process instead, on
-// one thread and candidate by candidate as an hgpd worker does (the message encoded,
-// validated and decoded by hgpd's own code): hgpd's compute without the daemon, a run
-// that callgrind or perf can take apart.
+// percentiles and the fastest over --repeats. --local computes the same batch in this
+// process instead, on one thread and candidate by candidate as an hgpd worker does (the
+// message encoded, validated and decoded by hgpd's own code): hgpd's compute without the
+// daemon, a run that callgrind or perf can take apart.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -436,8 +436,7 @@ int bench_batch(int argc, char** argv) {
   std::printf("  %d single requests:  median %.1f ms, p90 %.1f ms, fastest %.1f ms for all replies; request %zu B, "
               "reply about %.0f B each; %ld not ok\n",
               o.candidates, percentile(singles_ms, 0.5), percentile(singles_ms, 0.9), fastest(singles_ms),
-              single_request_bytes,
-              single_reply_bytes, single_bad);
+              single_request_bytes, single_reply_bytes, single_bad);
   if (!last_message.empty()) std::printf("  last message: %s\n", last_message.c_str());
   return 0;
 }
