@@ -5,7 +5,6 @@
 
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -16,18 +15,12 @@
 #include "model_spec.hpp"
 #include "output_file.hpp"
 #include "synthetic_model.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// A fresh empty directory per test case.
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("hgp_test_output_file_" + std::to_string(getpid())) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::string contents(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -43,7 +36,9 @@ std::set<std::string> names_in(const fs::path& dir) {
 }  // namespace
 
 TEST_CASE("an output file replaces a regular file and leaves no temporary", "[lib][support]") {
-  const fs::path dir = scratch("regular");
+  const hgp_test::TempDir scratch("hgp_test_output_file_regular");
+  REQUIRE_FALSE(scratch.path.empty());
+  const fs::path dir = scratch.path;
   const std::string path = (dir / "out.txt").string();
   std::string error;
   REQUIRE(hgp::write_output_file(path, "first", &error));
@@ -54,7 +49,9 @@ TEST_CASE("an output file replaces a regular file and leaves no temporary", "[li
 
 TEST_CASE("an output path that is a FIFO, a directory, a symlink or a device is refused, not replaced",
           "[lib][support]") {
-  const fs::path dir = scratch("special");
+  const hgp_test::TempDir scratch("hgp_test_output_file_special");
+  REQUIRE_FALSE(scratch.path.empty());
+  const fs::path dir = scratch.path;
   const fs::path fifo = dir / "fifo", subdir = dir / "subdir", link = dir / "link", target = dir / "target";
   REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   fs::create_directory(subdir);
@@ -84,7 +81,9 @@ TEST_CASE("an output path that is a FIFO, a directory, a symlink or a device is 
 
 TEST_CASE("save_model writes through a planted M.tmp symlink no more", "[lib][support][format]") {
   // 47f312b wrote M.tmp with fopen (following a symlink there) and renamed the link over M.
-  const fs::path dir = scratch("planted");
+  const hgp_test::TempDir scratch("hgp_test_output_file_planted");
+  REQUIRE_FALSE(scratch.path.empty());
+  const fs::path dir = scratch.path;
   const fs::path model = dir / "M", planted = dir / "M.tmp", victim = dir / "victim";
   std::ofstream(victim) << "precious";
   fs::create_symlink(victim, planted);
@@ -100,7 +99,9 @@ TEST_CASE("save_model writes through a planted M.tmp symlink no more", "[lib][su
 
 TEST_CASE("an output file abandoned or failing at commit leaves the old file and no temporary",
           "[lib][support]") {
-  const fs::path dir = scratch("failure");
+  const hgp_test::TempDir scratch("hgp_test_output_file_failure");
+  REQUIRE_FALSE(scratch.path.empty());
+  const fs::path dir = scratch.path;
   const std::string path = (dir / "out").string();
   std::string error;
   REQUIRE(hgp::write_output_file(path, "old", &error));
