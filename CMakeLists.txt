@@ -17,6 +17,7 @@ option(HGP_NATIVE "Compile with -march=native (benchmarks print which build they
 option(HGP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HGP_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(HGP_UNITY_BUILD "Unity-build every target outside lib/ (scripts/test.sh's sanitizer tree)" OFF)
+option(HGP_RELATIVE_FILE_NAMES "Name source files from the repository's root in __FILE__ and debug info (scripts/compiler_cache.sh)" OFF)
 
 if(HGP_NATIVE)
   add_compile_options(-march=native)
@@ -27,6 +28,9 @@ if(HGP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra)
+if(HGP_RELATIVE_FILE_NAMES)
+  add_compile_options(-ffile-prefix-map=${PROJECT_SOURCE_DIR}/=)
+endif()
 
 # Every program lands in build/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -11,6 +11,7 @@ PACKAGES=(
   python3 python3-numpy python3-sklearn python3-matplotlib python3-venv dpkg-dev
   iproute2 util-linux
   clang libclang-rt-14-dev
+  ccache
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
