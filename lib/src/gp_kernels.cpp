@@ -332,15 +332,9 @@ inline void substitute_rows(const double* __restrict row, double* y, const doubl
 template <int R>
 inline void substitute_rows_all(const double* row, double* y, const double* inverse, double* norms, int i,
                                 int outputs) {
-  const int vectors = outputs / W;
-  int v = 0;
-  for (; v + 4 <= vectors; v += 4) substitute_rows<4, R>(row, y, inverse, norms, i, outputs, v * W);
-  switch (vectors - v) {
-    case 3: substitute_rows<3, R>(row, y, inverse, norms, i, outputs, v * W); break;
-    case 2: substitute_rows<2, R>(row, y, inverse, norms, i, outputs, v * W); break;
-    case 1: substitute_rows<1, R>(row, y, inverse, norms, i, outputs, v * W); break;
-    default: break;
-  }
+  simd::in_groups_of_four(outputs / W, [&](auto group, int v) {
+    substitute_rows<decltype(group)::value, R>(row, y, inverse, norms, i, outputs, v * W);
+  });
 }
 
 // dot_in_eights of the weights with the offsets z_j - x of W consecutive inputs first.. at

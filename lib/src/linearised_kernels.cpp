@@ -55,27 +55,16 @@ inline void moment_rows(const double* __restrict product, int d, int outputs, in
 
 // product_row and moment_rows over every vector they cover, up to 4 vectors at a time.
 void product_row_all(const double* jacobian, const double* column, int c, int d, int outputs, double* row) {
-  const int vectors = outputs / W;
-  int v = 0;
-  for (; v + 4 <= vectors; v += 4) product_row<4>(jacobian, column, c, d, outputs, v * W, row);
-  switch (vectors - v) {
-    case 3: product_row<3>(jacobian, column, c, d, outputs, v * W, row); break;
-    case 2: product_row<2>(jacobian, column, c, d, outputs, v * W, row); break;
-    case 1: product_row<1>(jacobian, column, c, d, outputs, v * W, row); break;
-    default: break;
-  }
+  simd::in_groups_of_four(outputs / W, [&](auto group, int v) {
+    product_row<decltype(group)::value>(jacobian, column, c, d, outputs, v * W, row);
+  });
 }
 
 template <int R>
 void moment_rows_all(const double* product, int d, int outputs, int r, int vectors, double* out) {
-  int v = 0;
-  for (; v + 4 <= vectors; v += 4) moment_rows<4, R>(product, d, outputs, r, v * W, out);
-  switch (vectors - v) {
-    case 3: moment_rows<3, R>(product, d, outputs, r, v * W, out); break;
-    case 2: moment_rows<2, R>(product, d, outputs, r, v * W, out); break;
-    case 1: moment_rows<1, R>(product, d, outputs, r, v * W, out); break;
-    default: break;
-  }
+  simd::in_groups_of_four(vectors, [&](auto group, int v) {
+    moment_rows<decltype(group)::value, R>(product, d, outputs, r, v * W, out);
+  });
 }
 
 }  // namespace

@@ -26,6 +26,7 @@
 #endif
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #ifndef HGP_ISA_NAMESPACE
 #error "simd.hpp is for the per-instruction-set kernel sources (HGP_ISA_NAMESPACE unset)"
@@ -209,6 +210,20 @@ inline V in_register(V v) {
   asm("" : "+x"(v));
 #endif
   return v;
+}
+
+// The kernels' register blocking over `vectors` vectors: step(group, v) for v = 0, 4, 8, ...
+// with group a std::integral_constant of 4, then one call with the 3, 2 or 1 left.
+template <typename Step>
+inline void in_groups_of_four(int vectors, Step&& step) {
+  int v = 0;
+  for (; v + 4 <= vectors; v += 4) step(std::integral_constant<int, 4>(), v);
+  switch (vectors - v) {
+    case 3: step(std::integral_constant<int, 3>(), v); break;
+    case 2: step(std::integral_constant<int, 2>(), v); break;
+    case 1: step(std::integral_constant<int, 1>(), v); break;
+    default: break;
+  }
 }
 
 }  // namespace simd
