@@ -18,4 +18,5 @@ hgp_cache_flags() {
   launcher+=";CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;ccache"
   HGP_CACHE_FLAGS=("-DCMAKE_C_COMPILER_LAUNCHER=$launcher" "-DCMAKE_CXX_COMPILER_LAUNCHER=$launcher"
                    -DHGP_RELATIVE_FILE_NAMES=ON)
+  echo "build: through ccache, cache in $cache_dir (HGP_CCACHE=0 compiles afresh)"
 }
