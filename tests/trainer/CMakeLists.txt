@@ -5,11 +5,6 @@ target_include_directories(test_trainer PRIVATE ${PROJECT_SOURCE_DIR}/tests/lib 
                            ${PROJECT_SOURCE_DIR}/tests/common)                   # temp_dir.hpp
 target_link_libraries(test_trainer PRIVATE hgp_sim)  # the sliding-mass end-to-end test
 target_compile_definitions(test_trainer PRIVATE HGP_PYTHON3="${HGP_PYTHON3}")
-# The scikit-learn oracles' directory only where they are run: a path compiled in differs per
-# clone, so of these tests only these two files recompile when another clone built the rest
-# through the cache (scripts/compiler_cache.sh).
-set_source_files_properties(test_gp_trainer.cpp test_dpgmm.cpp PROPERTIES
-                            COMPILE_DEFINITIONS HGP_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 catch_discover_tests(test_trainer TEST_PREFIX "trainer: ")
 
 # Output and input paths through the programs themselves (issue 16); no network traffic.

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cluster_metrics.hpp"
+#include "data_files.hpp"
 #include "dpgmm.hpp"
 #include "label_postprocess.hpp"
 #include "temp_dir.hpp"
@@ -154,7 +155,7 @@ OracleOutput run_sklearn(const std::string& name, const Eigen::MatrixXd& data, c
   write_matrix_csv(data_path, data);
   std::ostringstream command;
   command.precision(17);
-  command << "'" << python << "' '" << HGP_TEST_DIR << "/sklearn_dpgmm_oracle.py' --data '" << data_path.string()
+  command << "'" << python << "' '" << hgp::data_file("tests/trainer/sklearn_dpgmm_oracle.py") << "' --data '" << data_path.string()
           << "' --out '" << labels_path.string() << "' --kmax " << options.kmax << " --alpha " << options.alpha
           << " --max-iter " << options.max_iter << " --tol " << options.tol << " --reg-covar " << options.reg_covar
           << " --n-init " << options.n_init << " --seed " << options.seed;

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "data_files.hpp"
 #include "gp_export.hpp"
 #include "gp_trainer.hpp"
 
@@ -100,7 +101,7 @@ TEST_CASE("GP optimum matches scikit-learn's GaussianProcessRegressor", "[traine
                   out.hyper.noise_var);
     params << line;
   }
-  const std::string command = "'" + python + "' '" HGP_TEST_DIR "/sklearn_gp_oracle.py' '" +
+  const std::string command = "'" + python + "' '" + hgp::data_file("tests/trainer/sklearn_gp_oracle.py") + "' '" +
                               (dir / "data.csv").string() + "' '" + (dir / "out.json").string() +
                               "' '" + (dir / "params.csv").string() + "'";
   REQUIRE(std::system(command.c_str()) == 0);
