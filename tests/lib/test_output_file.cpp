@@ -21,13 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-
-// A test case's scratch directory (removed with everything in it when the case ends).
-fs::path made(const hgp_test::TempDir& scratch) {
-  REQUIRE_FALSE(scratch.path.empty());
-  return scratch.path;
-}
-
 std::string contents(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -43,7 +36,7 @@ std::set<std::string> names_in(const fs::path& dir) {
 
 TEST_CASE("an output file replaces a regular file and leaves no temporary", "[lib][support]") {
   const hgp_test::TempDir scratch("hgp_test_output_file");
-  const fs::path dir = made(scratch);
+  const fs::path dir = scratch.path;
   const std::string path = (dir / "out.txt").string();
   std::string error;
   REQUIRE(hgp::write_output_file(path, "first", &error));
@@ -55,7 +48,7 @@ TEST_CASE("an output file replaces a regular file and leaves no temporary", "[li
 TEST_CASE("an output path that is a FIFO, a directory, a symlink or a device is refused, not replaced",
           "[lib][support]") {
   const hgp_test::TempDir scratch("hgp_test_output_file");
-  const fs::path dir = made(scratch);
+  const fs::path dir = scratch.path;
   const fs::path fifo = dir / "fifo", subdir = dir / "subdir", link = dir / "link", target = dir / "target";
   REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   fs::create_directory(subdir);
@@ -86,7 +79,7 @@ TEST_CASE("an output path that is a FIFO, a directory, a symlink or a device is 
 TEST_CASE("save_model writes through a planted M.tmp symlink no more", "[lib][support][format]") {
   // 47f312b wrote M.tmp with fopen (following a symlink there) and renamed the link over M.
   const hgp_test::TempDir scratch("hgp_test_output_file");
-  const fs::path dir = made(scratch);
+  const fs::path dir = scratch.path;
   const fs::path model = dir / "M", planted = dir / "M.tmp", victim = dir / "victim";
   std::ofstream(victim) << "precious";
   fs::create_symlink(victim, planted);
@@ -103,7 +96,7 @@ TEST_CASE("save_model writes through a planted M.tmp symlink no more", "[lib][su
 TEST_CASE("an output file abandoned or failing at commit leaves the old file and no temporary",
           "[lib][support]") {
   const hgp_test::TempDir scratch("hgp_test_output_file");
-  const fs::path dir = made(scratch);
+  const fs::path dir = scratch.path;
   const std::string path = (dir / "out").string();
   std::string error;
   REQUIRE(hgp::write_output_file(path, "old", &error));
