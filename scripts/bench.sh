@@ -1,4 +1,4 @@
-#!/bin/sh
+#!/usr/bin/env bash
 # scripts/bench.sh - every hgp benchmark in one run (~10 minutes on 2 cores; not CI).
 #   scripts/bench.sh [BUILD_DIR] [OUT_DIR]
 # BUILD_DIR (default build-bench) is configured as the README's build (Release, default
@@ -11,17 +11,20 @@
 # (OUT_DIR/base-build, same flags); every rollout figure is then measured for both in the
 # same run, alternating base and current 3 times, and printed with the ratio of the
 # medians. HGP_BENCH_BASE= (empty) skips the comparison.
+# Both builds go through ccache when it is there, as scripts/build.sh's (compiler_cache.sh).
 # The daemon runs need root (unshare --net): hgp-bench daemon starts hgpd inside a private
 # network namespace it makes itself.
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/scripts/compiler_cache.sh"
 BUILD=${1:-$ROOT/build-bench}
 OUT=${2:-$ROOT/bench-out}
 DURATION=${HGP_BENCH_DURATION:-8}
 BASE_REF=${HGP_BENCH_BASE-47f312b}
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
-[ -f "$BUILD/CMakeCache.txt" ] || cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
+hgp_cache_flags "$ROOT"
+[ -f "$BUILD/CMakeCache.txt" ] || cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release "${HGP_CACHE_FLAGS[@]}" >/dev/null
 cmake --build "$BUILD" -j2 --target hgp-bench hgpd >/dev/null
 # The simulator and trainer only when a model is missing from OUT_DIR.
 if [ ! -f "$OUT/sm_d40_shared.hgp" ] || [ ! -f "$OUT/arm_d40_shared.hgp" ]; then
@@ -32,7 +35,9 @@ BASE_BENCH=""
 if [ -n "$BASE_REF" ]; then
   if [ ! -x "$OUT/base-build/bin/hgp-bench" ]; then
     [ -d "$OUT/base-src" ] || git -C "$ROOT" worktree add --detach "$OUT/base-src" "$BASE_REF" >/dev/null 2>&1
-    cmake -S "$OUT/base-src" -B "$OUT/base-build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+    # --no-warn-unused-cli: a base older than HGP_RELATIVE_FILE_NAMES does not know it.
+    hgp_cache_flags "$OUT/base-src" >/dev/null
+    cmake -S "$OUT/base-src" -B "$OUT/base-build" -DCMAKE_BUILD_TYPE=Release --no-warn-unused-cli "${HGP_CACHE_FLAGS[@]}" >/dev/null
     cmake --build "$OUT/base-build" -j2 --target hgp-bench >/dev/null
   fi
   BASE_BENCH=$OUT/base-build/bin/hgp-bench
