@@ -1,7 +1,6 @@
 file(GLOB TEST_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(test_sim ${TEST_SIM_SOURCES})
-target_link_libraries(test_sim PRIVATE hgp_catch_main hgp_sim hgp_io)
-target_include_directories(test_sim PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)  # temp_dir.hpp
+target_link_libraries(test_sim PRIVATE hgp_catch_main hgp_sim hgp_io hgp_test_temp_dir)
 catch_discover_tests(test_sim TEST_PREFIX "sim: ")
 
 # hgp-sim arm --play against hgpd over LCM, inside a private network namespace with loopback

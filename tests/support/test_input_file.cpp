@@ -4,29 +4,19 @@
 #include <catch2/catch.hpp>
 
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "input_file.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
-namespace {
-
-fs::path scratch() {
-  const fs::path dir = fs::temp_directory_path() / ("hgp_test_input_file_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-}  // namespace
-
 TEST_CASE("an input file is read whole when regular and within its cap", "[lib][support]") {
-  const fs::path dir = scratch();
+  const hgp_test::TempDir scratch("hgp_test_input_file");
+  const fs::path dir = scratch.path;
   std::ofstream(dir / "a") << "hello";
   std::string text, error;
   REQUIRE(hgp::read_input_file((dir / "a").string(), 5, &text, &error));
@@ -35,11 +25,11 @@ TEST_CASE("an input file is read whole when regular and within its cap", "[lib][
   CHECK_THAT(error, Catch::Contains("5 bytes, more than the 4"));
   CHECK_FALSE(hgp::read_input_file((dir / "missing").string(), 5, &text, &error));
   CHECK_THAT(error, Catch::Contains("missing: cannot open for reading"));
-  fs::remove_all(dir);
 }
 
 TEST_CASE("a FIFO, a device or a directory is refused without blocking or reading", "[lib][support]") {
-  const fs::path dir = scratch();
+  const hgp_test::TempDir scratch("hgp_test_input_file");
+  const fs::path dir = scratch.path;
   const fs::path fifo = dir / "fifo";
   REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   std::string text, error;
@@ -51,5 +41,4 @@ TEST_CASE("a FIFO, a device or a directory is refused without blocking or readin
   CHECK(text.empty());
   CHECK_FALSE(hgp::read_input_file(dir.string(), 1 << 20, &text, &error));
   CHECK_THAT(error, Catch::Contains("is a directory"));
-  fs::remove_all(dir);
 }
