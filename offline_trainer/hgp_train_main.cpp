@@ -76,7 +76,7 @@ constexpr const char* kFitUsage =
     "                       inducing inputs, the guard's grid is the 3 x 3 around its C and gamma\n"
     "  --select             choose --kmax and --inducing from the data: every pair of K_max in\n"
     "                       {2, 4, 8} (those with >= 20 rows per component in every training fold)\n"
-    "                       and inducing points in {16, 32, 64} is fitted on all folds of whole\n"
+    "                       and inducing points in {32, 64} is fitted on all folds of whole\n"
     "                       trials but one and scored by the long-term prediction NLL of the\n"
     "                       scenario's rollout (as hgp-train eval, 2000 guard samples) on the\n"
     "                       held-out trials; the lowest mean over folds wins and the final model\n"

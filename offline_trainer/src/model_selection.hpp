@@ -34,7 +34,10 @@ struct SelectionOptions {
   // min_rows_per_component clustering rows per component (K_max * that many): more components
   // than that only slice smooth motion into pieces too small to train a GP on.
   std::vector<int> kmax_candidates = {2, 4, 8};
-  std::vector<int> inducing_candidates = {16, 32, 64};
+  // No fewer than 32 inducing points: held-out trials of the training controller lie where
+  // the training data are, where 16 points score as well as 32, so the score cannot see
+  // what 16 lose away from the data, where a new controller drives the system (BENCHMARKS.md).
+  std::vector<int> inducing_candidates = {32, 64};
   int min_rows_per_component = 20;
   int folds = 3;
   uint64_t seed = 1;      // fold assignment and the held-out rollouts' guard samples
